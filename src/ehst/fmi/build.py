@@ -1,0 +1,166 @@
+"""Build the FMUs of ``fmus/`` with pythonfmu, self-contained and reproducible.
+
+Each FMU carries, in its ``resources/``:
+
+* its slave script, renamed ``<stem>_<hash>.py`` so that module names stay unique across all
+  FMUs (and across ehst versions) loaded in one process;
+* the parts of ehst it needs (``physics``, ``control``, ``fmi.slave``, ``fmi.units``) vendored
+  as the package ``ehst_<hash>``; the script's ``from ehst.`` imports are rewritten to it;
+* ``requirements.txt`` (numpy, scipy) for ``pythonfmu deploy``.
+
+``<hash>`` is derived from the sources, and the GUID from the whole FMU content, so rebuilding
+the same source gives the same GUID. The archive itself is written with fixed timestamps.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import shutil
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+
+SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
+FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
+VENDORED = ("physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/units.py")
+REQUIREMENTS = "numpy\nscipy\n"
+GUID_NAMESPACE = uuid.UUID("6f1c1d2e-5b0a-4c39-9a53-0e55b1a1e457")
+_IMPORT = re.compile(r"^(\s*from\s+)ehst(\.)", re.MULTILINE)
+_CLASS = re.compile(r"^class\s+(\w+)\s*\(\s*EhstSlave\s*\)", re.MULTILINE)
+_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
+
+
+class BuildError(ValueError):
+    """An FMU that cannot be built (unknown name, missing script, broken slave)."""
+
+
+def _vendored_files() -> list[tuple[str, Path]]:
+    """(relative path, file) of every vendored source file, sorted."""
+    files = []
+    for entry in VENDORED:
+        path = SOURCE_ROOT / entry
+        if path.is_dir():
+            files += [(p.relative_to(SOURCE_ROOT).as_posix(), p) for p in path.rglob("*.py")]
+        elif path.exists():
+            files.append((entry, path))
+    return sorted(files)
+
+
+def source_hash(script: Path | None = None) -> str:
+    """Short sha256 of the vendored sources (and ``script``, if given)."""
+    digest = hashlib.sha256()
+    extra = [(script.name, script)] if script is not None else []
+    for rel, path in _vendored_files() + extra:
+        digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:12]
+
+
+def fmu_scripts() -> dict[str, Path]:
+    """Model name (the EhstSlave subclass in the script) -> script path, for fmus/*.py."""
+    scripts = {}
+    for path in sorted(FMU_SCRIPTS_DIR.glob("*.py")):
+        match = _CLASS.search(path.read_text())
+        if match:
+            scripts[match.group(1)] = path
+    return scripts
+
+
+def _stage(script: Path, stage: Path) -> tuple[Path, Path, Path]:
+    """Write the renamed script, the vendored package and requirements.txt into ``stage``."""
+    package = f"ehst_{source_hash()}"
+    vendor = stage / package
+    for rel, path in _vendored_files():
+        target = vendor / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(path, target)
+    (vendor / "__init__.py").write_text('"""ehst sources vendored into an FMU."""\n')
+    staged_script = stage / f"{script.stem}_{source_hash(script)}.py"
+    staged_script.write_text(_IMPORT.sub(rf"\g<1>{package}\g<2>", script.read_text()))
+    requirements = stage / "requirements.txt"
+    requirements.write_text(REQUIREMENTS)
+    return staged_script, vendor, requirements
+
+
+def build_fmu(script: Path, out_dir: Path) -> Path:
+    """Build one slave script into ``out_dir/<ModelName>.fmu`` and return its path."""
+    from pythonfmu.builder import FmuBuilder
+
+    script, out_dir = Path(script), Path(out_dir)
+    if not script.is_file():
+        raise BuildError(f"no FMU script at '{script}'")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="ehst_build_") as tmp:
+        stage = Path(tmp) / "stage"
+        stage.mkdir()
+        staged_script, vendor, requirements = _stage(script, stage)
+        try:
+            raw = FmuBuilder.build_FMU(
+                staged_script,
+                dest=Path(tmp),
+                project_files=[vendor, requirements],
+                needsExecutionTool=False,
+                canHandleVariableCommunicationStepSize=False,
+                canGetAndSetFMUstate=True,
+                canSerializeFMUstate=True,
+            )
+        except Exception as error:  # pythonfmu raises bare exceptions for broken slaves
+            raise BuildError(f"building '{script.name}' failed: {error}") from error
+        final = out_dir / Path(raw).name
+        partial = final.with_suffix(".fmu.part")
+        _make_reproducible(Path(raw), partial)
+        os.replace(partial, final)
+    return final
+
+
+def _make_reproducible(raw: Path, out: Path) -> None:
+    """Rewrite the archive: content-derived GUID, no date, sorted entries, fixed timestamps."""
+    with zipfile.ZipFile(raw) as archive:
+        entries = {n: archive.read(n) for n in archive.namelist() if "__pycache__" not in n}
+    description = entries.pop("modelDescription.xml").decode("utf-8")
+    description = re.sub(r'\s+generationDateAndTime="[^"]*"', "", description)
+    description = re.sub(r'guid="[^"]*"', 'guid="{GUID}"', description, count=1)
+    digest = hashlib.sha256(description.encode())
+    for name in sorted(entries):
+        digest.update(name.encode() + b"\0" + entries[name])
+    guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest())) + "}"
+    description = description.replace('guid="{GUID}"', f'guid="{guid}"')
+    entries["modelDescription.xml"] = description.encode()
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name in sorted(entries):
+            info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            archive.writestr(info, entries[name])
+
+
+def build_all(out_dir: Path) -> list[Path]:
+    """Build every FMU under ``fmus/`` into ``out_dir``; return their paths."""
+    scripts = fmu_scripts()
+    if not scripts:
+        raise BuildError(f"no FMU scripts found in '{FMU_SCRIPTS_DIR}' (is ehst installed from "
+                         "its source tree with 'pip install -e .'?)")
+    return [build_fmu(path, out_dir) for path in scripts.values()]
+
+
+def cache_dir() -> Path:
+    """Folder of on-demand builds: $EHST_FMU_CACHE, else ~/.cache/ehst/fmus."""
+    root = os.environ.get("EHST_FMU_CACHE")
+    return Path(root) if root else Path.home() / ".cache" / "ehst" / "fmus"
+
+
+def builtin_fmu(name: str) -> Path:
+    """Path of the built-in FMU ``name`` (case-insensitive), built on demand into cache_dir()."""
+    scripts = fmu_scripts()
+    by_lower = {k.lower(): k for k in scripts}
+    if name.lower() not in by_lower:
+        raise BuildError(f"unknown built-in FMU '{name}': expected one of {', '.join(scripts)}")
+    model = by_lower[name.lower()]
+    script = scripts[model]
+    target_dir = cache_dir() / source_hash(script)
+    target = target_dir / f"{model}.fmu"
+    if not target.exists():
+        build_fmu(script, target_dir)
+    return target

@@ -1,0 +1,332 @@
+"""Base class of every ehst FMU slave: typed vector ports with units, checked steps, full state.
+
+A slave script subclasses :class:`EhstSlave`, declares its ports in ``__init__`` with
+:meth:`add_parameter`, :meth:`add_input` and :meth:`add_output`, and implements the hooks
+``initialize`` (parameters are set), ``compute_outputs`` (direct-feedthrough outputs from the
+current inputs), ``advance(t, h)`` (one communication step) and ``get_internal_state`` /
+``set_internal_state`` (everything that is not a registered variable).
+
+What this adds to pythonfmu 0.7 (measured facts in DESIGN.md):
+
+* the model description gets units with UnitDefinitions, descriptions, ModelStructure outputs
+  with true ``dependencies``, InitialUnknowns and a DefaultExperiment (:meth:`to_xml`);
+* non-finite inputs reject a step (fmi2Discard) with a log message naming the port, and an FMU
+  never returns non-finite outputs silently;
+* an out-of-range parameter is logged with its name and allowed range at initialization.
+  pythonfmu 0.7 turns any Python exception there into fmi2Fatal (not fmi2Error): the host gets
+  the status and the message, never a crash;
+* get/set FMU state covers the internal state, so save/step/restore/step is exact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from xml.etree.ElementTree import Element, SubElement
+
+import numpy as np
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from .units import BASE, base_exponents
+
+#: Units of a pose-like vector X Y Z Rx Ry Rz (rotations in rad).
+POSE_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+
+
+def pose_units(suffix: str = "") -> tuple[str, ...]:
+    """Units of a 6-DOF vector and its time derivatives: suffix '/s', '/s2' or '/s3'."""
+    return tuple(u + suffix for u in POSE_UNITS)
+
+
+class SlaveParameterError(ValueError):
+    """A parameter value outside its declared range (the message names it)."""
+
+
+@dataclass
+class Port:
+    """One declared port: an input, output or parameter, scalar (size None) or vector."""
+
+    name: str
+    causality: str  # "parameter", "input", "output"
+    size: int | None
+    units: tuple[str, ...]
+    description: str
+    depends_on: tuple[str, ...] = ()
+    low: float | None = None
+    high: float | None = None
+    pattern: dict | None = None  # outputs: input name -> bool matrix, or None for "all"
+
+    def scalar_names(self) -> list[str]:
+        """FMI names: ``name`` for a scalar, ``name[1]``..``name[n]`` for a vector."""
+        if self.size is None:
+            return [self.name]
+        return [f"{self.name}[{k + 1}]" for k in range(self.size)]
+
+
+class EhstSlave(Fmi2Slave):
+    """pythonfmu slave with declared, documented, checked ports. See the module docstring."""
+
+    #: Communication step (s) and stop time (s) written as the DefaultExperiment.
+    default_step_size = 5e-4
+    default_stop_time = 10.0
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.ports: dict[str, Port] = {}
+        self._inputs: list[Port] = []
+        self._outputs: list[Port] = []
+        self._feedthrough_dirty = True
+        self._configured = False
+        self._params_dirty = True
+        self.default_experiment = DefaultExperiment(
+            start_time=0.0, stop_time=self.default_stop_time, step_size=self.default_step_size
+        )
+
+    # ------------------------------------------------------------------ declaration
+    def add_parameter(self, name, default, unit="1", description="", low=None, high=None):
+        """Declare a fixed parameter; its type follows ``default`` (float, int, str, bool)."""
+        setattr(self, name, default)
+        port = Port(name, "parameter", None, (unit,), description, low=low, high=high)
+        self.ports[name] = port
+        kind = {bool: Boolean, int: Integer, float: Real, str: String}[type(default)]
+        cast = {Boolean: bool, Integer: int, Real: float, String: str}[kind]
+
+        def setter(value, name=name, cast=cast):
+            setattr(self, name, cast(value))
+            self._params_dirty = True
+
+        self.register_variable(
+            kind(
+                name,
+                causality=Fmi2Causality.parameter,
+                variability=Fmi2Variability.fixed,
+                description=description,
+                getter=lambda name=name: getattr(self, name),
+                setter=setter,
+            )
+        )
+
+    def add_input(self, name, size=None, unit="1", description="", start=0.0):
+        """Declare a Real input port; ``self.<name>`` becomes a float array."""
+        port = self._add_real_port(name, "input", size, unit, description, (), start)
+        self._inputs.append(port)
+
+    def add_output(self, name, size=None, unit="1", description="", depends_on=()):
+        """Declare a Real output port with the inputs it feeds through from.
+
+        ``depends_on`` is a tuple of input names (each output element depends on every element
+        of them) or a dict ``{input: bool matrix (output size x input size)}`` for a sparse
+        dependency such as a constant matrix (its non-zero pattern).
+        """
+        if not isinstance(depends_on, dict):
+            depends_on = {dep: None for dep in depends_on}
+        for dep in depends_on:
+            if dep not in self.ports or self.ports[dep].causality != "input":
+                raise ValueError(f"output '{name}' depends on '{dep}', which is no input")
+        port = self._add_real_port(name, "output", size, unit, description, tuple(depends_on))
+        port.pattern = {dep: None if m is None else np.asarray(m, dtype=bool)
+                        for dep, m in depends_on.items()}
+        self._outputs.append(port)
+
+    def _add_real_port(self, name, causality, size, unit, description, depends_on, start=0.0):
+        n = 1 if size is None else size
+        units = (unit,) * n if isinstance(unit, str) else tuple(unit)
+        if len(units) != n:
+            raise ValueError(f"port '{name}': {len(units)} units for {n} elements")
+        values = np.full(n, float(start))
+        setattr(self, name, values)
+        port = Port(name, causality, size, units, description, depends_on)
+        self.ports[name] = port
+        fmi_causality = Fmi2Causality.input if causality == "input" else Fmi2Causality.output
+        for k, scalar in enumerate(port.scalar_names()):
+            text = description if size is None else f"{description} [{k + 1}]"
+            if causality == "input":
+                getter = self._input_getter(values, k)
+                setter = self._input_setter(values, k)
+            else:
+                getter = self._output_getter(values, k, bool(depends_on))
+                setter = None
+            self.register_variable(
+                Real(scalar, causality=fmi_causality, variability=Fmi2Variability.continuous,
+                     description=text, getter=getter, setter=setter)
+            )
+        return port
+
+    @staticmethod
+    def _input_getter(values, k):
+        return lambda: values[k]
+
+    def _input_setter(self, values, k):
+        def setter(value):
+            values[k] = value
+            self._feedthrough_dirty = True
+
+        return setter
+
+    def _output_getter(self, values, k, feedthrough):
+        if not feedthrough:
+            return lambda: values[k]
+
+        def getter():
+            if self._feedthrough_dirty:
+                self._ensure_configured()
+                self.compute_outputs()
+                self._feedthrough_dirty = False
+            return values[k]
+
+        return getter
+
+    # ------------------------------------------------------------------ hooks
+    def initialize(self) -> None:
+        """Build models from the parameters (called at initialization, parameters set)."""
+
+    def compute_outputs(self) -> None:
+        """Compute the direct-feedthrough outputs from the current inputs."""
+
+    def advance(self, t: float, h: float) -> None:
+        """Advance the internal state from t to t + h (s)."""
+        raise NotImplementedError
+
+    def get_internal_state(self) -> dict:
+        """State that is not a registered variable, as JSON-able lists and floats."""
+        return {}
+
+    def set_internal_state(self, state: dict) -> None:
+        """Restore what get_internal_state returned."""
+
+    # ------------------------------------------------------------------ FMI callbacks
+    def _ensure_configured(self) -> None:
+        if self._configured and not self._params_dirty:
+            return
+        try:
+            self._check_parameter_ranges()
+            self.initialize()
+        except ValueError as error:
+            self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
+            raise
+        self._configured = True
+        self._params_dirty = False
+        self._feedthrough_dirty = True
+
+    def _check_parameter_ranges(self) -> None:
+        for port in self.ports.values():
+            if port.causality != "parameter" or (port.low is None and port.high is None):
+                continue
+            value = float(getattr(self, port.name))
+            low = -math.inf if port.low is None else port.low
+            high = math.inf if port.high is None else port.high
+            if not (math.isfinite(value) and low <= value <= high):
+                raise SlaveParameterError(
+                    f"parameter '{port.name}' = {value!r} is out of range: expected a finite "
+                    f"value in [{low:g}, {high:g}] {port.units[0]}"
+                )
+
+    def enter_initialization_mode(self):
+        self._ensure_configured()
+
+    def exit_initialization_mode(self):
+        self._ensure_configured()
+
+    def do_step(self, current_time, step_size):
+        for port in self._inputs:
+            values = getattr(self, port.name)
+            if not np.isfinite(values).all():
+                k = int(np.flatnonzero(~np.isfinite(values))[0])
+                self.log(f"{self.instance_name}: input '{port.scalar_names()[k]}' is {values[k]} "
+                         f"at t = {current_time:.6g} s: expected a finite value; step rejected",
+                         Fmi2Status.error)
+                return False
+        self._ensure_configured()
+        try:
+            self.advance(current_time, step_size)
+        except ValueError as error:
+            self.log(f"{self.instance_name}: step at t = {current_time:.6g} s failed: {error}",
+                     Fmi2Status.error)
+            return False
+        self._feedthrough_dirty = True
+        for port in self._outputs:
+            if port.depends_on:
+                continue
+            values = getattr(self, port.name)
+            if not np.isfinite(values).all():
+                self.log(f"{self.instance_name}: output '{port.name}' became non-finite at "
+                         f"t = {current_time + step_size:.6g} s; step rejected", Fmi2Status.error)
+                return False
+        return True
+
+    def _get_fmu_state(self):
+        ports = {}
+        for port in self.ports.values():
+            value = getattr(self, port.name)
+            ports[port.name] = value.tolist() if isinstance(value, np.ndarray) else value
+        return {"ports": ports, "internal": self.get_internal_state(),
+                "configured": self._configured}
+
+    def _set_fmu_state(self, state):
+        for name, value in state["ports"].items():
+            current = getattr(self, name)
+            if isinstance(current, np.ndarray):
+                current[:] = value
+            else:
+                setattr(self, name, value)
+        self._params_dirty = True
+        self._ensure_configured()
+        self.set_internal_state(state["internal"])
+        self._feedthrough_dirty = True
+
+    # ------------------------------------------------------------------ model description
+    def to_xml(self, model_options=None):
+        """pythonfmu's description plus units, ModelStructure dependencies, InitialUnknowns."""
+        root = super().to_xml(model_options or {})
+        unit_by_scalar: dict[str, str] = {}
+        for port in self.ports.values():
+            for scalar, unit in zip(port.scalar_names(), port.units, strict=True):
+                unit_by_scalar[scalar] = unit
+        variables = root.find("ModelVariables")
+        index_by_name: dict[str, int] = {}
+        used_units: list[str] = []
+        for index, scalar_variable in enumerate(variables, start=1):
+            name = scalar_variable.get("name")
+            index_by_name[name] = index
+            real = scalar_variable.find("Real")
+            if real is not None and name in unit_by_scalar:
+                real.set("unit", unit_by_scalar[name])
+                if unit_by_scalar[name] not in used_units:
+                    used_units.append(unit_by_scalar[name])
+        _insert_unit_definitions(root, used_units)
+        structure = root.find("ModelStructure")
+        for child in list(structure):
+            structure.remove(child)
+        outputs = SubElement(structure, "Outputs")
+        initial = SubElement(structure, "InitialUnknowns")
+        for port in self._outputs:
+            for k, scalar in enumerate(port.scalar_names()):
+                deps = []
+                for dep, matrix in port.pattern.items():
+                    names = self.ports[dep].scalar_names()
+                    deps += [index_by_name[n] for j, n in enumerate(names)
+                             if matrix is None or matrix[k, j]]
+                attrib = {"dependencies": " ".join(map(str, sorted(deps)))}
+                if deps:
+                    attrib["dependenciesKind"] = " ".join(["dependent"] * len(deps))
+                for parent in (outputs, initial):
+                    SubElement(parent, "Unknown", {"index": str(index_by_name[scalar]), **attrib})
+        if not len(outputs):
+            structure.remove(outputs)
+            structure.remove(initial)
+        return root
+
+
+def _insert_unit_definitions(root: Element, units: list[str]) -> None:
+    """Insert <UnitDefinitions> right after <CoSimulation>, as the FMI 2.0 schema orders it."""
+    if not units:
+        return
+    definitions = Element("UnitDefinitions")
+    for unit in units:
+        node = SubElement(definitions, "Unit", {"name": unit})
+        exponents = base_exponents(unit)
+        SubElement(node, "BaseUnit", {k: str(exponents[k]) for k in BASE if k in exponents})
+    position = list(root).index(root.find("CoSimulation")) + 1
+    root.insert(position, definitions)
