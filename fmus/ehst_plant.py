@@ -1,0 +1,73 @@
+"""EhstPlant FMU: the nonlinear 8-actuator, 6-DOF electro-hydraulic shaking table.
+
+Inputs are valve currents (A); outputs are actuator and table signals computed from the
+integrated state only: the plant has no direct feedthrough. Every physical parameter of
+:class:`~ehst.physics.parameters.PlantParameters` is an FMI parameter with its default.
+"""
+
+from dataclasses import fields
+
+import numpy as np
+
+from ehst.fmi.slave import EhstSlave, pose_units
+from ehst.physics.parameters import PARAMETER_SPECS, PlantParameters, validate
+from ehst.physics.plant import PlantModel
+
+
+class EhstPlant(EhstSlave):
+    """Eight valve-controlled cylinders driving a coupled 6-DOF rigid table."""
+
+    description = ("Nonlinear 6-DOF electro-hydraulic shaking table: 8 servo valves, orifice "
+                   "flow, oil compressibility, leakage, friction, dead zone, rigid coupled table")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        defaults = PlantParameters()
+        for field in fields(PlantParameters):
+            spec = PARAMETER_SPECS[field.name]
+            self.add_parameter(field.name, float(getattr(defaults, field.name)), spec.unit,
+                               spec.description)
+        self.add_parameter("substeps", 1, "1", "Integrator substeps per communication step",
+                           low=1, high=1000)
+        self.add_input("i_valve", 8, "A", "Valve control current, x1 x2 y1 y2 z1 z2 z3 z4")
+        self.add_input("i_offset", 8, "A", "Valve null offset current (pressure stabilizer), "
+                       "summed with i_valve")
+        self.add_output("x_act", 8, "m", "Actuator stroke from mid position")
+        self.add_output("v_act", 8, "m/s", "Actuator velocity")
+        self.add_output("a_act", 8, "m/s2", "Actuator acceleration")
+        self.add_output("p_load", 8, "Pa", "Load pressure P_L of each actuator")
+        self.add_output("f_act", 8, "N", "Actuator force on the table")
+        self.add_output("pose_true", 6, pose_units(), "True table pose X Y Z Rx Ry Rz")
+        self.model = None
+        self.state = None
+
+    def initialize(self):
+        params = validate(PlantParameters(
+            **{f.name: float(getattr(self, f.name)) for f in fields(PlantParameters)}))
+        self.model = PlantModel(params)
+        self.state = self.model.initial_state()
+        self._publish()
+
+    def _publish(self):
+        out = self.model.outputs(self.state)
+        self.x_act[:] = out.x_act
+        self.v_act[:] = out.v_act
+        self.a_act[:] = out.a_act
+        self.p_load[:] = out.p_load
+        self.f_act[:] = out.f_act
+        self.pose_true[:] = out.pose_true
+
+    def advance(self, t, h):
+        current = self.i_valve + self.i_offset
+        new_state = self.model.step(self.state, current, h, int(self.substeps))
+        if not np.isfinite(new_state).all():
+            raise ValueError("the plant state became non-finite (integrator diverged)")
+        self.state = new_state
+        self._publish()
+
+    def get_internal_state(self):
+        return {"state": self.state.tolist()}
+
+    def set_internal_state(self, state):
+        self.state = np.array(state["state"], dtype=float)
+        self._publish()

@@ -1,0 +1,76 @@
+"""The build pipeline: complete, honest, reproducible model descriptions for every FMU."""
+
+from __future__ import annotations
+
+import zipfile
+
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+from ehst.fmi.build import BuildError, build_fmu, builtin_fmu, fmu_scripts
+
+EXPECTED = {"DofMapping", "EhstPlant"}
+
+
+def test_every_expected_fmu_is_built(built_fmus):
+    assert EXPECTED <= set(built_fmus)
+
+
+def test_fmpy_validation_reports_zero_problems(built_fmus):
+    problems = {name: validate_fmu(str(path)) for name, path in built_fmus.items()}
+    assert problems == {name: [] for name in built_fmus}
+
+
+def test_every_real_has_a_unit_and_every_variable_a_description(built_fmus):
+    for name, path in built_fmus.items():
+        md = read_model_description(str(path))
+        defined = {u.name for u in md.unitDefinitions}
+        for v in md.modelVariables:
+            assert v.description, f"{name}.{v.name} has no description"
+            if v.type == "Real":
+                assert v.unit in defined, f"{name}.{v.name} unit {v.unit!r} undefined"
+
+
+def test_cosimulation_flags_and_default_experiment(built_fmus):
+    for path in built_fmus.values():
+        md = read_model_description(str(path))
+        cs = md.coSimulation
+        assert not cs.needsExecutionTool
+        assert not cs.canHandleVariableCommunicationStepSize
+        assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+        assert float(md.defaultExperiment.stepSize) == pytest.approx(5e-4)
+        assert {u.variable.name for u in md.initialUnknowns} == {
+            o.variable.name for o in md.outputs}
+
+
+def test_resources_are_self_contained_and_module_names_unique(built_fmus):
+    modules = []
+    for path in built_fmus.values():
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+            assert archive.read("resources/requirements.txt").split() == [b"numpy", b"scipy"]
+            module = archive.read("resources/slavemodule.txt").decode().strip()
+            assert f"resources/{module}.py" in names
+            # the script imports the vendored copy, never the host's ehst
+            script = archive.read(f"resources/{module}.py").decode()
+            assert "from ehst." not in script
+            modules.append(module)
+    assert len(set(modules)) == len(modules)
+
+
+def test_rebuilding_the_same_source_gives_the_same_guid(built_fmus, tmp_path):
+    script = fmu_scripts()["DofMapping"]
+    again = build_fmu(script, tmp_path)
+    first = read_model_description(str(built_fmus["DofMapping"])).guid
+    assert read_model_description(str(again)).guid == first
+
+
+def test_unknown_builtin_name_lists_the_known_ones():
+    with pytest.raises(BuildError, match="unknown built-in FMU 'Nope'.*DofMapping"):
+        builtin_fmu("Nope")
+
+
+def test_missing_script_is_a_build_error(tmp_path):
+    with pytest.raises(BuildError, match="no FMU script"):
+        build_fmu(tmp_path / "absent.py", tmp_path)

@@ -1,0 +1,76 @@
+"""DofMapping standalone under fmpy: Eq. 6 synthesis and Eq. 7 decomposition, feedthrough."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import FMICallException
+from fmpy import read_model_description
+from numpy.testing import assert_allclose
+
+R = 0.32  # m, lever arm: half the 0.64 m hinge spacing
+
+
+def test_synthesis_by_hand_without_a_step(harness):
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    x = np.array([1.0, 3.0, 2.0, -2.0, 1.0, 2.0, 3.0, 4.0]) * 1e-3
+    fmu.set("x_act", x)
+    # Eq. 5 written out by hand; rotations divided by the lever arm to get rad
+    expected = [
+        0.5 * (x[0] + x[1]),
+        0.5 * (x[2] + x[3]),
+        0.25 * (x[4] + x[5] + x[6] + x[7]),
+        0.25 * (x[4] - x[5] - x[6] + x[7]) / R,
+        0.25 * (-x[4] - x[5] + x[6] + x[7]) / R,
+        0.25 * (x[0] - x[1] + x[2] - x[3]) / R,
+    ]
+    # read before any doStep: direct feedthrough, no communication-step delay
+    assert_allclose(fmu.get("pose"), expected, rtol=1e-12, atol=1e-15)
+
+
+def test_decomposition_by_hand(harness):
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    fmu.set("u_dof", [1.0, 2.0, 3.0, 0.5, 0.25, 0.125])
+    fmu.step(0.0, 5e-4)
+    # rows of Eq. 7: x1 = X + Rz, x2 = X - Rz, y1 = Y + Rz, y2 = Y - Rz, z1 = Z + Rx - Ry, ...
+    expected = [1.125, 0.875, 2.125, 1.875, 3.25, 2.25, 2.75, 3.75]
+    assert_allclose(fmu.get("u_act"), expected, rtol=1e-12)
+
+
+def test_dependencies_are_exactly_the_nonzero_pattern(built_fmus):
+    md = read_model_description(str(built_fmus["DofMapping"]))
+    deps = {o.variable.name: sorted(d.name for d in o.dependencies) for o in md.outputs}
+    assert deps["pose[1]"] == ["x_act[1]", "x_act[2]"]
+    assert deps["acc[6]"] == ["a_act[1]", "a_act[2]", "a_act[3]", "a_act[4]"]
+    assert deps["u_act[5]"] == ["u_dof[3]", "u_dof[4]", "u_dof[5]"]
+
+
+def test_nan_input_rejects_the_step_with_a_message(harness):
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    fmu.set("v_act", [0, 0, float("nan"), 0, 0, 0, 0, 0])
+    with pytest.raises(FMICallException, match="discard"):
+        fmu.step(0.0, 5e-4)
+    assert any("v_act[3]" in m and "finite" in m for m in fmu.errors())
+
+
+def test_out_of_range_parameter_is_refused_naming_it(harness):
+    fmu = harness("DofMapping")
+    with pytest.raises(FMICallException):
+        fmu.initialize(hinge_spacing=-1.0)
+    assert any("hinge_spacing" in m and "out of range" in m for m in fmu.errors())
+
+
+def test_state_save_step_restore_step_is_identical(harness):
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    fmu.set("x_act", np.linspace(-1e-3, 1e-3, 8))
+    fmu.step(0.0, 5e-4)
+    state = fmu.fmu.getFMUstate()
+    first = fmu.get("pose")
+    fmu.set("x_act", np.zeros(8))
+    fmu.fmu.setFMUstate(state)
+    assert_allclose(fmu.get("pose"), first, rtol=0, atol=0)
+    fmu.fmu.freeFMUstate(state)
