@@ -74,3 +74,18 @@ def test_unknown_builtin_name_lists_the_known_ones():
 def test_missing_script_is_a_build_error(tmp_path):
     with pytest.raises(BuildError, match="no FMU script"):
         build_fmu(tmp_path / "absent.py", tmp_path)
+
+
+def test_fmus_coexist_and_reload_after_their_folders_are_deleted(built_fmus):
+    # pythonfmu imports each FMU's Python by module name into this one process: a second FMU,
+    # or the same FMU extracted again after the first folder was deleted, must still load
+    from conftest import FmuHarness
+
+    for _ in range(2):
+        for name in ("DofMapping", "Reference"):
+            fmu = FmuHarness(built_fmus[name])
+            try:
+                fmu.initialize()
+                fmu.step(0.0, 5e-4)
+            finally:
+                fmu.close()

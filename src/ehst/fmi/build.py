@@ -5,7 +5,8 @@ Each FMU carries, in its ``resources/``:
 * its slave script, renamed ``<stem>_<hash>.py`` so that module names stay unique across all
   FMUs (and across ehst versions) loaded in one process;
 * the parts of ehst it needs (``physics``, ``control``, ``fmi.slave``, ``fmi.units``) vendored
-  as the package ``ehst_<hash>``; the script's ``from ehst.`` imports are rewritten to it;
+  as the package ``ehst_<hash>_<script>`` (one per FMU); the script's ``from ehst.`` imports
+  are rewritten to it;
 * ``requirements.txt`` (numpy, scipy) for ``pythonfmu deploy``.
 
 ``<hash>`` is derived from the sources, and the GUID from the whole FMU content, so rebuilding
@@ -18,6 +19,7 @@ import hashlib
 import os
 import re
 import shutil
+import sys
 import tempfile
 import uuid
 import zipfile
@@ -70,7 +72,9 @@ def fmu_scripts() -> dict[str, Path]:
 
 def _stage(script: Path, stage: Path) -> tuple[Path, Path, Path]:
     """Write the renamed script, the vendored package and requirements.txt into ``stage``."""
-    package = f"ehst_{source_hash()}"
+    # one package name per FMU: an FMU must never import from another FMU's resources,
+    # which the host may free and delete while this process keeps running
+    package = f"ehst_{source_hash()}_{script.stem}"
     vendor = stage / package
     for rel, path in _vendored_files():
         target = vendor / rel
@@ -108,11 +112,22 @@ def build_fmu(script: Path, out_dir: Path) -> Path:
             )
         except Exception as error:  # pythonfmu raises bare exceptions for broken slaves
             raise BuildError(f"building '{script.name}' failed: {error}") from error
+        finally:
+            _forget_staged_modules(stage, vendor.name, staged_script.stem)
         final = out_dir / Path(raw).name
         partial = final.with_suffix(".fmu.part")
         _make_reproducible(Path(raw), partial)
         os.replace(partial, final)
     return final
+
+
+def _forget_staged_modules(stage: Path, package: str, module: str) -> None:
+    """Drop what pythonfmu imported from the staging folder, which is about to be deleted."""
+    for name in list(sys.modules):
+        if name == module or name == package or name.startswith(package + "."):
+            del sys.modules[name]
+    while str(stage) in sys.path:
+        sys.path.remove(str(stage))
 
 
 def _make_reproducible(raw: Path, out: Path) -> None:
