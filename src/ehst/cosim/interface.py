@@ -1,0 +1,156 @@
+"""What the master knows about an FMU: its model description, grouped into ports.
+
+The master never imports an FMU's Python; everything comes from ``modelDescription.xml`` via
+``fmpy.read_model_description``. Structured scalars ``name[1]`` .. ``name[n]`` form one vector
+port ``name``; a single element stays addressable as ``name[k]``.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from .errors import CosimError
+
+_ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
+
+
+class FmuLoadError(CosimError):
+    """A file that is no readable FMI 2.0 co-simulation FMU (the message says why)."""
+
+
+@dataclass(frozen=True)
+class Scalar:
+    """One FMI scalar variable."""
+
+    name: str
+    vr: int
+    type: str  # "Real", "Integer", "Boolean", "String", "Enumeration"
+    causality: str
+    variability: str
+    unit: str | None
+
+
+@dataclass(frozen=True)
+class Port:
+    """A scalar variable or a whole structured vector ``name[1..n]`` of one causality/type."""
+
+    name: str
+    causality: str
+    type: str
+    scalars: tuple[Scalar, ...]
+    vector: bool
+
+    @property
+    def size(self) -> int:
+        return len(self.scalars)
+
+    @property
+    def vrs(self) -> tuple[int, ...]:
+        return tuple(s.vr for s in self.scalars)
+
+    @property
+    def units(self) -> tuple[str | None, ...]:
+        return tuple(s.unit for s in self.scalars)
+
+    def describe(self) -> str:
+        """E.g. ``'output pose[6] (Real)'``."""
+        shape = f"[{self.size}]" if self.vector else ""
+        return f"{self.causality} {self.name}{shape} ({self.type})"
+
+
+@dataclass(frozen=True)
+class FmuInterface:
+    """Ports, parameters and output dependencies of one FMU file."""
+
+    path: Path
+    model_name: str
+    model_identifier: str
+    guid: str
+    ports: dict  # name -> Port (vectors by base name, plus every scalar by its own name)
+    dependencies: dict  # output vr -> tuple of input vrs, or None (undeclared: every input)
+    default_step_size: float | None
+
+    @classmethod
+    def read(cls, path) -> FmuInterface:
+        """Read ``path``'s model description; raise :class:`FmuLoadError` if it is unusable."""
+        path = Path(path)
+        if not path.is_file():
+            raise FmuLoadError(f"no FMU file at '{path}'")
+        try:
+            md = read_model_description(str(path), validate=False)
+        except Exception as error:  # fmpy raises bare Exception, zipfile/lxml their own
+            raise FmuLoadError(f"'{path}' is not a readable FMU: {error}") from None
+        if not str(md.fmiVersion).startswith("2.") or md.coSimulation is None:
+            raise FmuLoadError(f"'{path}' is not an FMI 2.0 co-simulation FMU "
+                               f"(fmiVersion {md.fmiVersion!r})")
+        scalars = [_scalar(v) for v in md.modelVariables]
+        inputs = {s.vr for s in scalars if s.causality == "input"}
+        dependencies = {}
+        for unknown in md.outputs:
+            deps = unknown.dependencies
+            dependencies[unknown.variable.valueReference] = (
+                None if deps is None
+                else tuple(d.valueReference for d in deps if d.valueReference in inputs))
+        for s in scalars:  # outputs missing from ModelStructure: read as depending on all
+            if s.causality == "output":
+                dependencies.setdefault(s.vr, None)
+        experiment = md.defaultExperiment
+        return cls(path, md.modelName, md.coSimulation.modelIdentifier, md.guid,
+                   _group_ports(scalars), dependencies,
+                   None if experiment is None or experiment.stepSize is None
+                   else float(experiment.stepSize))
+
+    def port(self, name: str) -> Port | None:
+        """The port (vector or scalar) or single element called ``name``, or None."""
+        return self.ports.get(name)
+
+    def ports_of(self, causality: str) -> list[Port]:
+        """Top-level ports (vectors whole, not their elements) of a causality, in vr order."""
+        seen, result = set(), []
+        for port in self.ports.values():
+            if port.causality == causality and port.scalars not in seen:
+                if not port.vector and _ELEMENT.match(port.name) and self._in_vector(port):
+                    continue
+                seen.add(port.scalars)
+                result.append(port)
+        return sorted(result, key=lambda p: p.scalars[0].vr)
+
+    def _in_vector(self, port: Port) -> bool:
+        base = _ELEMENT.match(port.name).group(1)
+        return base in self.ports and self.ports[base].vector
+
+    def feedthrough(self, output_vr: int) -> tuple[int, ...] | None:
+        """Input vrs that output ``output_vr`` depends on directly (None: every input)."""
+        return self.dependencies.get(output_vr)
+
+
+def _scalar(variable) -> Scalar:
+    unit = getattr(variable, "unit", None)
+    declared = getattr(variable, "declaredType", None)
+    if unit is None and declared is not None:
+        unit = getattr(declared, "unit", None)
+    return Scalar(variable.name, int(variable.valueReference), variable.type,
+                  variable.causality or "local", variable.variability or "continuous", unit)
+
+
+def _group_ports(scalars: list[Scalar]) -> dict:
+    ports: dict[str, Port] = {}
+    groups: dict[str, list[tuple[int, Scalar]]] = {}
+    for s in scalars:
+        ports[s.name] = Port(s.name, s.causality, s.type, (s,), vector=False)
+        match = _ELEMENT.match(s.name)
+        if match:
+            groups.setdefault(match.group(1), []).append((int(match.group(2)), s))
+    for base, members in groups.items():
+        members.sort()
+        indices = [k for k, _ in members]
+        kinds = {(s.causality, s.type) for _, s in members}
+        if base in ports or indices != list(range(1, len(members) + 1)) or len(kinds) != 1:
+            continue  # not a clean vector: its elements stay addressable one by one
+        causality, kind = kinds.pop()
+        ports[base] = Port(base, causality, kind, tuple(s for _, s in members), vector=True)
+    return ports

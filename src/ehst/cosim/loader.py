@@ -1,0 +1,422 @@
+"""Load a scenario TOML file into frozen :mod:`ehst.cosim.model` objects.
+
+Every problem (unknown key, wrong type, missing component, malformed variable name, ...) is
+collected and raised together as one :class:`~ehst.cosim.errors.ScenarioError` naming the file
+(or the ``--set``/``--swap`` option a value came from), the key and what was expected.
+
+This module checks what the file alone can tell; :func:`ehst.cosim.system.resolve_system`
+checks the rest against the FMUs' model descriptions (parameter names and types, ports, units,
+sizes).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import sys
+from pathlib import Path
+from types import MappingProxyType
+
+from .errors import Problem, ScenarioError
+from .model import (
+    ALGORITHMS,
+    RESERVED_NAMES,
+    ComponentSpec,
+    ConnectionSpec,
+    MetricsSpec,
+    RecordSpec,
+    Scenario,
+    SimulationSettings,
+    VariableRef,
+)
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_TOP_KEYS = ("simulation", "components", "connections", "record", "metrics")
+_SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm")
+_COMPONENT_KEYS = ("fmu", "parameters")
+_CONNECTION_KEYS = ("from", "to", "check_units")
+_RECORD_KEYS = ("variables", "interval")
+_METRICS_KEYS = ("enabled", "reference_pose", "pose", "reference_acc", "acc", "band_hz",
+                 "start_time")
+_GRID_TOLERANCE = 1e-9  # relative: a time that is a whole number of steps up to rounding
+
+
+def parse_override(text: str) -> tuple[str, object]:
+    """``"plant.mass=3000"`` -> ``("plant.mass", 3000)``; the value is read as a TOML value
+    (number, boolean, quoted string, array), else taken as a bare string."""
+    key, eq, value = text.partition("=")
+    key = key.strip()
+    if not eq or not key or "." not in key:
+        raise ScenarioError([Problem("--set", text, "expected NAME.KEY=VALUE, e.g. "
+                                     "plant.mass=3000 or simulation.stop_time=20")])
+    try:
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value.strip()
+    return key, parsed
+
+
+def parse_swap(text: str) -> tuple[str, str]:
+    """``"controller=Smc"`` -> ``("controller", "Smc")`` (a built-in name or an .fmu path)."""
+    name, eq, fmu = text.partition("=")
+    if not eq or not name.strip() or not fmu.strip():
+        raise ScenarioError([Problem("--swap", text, "expected NAME=FMU, e.g. controller=Smc "
+                                     "or controller=path/Other.fmu")])
+    return name.strip(), fmu.strip()
+
+
+def is_fmu_path(text: str) -> bool:
+    """True if ``text`` names an .fmu file rather than a built-in model."""
+    return text.lower().endswith(".fmu") or "/" in text or "\\" in text
+
+
+def load_scenario(path, overrides=(), swaps=()) -> Scenario:
+    """Read and check a scenario file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file; relative .fmu paths in it are relative to its folder.
+    overrides : iterable of str or (str, value)
+        ``"NAME.KEY=VALUE"`` (as ``--set``): ``simulation.KEY``, ``record.KEY``,
+        ``metrics.KEY``, or ``COMPONENT.PARAMETER``.
+    swaps : iterable of str or (str, str)
+        ``"COMPONENT=FMU"`` (as ``--swap``): replace a component's FMU by a built-in name or an
+        .fmu path (relative to the current folder).
+
+    Raises
+    ------
+    ScenarioError
+        With every problem found.
+    """
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ScenarioError([Problem(source, "(file)", f"cannot read the scenario: "
+                                     f"{error.strerror or error}")]) from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError([Problem(source, "(file)", f"not valid TOML: {error}")]) from None
+    return scenario_from_dict(raw, source=source, base_dir=path.resolve().parent,
+                              overrides=overrides, swaps=swaps, path=path)
+
+
+def scenario_from_dict(raw: dict, source: str = "<scenario>", base_dir: Path | None = None,
+                       overrides=(), swaps=(), path: Path | None = None) -> Scenario:
+    """Check a parsed scenario (as from ``tomllib``) and build the :class:`Scenario`."""
+    checker = _Checker(source)
+    raw = copy.deepcopy(raw)
+    _apply_overrides(raw, overrides, swaps, checker)
+    scenario = checker.scenario(raw, base_dir or Path.cwd(), path)
+    if checker.problems:
+        raise ScenarioError(checker.problems)
+    return scenario
+
+
+def _apply_overrides(raw: dict, overrides, swaps, checker: _Checker) -> None:
+    components = raw.get("components") if isinstance(raw.get("components"), dict) else {}
+    for item in overrides:
+        key, value = parse_override(item) if isinstance(item, str) else item
+        head, _, rest = key.partition(".")
+        option = f"--set {key}"
+        if head in ("simulation", "record", "metrics"):
+            table = raw.setdefault(head, {})
+            if not isinstance(table, dict):
+                continue  # the file's own problem is reported by the checks
+            table[rest] = value
+            checker.provenance[f"{head}.{rest}"] = option
+        elif head in components and isinstance(components[head], dict):
+            parameters = components[head].setdefault("parameters", {})
+            if isinstance(parameters, dict):
+                parameters[rest] = value
+                checker.provenance[f"components.{head}.parameters.{rest}"] = option
+        else:
+            checker.problems.append(Problem(option, head, _no_component(head, components)))
+    for item in swaps:
+        name, fmu = parse_swap(item) if isinstance(item, str) else item
+        if name not in components or not isinstance(components[name], dict):
+            checker.problems.append(Problem(f"--swap {name}={fmu}", name,
+                                            _no_component(name, components)))
+            continue
+        components[name]["fmu"] = str(Path(fmu).resolve()) if is_fmu_path(fmu) else fmu
+        checker.provenance[f"components.{name}.fmu"] = f"--swap {name}={fmu}"
+
+
+def _no_component(name: str, components) -> str:
+    known = ", ".join(components) or "none"
+    return f"no component '{name}' in the scenario (components: {known})"
+
+
+class _Checker:
+    """Collects problems while reading the raw dict; each problem names its source and key."""
+
+    def __init__(self, source: str):
+        self.source = source
+        self.problems: list[Problem] = []
+        self.provenance: dict[str, str] = {}
+
+    def problem(self, key: str, message: str) -> None:
+        self.problems.append(Problem(self.provenance.get(key, self.source), key, message))
+
+    # ------------------------------------------------------------------ generic checks
+    def table(self, raw: dict, key: str, required: bool) -> dict | None:
+        value = raw.get(key)
+        if value is None:
+            if required:
+                self.problem(key, "missing: expected a table")
+            return None
+        if not isinstance(value, dict):
+            self.problem(key, f"expected a table, got {_kind(value)}")
+            return None
+        return value
+
+    def unknown_keys(self, table: dict, prefix: str, allowed) -> None:
+        for key in table:
+            if key not in allowed:
+                self.problem(f"{prefix}{key}" if prefix else key,
+                             f"unknown key: expected one of {', '.join(allowed)}")
+
+    def number(self, table: dict, prefix: str, key: str, default=None, required=True):
+        full = f"{prefix}.{key}"
+        if key not in table:
+            if required and default is None:
+                self.problem(full, "missing: expected a number (s)")
+            return default
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.problem(full, f"expected a number, got {_kind(value)} {value!r}")
+            return None
+        if not math.isfinite(value):
+            self.problem(full, f"expected a finite number, got {value!r}")
+            return None
+        return float(value)
+
+    def ref(self, value, key: str, components: dict, allow_star: bool = False):
+        if not isinstance(value, str):
+            self.problem(key, f"expected a string 'component.variable', got {_kind(value)}")
+            return None
+        try:
+            ref = VariableRef.parse(value)
+        except ValueError as error:
+            self.problem(key, str(error))
+            return None
+        if ref.component not in components:
+            self.problem(key, _no_component(ref.component, components))
+            return None
+        if ref.variable == "*" and not allow_star:
+            self.problem(key, "'*' (every output) is only allowed in record.variables")
+            return None
+        return ref
+
+    # ------------------------------------------------------------------ sections
+    def scenario(self, raw: dict, base_dir: Path, path: Path | None) -> Scenario | None:
+        self.unknown_keys(raw, "", _TOP_KEYS)
+        simulation = self.simulation(self.table(raw, "simulation", required=True))
+        components = self.components(self.table(raw, "components", required=True), base_dir)
+        names = {c.name: c for c in components}
+        connections = self.connections(raw.get("connections", []), names)
+        record = self.record(self.table(raw, "record", required=False) or {}, names, simulation)
+        metrics = self.metrics(raw.get("metrics"), names, simulation)
+        if self.problems or simulation is None:
+            return None
+        if metrics.enabled:  # the metric signals are always recorded
+            extra = tuple(v for v in metrics.variables() if v not in record.variables)
+            record = RecordSpec(record.variables + extra, record.interval)
+        return Scenario(simulation, tuple(components), tuple(connections), record, metrics,
+                        path)
+
+    def simulation(self, table: dict | None) -> SimulationSettings | None:
+        if table is None:
+            return None
+        self.unknown_keys(table, "simulation.", _SIMULATION_KEYS)
+        start = self.number(table, "simulation", "start_time", default=0.0)
+        stop = self.number(table, "simulation", "stop_time")
+        step = self.number(table, "simulation", "step_size")
+        algorithm = table.get("algorithm", "gauss-seidel")
+        if algorithm not in ALGORITHMS:
+            self.problem("simulation.algorithm",
+                         f"expected one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
+            algorithm = None
+        if None in (start, stop, step, algorithm):
+            return None
+        ok = True
+        if step <= 0:
+            self.problem("simulation.step_size", f"expected a positive number (s), got {step!r}")
+            ok = False
+        if stop <= start:
+            self.problem("simulation.stop_time",
+                         f"expected a time after start_time = {start!r} s, got {stop!r}")
+            ok = False
+        if ok and not _whole_steps(stop - start, step):
+            self.problem("simulation.stop_time", f"expected stop_time - start_time to be a whole "
+                         f"number of step_size = {step!r} s, got {stop - start!r} s")
+            ok = False
+        return SimulationSettings(stop, step, start, algorithm) if ok else None
+
+    def components(self, table: dict | None, base_dir: Path) -> list[ComponentSpec]:
+        if table is None:
+            return []
+        if not table:
+            self.problem("components", "expected at least one component")
+        specs = []
+        for name, body in table.items():
+            prefix = f"components.{name}"
+            if not _NAME.match(name) or name in RESERVED_NAMES:
+                self.problem(prefix, "expected a name of letters, digits and '_' (not "
+                             f"starting with a digit, none of {', '.join(RESERVED_NAMES)})")
+                continue
+            if not isinstance(body, dict):
+                self.problem(prefix, f"expected a table with 'fmu', got {_kind(body)}")
+                continue
+            self.unknown_keys(body, prefix + ".", _COMPONENT_KEYS)
+            spec = self.component(name, body, prefix, base_dir)
+            if spec is not None:
+                specs.append(spec)
+        return specs
+
+    def component(self, name: str, body: dict, prefix: str, base_dir: Path):
+        fmu = body.get("fmu")
+        if not isinstance(fmu, str) or not fmu.strip():
+            got = "nothing" if fmu is None else f"{_kind(fmu)} {fmu!r}"
+            self.problem(prefix + ".fmu", "expected a built-in FMU name (e.g. 'EhstPlant') or "
+                         f"a path to an .fmu file, got {got}")
+            return None
+        builtin, path = fmu, None
+        if is_fmu_path(fmu):
+            builtin, path = None, (base_dir / fmu).resolve()
+            if not path.is_file():
+                self.problem(prefix + ".fmu", f"expected an FMU file, found none at '{path}'")
+                return None
+        parameters = body.get("parameters", {})
+        if not isinstance(parameters, dict):
+            self.problem(prefix + ".parameters",
+                         f"expected a table of name = value, got {_kind(parameters)}")
+            parameters = {}
+        values = {}
+        for key, value in parameters.items():
+            checked = self.parameter_value(value, f"{prefix}.parameters.{key}")
+            if checked is not None:
+                values[key] = checked
+        origin = self.provenance.get(prefix + ".fmu", self.source)
+        return ComponentSpec(name, fmu, builtin, path, MappingProxyType(values), origin)
+
+    def parameter_value(self, value, key: str):
+        scalar = (bool, int, float, str)
+        if isinstance(value, scalar):
+            return value
+        if isinstance(value, list) and value and all(isinstance(v, scalar) for v in value):
+            kinds = {bool if isinstance(v, bool) else (float if isinstance(v, (int, float))
+                                                       else str) for v in value}
+            if len(kinds) == 1:
+                return tuple(value)
+        self.problem(key, "expected a number, boolean, string, or a non-empty array of one of "
+                     f"them, got {_kind(value)} {value!r}")
+        return None
+
+    def connections(self, items, components: dict) -> list[ConnectionSpec]:
+        if not isinstance(items, list):
+            self.problem("connections", "expected an array of tables [[connections]] with "
+                         f"'from' and 'to', got {_kind(items)}")
+            return []
+        result = []
+        for index, item in enumerate(items):
+            prefix = f"connections[{index}]"
+            if not isinstance(item, dict):
+                self.problem(prefix, f"expected a table with 'from' and 'to', got {_kind(item)}")
+                continue
+            self.unknown_keys(item, prefix + ".", _CONNECTION_KEYS)
+            ends = []
+            for end in ("from", "to"):
+                if end not in item:
+                    self.problem(f"{prefix}.{end}", "missing: expected 'component.port'")
+                    ends.append(None)
+                else:
+                    ends.append(self.ref(item[end], f"{prefix}.{end}", components))
+            check_units = item.get("check_units", True)
+            if not isinstance(check_units, bool):
+                self.problem(f"{prefix}.check_units", f"expected true or false, got "
+                             f"{_kind(check_units)}")
+                continue
+            if None not in ends:
+                result.append(ConnectionSpec(ends[0], ends[1], check_units))
+        return result
+
+    def record(self, table: dict, components: dict, simulation) -> RecordSpec:
+        self.unknown_keys(table, "record.", _RECORD_KEYS)
+        items = table.get("variables", [])
+        refs: list[VariableRef] = []
+        if not isinstance(items, list):
+            self.problem("record.variables", "expected an array of 'component.variable' "
+                         f"strings, got {_kind(items)}")
+            items = []
+        for index, item in enumerate(items):
+            ref = self.ref(item, f"record.variables[{index}]", components, allow_star=True)
+            if ref is not None and ref not in refs:
+                refs.append(ref)
+        interval = self.number(table, "record", "interval", required=False)
+        if interval is not None and simulation is not None:
+            if interval <= 0 or not _whole_steps(interval, simulation.step_size):
+                self.problem("record.interval", "expected a positive whole multiple of "
+                             f"simulation.step_size = {simulation.step_size!r} s, "
+                             f"got {interval!r}")
+                interval = None
+        return RecordSpec(tuple(refs), interval)
+
+    def metrics(self, table, components: dict, simulation) -> MetricsSpec:
+        if table is None:
+            return MetricsSpec(enabled=False)
+        if not isinstance(table, dict):
+            self.problem("metrics", f"expected a table, got {_kind(table)}")
+            return MetricsSpec(enabled=False)
+        self.unknown_keys(table, "metrics.", _METRICS_KEYS)
+        defaults = MetricsSpec()
+        enabled = table.get("enabled", True)
+        if not isinstance(enabled, bool):
+            self.problem("metrics.enabled", f"expected true or false, got {_kind(enabled)}")
+            enabled = False
+        refs = {}
+        for key in ("reference_pose", "pose", "reference_acc", "acc"):
+            if key in table:
+                refs[key] = self.ref(table[key], f"metrics.{key}", components)
+            else:
+                refs[key] = getattr(defaults, key)
+                if enabled and refs[key].component not in components:
+                    self.problem(f"metrics.{key}", f"the default {refs[key]} names "
+                                 + _no_component(refs[key].component, components)
+                                 + ": set it, or set metrics.enabled = false")
+        band = table.get("band_hz", list(defaults.band_hz))
+        if (not isinstance(band, list) or len(band) != 2
+                or any(isinstance(b, bool) or not isinstance(b, (int, float)) for b in band)
+                or not 0 < band[0] < band[1] or not math.isfinite(band[1])):
+            self.problem("metrics.band_hz", f"expected [low, high] in Hz with 0 < low < high, "
+                         f"got {band!r}")
+            band = list(defaults.band_hz)
+        start = self.number(table, "metrics", "start_time", default=0.0)
+        if simulation is not None and start is not None and not (
+                simulation.start_time <= start < simulation.stop_time):
+            self.problem("metrics.start_time", "expected a time in [start_time, stop_time) = "
+                         f"[{simulation.start_time!r}, {simulation.stop_time!r}) s, "
+                         f"got {start!r}")
+        if None in refs.values():
+            return MetricsSpec(enabled=False)
+        return MetricsSpec(enabled, band_hz=(float(band[0]), float(band[1])),
+                           start_time=start if start is not None else 0.0, **refs)
+
+
+def _whole_steps(duration: float, step: float) -> bool:
+    ratio = duration / step
+    return abs(ratio - round(ratio)) <= _GRID_TOLERANCE * max(1.0, abs(ratio))
+
+
+def _kind(value) -> str:
+    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)

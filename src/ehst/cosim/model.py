@@ -1,0 +1,126 @@
+"""Frozen, typed scenario objects (what a scenario TOML file loads into).
+
+See ``docs/scenarios.md`` for the file format; :func:`ehst.cosim.loader.load_scenario` builds
+these objects and reports every problem as a :class:`~ehst.cosim.errors.ScenarioError`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+#: A parameter value as written in a scenario: a scalar, or a list for a vector parameter.
+ParameterValue = bool | int | float | str | tuple
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+#: Top-level names that ``--set NAME.KEY=VALUE`` reads as scenario sections, not components.
+RESERVED_NAMES = ("simulation", "record", "metrics", "components", "connections")
+
+
+@dataclass(frozen=True)
+class VariableRef:
+    """``component.variable``: a whole vector port (``pose``), one element (``pose[2]``),
+    a scalar, or ``*`` (every output of the component, for recording)."""
+
+    component: str
+    variable: str
+
+    def __str__(self) -> str:
+        return f"{self.component}.{self.variable}"
+
+    @classmethod
+    def parse(cls, text: str) -> VariableRef:
+        """Split ``"component.variable"`` at the first dot; raise ValueError if malformed."""
+        component, dot, variable = text.partition(".")
+        if not dot or not component or not variable or component != component.strip():
+            raise ValueError(f"expected 'component.variable', got {text!r}")
+        return cls(component, variable)
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """Fixed-step run from ``start_time`` to ``stop_time`` (s) with ``step_size`` (s)."""
+
+    stop_time: float
+    step_size: float
+    start_time: float = 0.0
+    algorithm: str = "gauss-seidel"
+
+    @property
+    def n_steps(self) -> int:
+        """Number of communication steps, (stop - start) / step rounded to an integer."""
+        return round((self.stop_time - self.start_time) / self.step_size)
+
+
+@dataclass(frozen=True)
+class ComponentSpec:
+    """One FMU instance: a built-in model name or an .fmu path, and its parameter values."""
+
+    name: str
+    fmu: str  # as written (or as swapped in)
+    builtin: str | None  # built-in model name, or None for a file
+    path: Path | None  # resolved .fmu path for a file, or None for a built-in
+    parameters: Mapping[str, ParameterValue] = field(
+        default_factory=lambda: MappingProxyType({})
+    )
+    origin: str = ""  # where ``fmu`` came from: the file, or a --swap option
+
+
+@dataclass(frozen=True)
+class ConnectionSpec:
+    """An output (``source``) wired to an input (``target``), both of the same size."""
+
+    source: VariableRef
+    target: VariableRef
+    check_units: bool = True
+
+
+@dataclass(frozen=True)
+class RecordSpec:
+    """Variables recorded to ``results.csv`` every ``every`` communication steps."""
+
+    variables: tuple[VariableRef, ...] = ()
+    interval: float | None = None  # s; None: every step
+
+
+@dataclass(frozen=True)
+class MetricsSpec:
+    """Which 6-DOF signals the tracking metrics compare, over which band and time window."""
+
+    enabled: bool = False
+    reference_pose: VariableRef = VariableRef("reference", "pose_ref")
+    pose: VariableRef = VariableRef("mapping", "pose")
+    reference_acc: VariableRef = VariableRef("reference", "acc_ref")
+    acc: VariableRef = VariableRef("mapping", "acc")
+    band_hz: tuple[float, float] = (0.1, 10.0)
+    start_time: float = 0.0  # s: statistics from here to the end of the run
+
+    def variables(self) -> tuple[VariableRef, ...]:
+        """The four 6-DOF signals, in the order reference_pose, pose, reference_acc, acc."""
+        return (self.reference_pose, self.pose, self.reference_acc, self.acc)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole scenario: components, connections, what to record and how to score it."""
+
+    simulation: SimulationSettings
+    components: tuple[ComponentSpec, ...]
+    connections: tuple[ConnectionSpec, ...] = ()
+    record: RecordSpec = RecordSpec()
+    metrics: MetricsSpec = MetricsSpec()
+    path: Path | None = None  # the file it came from, for messages
+
+    def component(self, name: str) -> ComponentSpec:
+        """The component called ``name``; KeyError if there is none."""
+        for spec in self.components:
+            if spec.name == name:
+                return spec
+        raise KeyError(name)
+
+    @property
+    def source(self) -> str:
+        """The file name used in messages."""
+        return str(self.path) if self.path is not None else "<scenario>"

@@ -1,0 +1,298 @@
+"""Check a scenario against its FMUs' model descriptions and resolve it to value references.
+
+:func:`resolve_system` reads every component's model description (building a built-in FMU on
+demand) and checks, collecting every problem into one
+:class:`~ehst.cosim.errors.ScenarioError`: parameter names and types (Real, Integer, Boolean,
+String; unknown names are errors), connection ends (an output to an input, both Real), sizes
+(a vector of n to a vector of n), units (element by element, unless ``check_units = false``),
+inputs driven twice, and recorded variables.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import Problem, ScenarioError
+from .interface import FmuInterface, FmuLoadError, Port
+from .model import ComponentSpec, Scenario, VariableRef
+
+
+@dataclass(frozen=True)
+class ParameterAssignment:
+    """Values written to a parameter (one scalar or a whole vector) before initialization."""
+
+    name: str
+    type: str
+    vrs: tuple[int, ...]
+    values: tuple
+
+
+@dataclass(frozen=True)
+class Component:
+    """A checked component: its spec, its FMU's interface, its typed parameter values."""
+
+    name: str
+    spec: ComponentSpec
+    interface: FmuInterface
+    parameters: tuple[ParameterAssignment, ...]
+
+
+@dataclass(frozen=True)
+class Link:
+    """A checked connection at scalar level: ``source_vrs[i]`` drives ``target_vrs[i]``."""
+
+    source: int  # component index
+    source_vrs: tuple[int, ...]
+    target: int
+    target_vrs: tuple[int, ...]
+    label: str
+
+
+@dataclass(frozen=True)
+class Recorded:
+    """A recorded variable: CSV column names and the scalars they read."""
+
+    component: int
+    ref: str  # "component.variable" as the user wrote it (or expanded from '*')
+    columns: tuple[str, ...]
+    vrs: tuple[int, ...]
+    causality: str
+
+
+@dataclass(frozen=True)
+class System:
+    """A scenario resolved to components, scalar links and recorded scalars."""
+
+    scenario: Scenario
+    components: tuple[Component, ...]
+    links: tuple[Link, ...]
+    recorded: tuple[Recorded, ...]
+
+    def index(self, name: str) -> int:
+        """Index of the component called ``name``."""
+        return next(i for i, c in enumerate(self.components) if c.name == name)
+
+    def scalar_name(self, component: int, vr: int) -> str:
+        """``component.variable`` of a value reference (for messages)."""
+        comp = self.components[component]
+        for port in comp.interface.ports.values():
+            if not port.vector and port.scalars[0].vr == vr:
+                return f"{comp.name}.{port.name}"
+        return f"{comp.name}.<vr {vr}>"
+
+    def port_name(self, component: int, vr: int) -> str:
+        """``component.port`` (vector base name, if the scalar is an element of one)."""
+        comp = self.components[component]
+        for port in comp.interface.ports.values():
+            if port.vector and vr in port.vrs:
+                return f"{comp.name}.{port.name}"
+        return self.scalar_name(component, vr)
+
+
+FmuResolver = Callable[[ComponentSpec], Path]
+
+
+def builtin_or_file(spec: ComponentSpec) -> Path:
+    """The .fmu file of a component: its path, or the built-in FMU (built on demand)."""
+    if spec.path is not None:
+        return spec.path
+    from ..fmi.build import builtin_fmu
+
+    return builtin_fmu(spec.builtin)
+
+
+def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) -> System:
+    """Check ``scenario`` against its FMUs and resolve it; raise ScenarioError listing all
+    problems found."""
+    source = scenario.source
+    problems: list[Problem] = []
+    components: list[Component] = []
+    cache: dict[Path, FmuInterface] = {}
+    for spec in scenario.components:
+        interface = _interface(spec, resolver, cache, problems, source)
+        if interface is None:
+            continue
+        parameters = _parameters(spec, interface, problems, source)
+        components.append(Component(spec.name, spec, interface, tuple(parameters)))
+    if problems:  # ports cannot be checked without every FMU
+        raise ScenarioError(problems)
+    by_name = {c.name: i for i, c in enumerate(components)}
+    links = _links(scenario, components, by_name, problems, source)
+    recorded = _recorded(scenario, components, by_name, problems, source)
+    if scenario.metrics.enabled:
+        _check_metrics(scenario, components, by_name, problems, source)
+    if problems:
+        raise ScenarioError(problems)
+    return System(scenario, tuple(components), tuple(links), tuple(recorded))
+
+
+def _interface(spec, resolver, cache, problems, source) -> FmuInterface | None:
+    key = f"components.{spec.name}.fmu"
+    origin = spec.origin or source
+    try:
+        path = Path(resolver(spec))
+    except ValueError as error:  # ehst.fmi.build.BuildError: unknown name or broken build
+        problems.append(Problem(origin, key, str(error)))
+        return None
+    try:
+        if path not in cache:
+            cache[path] = FmuInterface.read(path)
+    except FmuLoadError as error:
+        problems.append(Problem(origin, key, str(error)))
+        return None
+    return cache[path]
+
+
+def _what(interface: FmuInterface) -> str:
+    return f"{interface.model_name} ('{interface.path.name}')"
+
+
+def _parameters(spec, interface, problems, source) -> list[ParameterAssignment]:
+    result = []
+    known = [p.name for p in interface.ports_of("parameter")]
+    for name, value in spec.parameters.items():
+        key = f"components.{spec.name}.parameters.{name}"
+        port = interface.port(name)
+        if port is None or port.causality != "parameter":
+            actual = f"'{name}' is an {port.causality}" if port is not None else f"no '{name}'"
+            problems.append(Problem(source, key, f"{_what(interface)} has {actual}: expected a "
+                                    f"parameter, one of {', '.join(known) or '(none)'}"))
+            continue
+        values = list(value) if isinstance(value, tuple) else [value]
+        if port.vector != isinstance(value, tuple) or len(values) != port.size:
+            expected = f"an array of {port.size}" if port.vector else "a single value"
+            problems.append(Problem(source, key, f"expected {expected} ({port.type}), got "
+                                    f"{value!r}"))
+            continue
+        converted = [_convert(v, port.type) for v in values]
+        if any(c is None for c in converted):
+            problems.append(Problem(source, key, f"expected {_TYPE_TEXT[port.type]} for "
+                                    f"{port.type} parameter '{name}', got {value!r}"))
+            continue
+        result.append(ParameterAssignment(name, port.type, port.vrs, tuple(converted)))
+    return result
+
+
+_TYPE_TEXT = {"Real": "a number", "Integer": "an integer", "Enumeration": "an integer",
+              "Boolean": "true or false", "String": "a string"}
+
+
+def _convert(value, kind: str):
+    if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(
+            value, bool):
+        return value
+    if kind == "Boolean" and isinstance(value, bool):
+        return value
+    if kind == "String" and isinstance(value, str):
+        return value
+    return None
+
+
+def _end(ref: VariableRef, causality: str, components, by_name, key, problems, source):
+    comp = components[by_name[ref.component]]
+    port = comp.interface.port(ref.variable)
+    if port is None or port.causality != causality:
+        names = ", ".join(p.name for p in comp.interface.ports_of(causality)) or "(none)"
+        actual = "none" if port is None else f"one is an {port.causality}"
+        problems.append(Problem(source, key, f"'{ref}': {_what(comp.interface)} has no "
+                                f"{causality} '{ref.variable}' ({actual}); its {causality}s: "
+                                f"{names}"))
+        return None
+    if port.type != "Real":
+        problems.append(Problem(source, key, f"'{ref}' is {port.type}: only Real variables "
+                                "can be connected"))
+        return None
+    return port
+
+
+def _links(scenario, components, by_name, problems, source) -> list[Link]:
+    links = []
+    driven: dict[tuple[int, int], str] = {}
+    for index, conn in enumerate(scenario.connections):
+        prefix = f"connections[{index}]"
+        out = _end(conn.source, "output", components, by_name, prefix + ".from", problems,
+                   source)
+        inp = _end(conn.target, "input", components, by_name, prefix + ".to", problems, source)
+        if out is None or inp is None:
+            continue
+        label = f"{conn.source} -> {conn.target}"
+        if out.size != inp.size:
+            problems.append(Problem(source, prefix, f"size mismatch: '{conn.source}' has "
+                                    f"{out.size} element(s), '{conn.target}' has {inp.size}: "
+                                    "expected equal sizes"))
+            continue
+        if conn.check_units and out.units != inp.units:
+            problems.append(Problem(source, prefix, _unit_message(conn, out, inp)))
+            continue
+        target = by_name[conn.target.component]
+        clash = [s.name for s in inp.scalars if (target, s.vr) in driven]
+        if clash:
+            first = next(s for s in inp.scalars if (target, s.vr) in driven)
+            problems.append(Problem(source, prefix + ".to", f"'{conn.target.component}."
+                                    f"{clash[0]}' is already driven by "
+                                    f"{driven[(target, first.vr)]}: an input takes one "
+                                    "connection"))
+            continue
+        for s in inp.scalars:
+            driven[(target, s.vr)] = f"{prefix} ({label})"
+        links.append(Link(by_name[conn.source.component], out.vrs, target, inp.vrs, label))
+    return links
+
+
+def _unit_message(conn, out: Port, inp: Port) -> str:
+    for k, (a, b) in enumerate(zip(out.units, inp.units, strict=True)):
+        if a != b:
+            element = f" element {k + 1}" if out.vector else ""
+            return (f"unit mismatch{element}: '{conn.source}' is in {a or '(no unit)'!s}, "
+                    f"'{conn.target}' expects {b or '(no unit)'!s}: expected equal units "
+                    "(or check_units = false)")
+    return "unit mismatch"
+
+
+def _columns(component: str, port: Port) -> tuple[str, ...]:
+    return tuple(f"{component}.{s.name}" for s in port.scalars)
+
+
+def _recorded(scenario, components, by_name, problems, source) -> list[Recorded]:
+    result = []
+    seen: set[str] = set()
+    for index, ref in enumerate(scenario.record.variables):
+        key = f"record.variables[{index}]"
+        ci = by_name[ref.component]
+        comp = components[ci]
+        if ref.variable == "*":
+            ports = [p for p in comp.interface.ports_of("output") if p.type == "Real"]
+        else:
+            port = comp.interface.port(ref.variable)
+            if port is None:
+                problems.append(Problem(source, key, f"'{ref}': {_what(comp.interface)} has no "
+                                        f"variable '{ref.variable}'"))
+                continue
+            if port.type != "Real":
+                problems.append(Problem(source, key, f"'{ref}' is {port.type}: only Real "
+                                        "variables can be recorded"))
+                continue
+            ports = [port]
+        for port in ports:
+            columns = tuple(c for c in _columns(comp.name, port) if c not in seen)
+            if not columns:
+                continue
+            seen.update(columns)
+            vrs = tuple(s.vr for s in port.scalars if f"{comp.name}.{s.name}" in columns)
+            result.append(Recorded(ci, f"{comp.name}.{port.name}", columns, vrs,
+                                   port.causality))
+    return result
+
+
+def _check_metrics(scenario, components, by_name, problems, source) -> None:
+    for key, ref in zip(("reference_pose", "pose", "reference_acc", "acc"),
+                        scenario.metrics.variables(), strict=True):
+        port = components[by_name[ref.component]].interface.port(ref.variable)
+        if port is None or port.type != "Real" or port.size != 6:
+            got = "nothing" if port is None else f"{port.describe()}"
+            problems.append(Problem(source, f"metrics.{key}", f"'{ref}': expected a Real "
+                                    f"vector of 6 (X Y Z Rx Ry Rz), found {got}"))

@@ -1,0 +1,332 @@
+"""The master on small test FMUs, against closed-form answers.
+
+The counter outputs exactly k at t_k, gains and delays are exact in floating point for these
+integers, so most comparisons are exact (rtol 0); where a tolerance appears it says why.
+"""
+
+from __future__ import annotations
+
+import tempfile
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+from ehst.cosim.errors import AlgebraicLoopError, ScenarioError, SimulationError
+from ehst.cosim.loader import load_scenario
+from ehst.cosim.master import plan_order, simulate
+from ehst.cosim.recorder import read_results_csv
+from ehst.cosim.system import resolve_system
+
+H = 0.001  # s
+N = 10  # steps
+
+CHAIN = """
+[simulation]
+stop_time = 0.01
+step_size = 0.001
+algorithm = "{algorithm}"
+[components.src]
+fmu = "{{CosimCounter}}"
+[components.g1]
+fmu = "{{CosimGain}}"
+parameters = {{ k = 2.0 }}
+[components.g2]
+fmu = "{{CosimGain}}"
+parameters = {{ k = 3.0 }}
+[components.d]
+fmu = "{{CosimDelay}}"
+[[connections]]
+from = "src.{port}"
+to = "g1.{inport}"
+[[connections]]
+from = "g1.{port}"
+to = "g2.{inport}"
+[[connections]]
+from = "g2.{port}"
+to = "d.{inport}"
+[record]
+variables = ["src.{port}", "g1.{port}", "g2.{port}", "d.{port}"]
+"""
+
+
+def run(scenario_file, text, **kwargs):
+    system = resolve_system(load_scenario(scenario_file(text)))
+    return simulate(system, **kwargs)
+
+
+def steps_ago(k: np.ndarray, n: int) -> np.ndarray:
+    """The counter's value n steps before step k (it holds 0 before its first step)."""
+    return np.maximum(k - n, 0).astype(float)
+
+
+K = np.arange(N + 1)
+
+
+@pytest.mark.parametrize("port,inport,scale", [("y", "u", [1.0]), ("y6", "u6", [1, 2, 3, 4, 5, 6])],
+                         ids=["scalar", "vector6"])
+def test_gauss_seidel_feedthrough_adds_no_delay(scenario_file, port, inport, scale):
+    result = run(scenario_file, CHAIN.format(algorithm="gauss-seidel", port=port, inport=inport))
+    assert result.ok and result.steps == N
+    assert_array_equal(result.time, K * H)
+    scale = np.asarray(scale, dtype=float)
+    # src -> x2 -> x3 with no delay; the unit delay then shows exactly one step
+    assert_array_equal(result.vector(f"src.{port}"), np.outer(K, scale))
+    assert_array_equal(result.vector(f"g1.{port}"), np.outer(2 * K, scale))
+    assert_array_equal(result.vector(f"g2.{port}"), np.outer(6 * K, scale))
+    assert_array_equal(result.vector(f"d.{port}"), np.outer(6 * steps_ago(K, 1), scale))
+
+
+def test_jacobi_delays_every_feedthrough_link_by_one_step(scenario_file):
+    result = run(scenario_file, CHAIN.format(algorithm="jacobi", port="y", inport="u"))
+    assert result.ok
+    assert_array_equal(result.time, K * H)
+    assert_array_equal(result.column("src.y"), K)
+    assert_array_equal(result.column("g1.y"), 2 * steps_ago(K, 1))
+    assert_array_equal(result.column("g2.y"), 6 * steps_ago(K, 2))
+    assert_array_equal(result.column("d.y"), 6 * steps_ago(K, 3))
+
+
+DELAYS = """
+[simulation]
+stop_time = 0.01
+step_size = 0.001
+algorithm = "{algorithm}"
+[components.src]
+fmu = "{{CosimCounter}}"
+[components.d1]
+fmu = "{{CosimDelay}}"
+[components.d2]
+fmu = "{{CosimDelay}}"
+[components.i]
+fmu = "{{CosimIntegrator}}"
+[[connections]]
+from = "src.y"
+to = "d1.u"
+[[connections]]
+from = "d1.y"
+to = "d2.u"
+[[connections]]
+from = "src.y"
+to = "i.u"
+[record]
+variables = ["d1.y", "d2.y", "i.x"]
+"""
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_chain_of_delays_and_integrator(scenario_file, algorithm):
+    result = run(scenario_file, DELAYS.format(algorithm=algorithm))
+    assert result.ok
+    # each unit delay holds its input for exactly one step, under both algorithms
+    assert_array_equal(result.column("d1.y"), steps_ago(K, 1))
+    assert_array_equal(result.column("d2.y"), steps_ago(K, 2))
+    # integral of the held counter: x(t_k) = h * sum_{j<k} j = h k (k - 1) / 2
+    # rtol 1e-12: the FMU sums h * j step by step, rounding at each addition
+    assert_allclose(result.column("i.x"), H * K * (K - 1) / 2, rtol=1e-12, atol=1e-15)
+
+
+FEEDBACK = """
+[simulation]
+stop_time = 0.01
+step_size = 0.001
+[components.g]
+fmu = "{CosimGain}"
+parameters = { k = 2.0 }
+[components.d]
+fmu = "{CosimDelay}"
+parameters = { initial = 1.0 }
+[[connections]]
+from = "g.y"
+to = "d.u"
+[[connections]]
+from = "d.y"
+to = "g.u"
+[record]
+variables = ["g.y", "d.y"]
+"""
+
+
+def test_feedback_through_a_delay_is_no_algebraic_loop(scenario_file):
+    result = run(scenario_file, FEEDBACK)
+    # d.y(t_k) = 2^k (d starts at 1, g doubles what d outputs at the same time point)
+    assert_array_equal(result.column("d.y"), 2.0 ** K)
+    assert_array_equal(result.column("g.y"), 2.0 ** (K + 1))
+
+
+LOOP = """
+[simulation]
+stop_time = 0.01
+step_size = 0.001
+algorithm = "{algorithm}"
+[components.g1]
+fmu = "{{CosimGain}}"
+[components.g2]
+fmu = "{{CosimGain}}"
+[[connections]]
+from = "g1.y"
+to = "g2.u"
+[[connections]]
+from = "g2.y"
+to = "g1.u"
+[record]
+variables = ["g1.y"]
+"""
+
+
+def test_algebraic_loop_is_refused_naming_the_cycle(scenario_file):
+    system = resolve_system(load_scenario(scenario_file(LOOP.format(algorithm="gauss-seidel"))))
+    with pytest.raises(AlgebraicLoopError) as caught:
+        plan_order(system)
+    cycle = caught.value.cycle
+    assert cycle[0] == cycle[-1] and len(cycle) == 5
+    # the same cycle, whatever port it starts from
+    ring = ["g1.u", "g1.y", "g2.u", "g2.y"]
+    start = ring.index(cycle[0])
+    assert list(cycle[:-1]) == ring[start:] + ring[:start]
+    with pytest.raises(AlgebraicLoopError, match=r"g1\.y -> g2\.u -> g2\.y -> g1\.u"):
+        simulate(system)
+
+
+def test_jacobi_runs_a_feedthrough_loop_with_one_step_delay(scenario_file):
+    result = run(scenario_file, LOOP.format(algorithm="jacobi"))
+    assert result.ok
+    assert_array_equal(result.column("g1.y"), np.zeros(N + 1))  # no source: all stay 0
+
+
+def test_sparse_dependencies_make_no_false_loop(scenario_file):
+    # g1.y -> g2.u and g2.y6 -> g1.u6: a loop at component level, but y depends only on u
+    # and y6 only on u6, so there is no cycle of feedthrough scalars.
+    text = """
+    [simulation]
+    stop_time = 0.002
+    step_size = 0.001
+    [components.src]
+    fmu = "{CosimCounter}"
+    [components.g1]
+    fmu = "{CosimGain}"
+    [components.g2]
+    fmu = "{CosimGain}"
+    [[connections]]
+    from = "src.y"
+    to = "g2.u6[1]"
+    [[connections]]
+    from = "g1.y"
+    to = "g2.u"
+    [[connections]]
+    from = "g2.y6"
+    to = "g1.u6"
+    [record]
+    variables = ["g1.y6[1]"]
+    """
+    result = run(scenario_file, text)
+    assert_array_equal(result.column("g1.y6[1]"), 4.0 * np.arange(3))  # 2 * 2 * k
+
+
+def test_parameters_of_every_type_are_applied(scenario_file):
+    text = """
+    [simulation]
+    stop_time = 0.003
+    step_size = 0.001
+    [components.src]
+    fmu = "{CosimCounter}"
+    parameters = { scale = 0.5, offset_steps = 2, negate = true, label = "x" }
+    [record]
+    variables = ["src.y", "src.scale", "src.offset_steps"]
+    """
+    with pytest.raises(ScenarioError, match="only Real"):  # Integer parameters: not recorded
+        run(scenario_file, text)
+    result = run(scenario_file, text.replace(', "src.offset_steps"', ""))
+    k = np.arange(4)
+    assert_array_equal(result.column("src.y"), -0.5 * (k + 2))
+    assert_array_equal(result.column("src.scale"), np.full(4, 0.5))
+
+
+def test_time_grid_is_t0_plus_k_h_and_interval_subsamples(scenario_file):
+    text = """
+    [simulation]
+    start_time = 1.1
+    stop_time = 1.13
+    step_size = 0.001
+    [components.src]
+    fmu = "{CosimCounter}"
+    [record]
+    variables = ["src.y"]
+    interval = 0.003
+    """
+    result = run(scenario_file, text)
+    k = np.arange(0, 31, 3)
+    # exactly t0 + k*h from the integer k (an accumulated t += h drifts by ulps here)
+    assert_array_equal(result.time, 1.1 + k * 0.001)
+    assert_array_equal(result.column("src.y"), k)
+
+
+FAILING = """
+[simulation]
+stop_time = 1.0
+step_size = 0.01
+algorithm = "{algorithm}"
+[components.src]
+fmu = "{{CosimCounter}}"
+[components.bad]
+fmu = "{{CosimFailer}}"
+[[connections]]
+from = "src.y"
+to = "bad.u"
+[record]
+variables = ["src.y", "bad.y"]
+"""
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_discard_at_half_a_second_stops_cleanly_and_keeps_the_rows(
+        scenario_file, tmp_path, monkeypatch, algorithm):
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    csv = tmp_path / "results.csv"
+    result = run(scenario_file, FAILING.format(algorithm=algorithm), csv_path=csv)
+    failure = result.failure
+    assert failure is not None and not result.ok
+    assert (failure.component, failure.model) == ("bad", "CosimFailer")
+    assert (failure.function, failure.status) == ("fmi2DoStep", "fmi2Discard")
+    assert failure.time == pytest.approx(0.5, abs=1e-12)  # t_50 = 50 * 0.01
+    assert any("pressure relief valve opened" in m for m in failure.messages)
+    assert "t = 0.5 s" in failure.describe() and "'bad'" in failure.describe()
+    # rows t_0 .. t_50 are kept, in memory and in the CSV
+    assert_allclose(result.time, np.arange(51) * 0.01, rtol=0, atol=1e-15)
+    columns, data = read_results_csv(csv)
+    assert columns == ("src.y", "bad.y")
+    assert_allclose(data[:, 0], np.arange(51) * 0.01, rtol=0, atol=1e-15)
+    assert_array_equal(data[:, 1], np.arange(51))
+    with pytest.raises(SimulationError, match="fmi2Discard"):
+        result.raise_for_failure()
+    assert list((tmp_path / "tmp").iterdir()) == []  # extracted FMUs removed
+
+
+def test_log_messages_are_captured_per_component(scenario_file):
+    result = run(scenario_file, FAILING.format(algorithm="gauss-seidel"))
+    errors = [m for m in result.messages if m.status >= 2]
+    assert errors and all(m.component == "bad" for m in errors)
+
+
+def test_initialization_propagates_feedthrough_values(scenario_file):
+    # the gain reads the counter's initial value (offset 5) before any step
+    text = """
+    [simulation]
+    stop_time = 0.001
+    step_size = 0.001
+    algorithm = "jacobi"
+    [components.src]
+    fmu = "{CosimCounter}"
+    parameters = { offset_steps = 5 }
+    [components.g]
+    fmu = "{CosimGain}"
+    [[connections]]
+    from = "src.y"
+    to = "g.u"
+    [record]
+    variables = ["g.y", "g.u"]
+    """
+    result = run(scenario_file, text)
+    assert_array_equal(result.column("g.u"), [5.0, 6.0])
+    assert_array_equal(result.column("g.y"), [10.0, 10.0])  # jacobi: one step behind at t_1
