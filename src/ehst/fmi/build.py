@@ -27,11 +27,12 @@ from pathlib import Path
 
 SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
 FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
-VENDORED = ("physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/units.py")
+VENDORED = ("physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/units.py",
+            "fmi/controller_slave.py")
 REQUIREMENTS = "numpy\nscipy\n"
 GUID_NAMESPACE = uuid.UUID("6f1c1d2e-5b0a-4c39-9a53-0e55b1a1e457")
 _IMPORT = re.compile(r"^(\s*from\s+)ehst(\.)", re.MULTILINE)
-_CLASS = re.compile(r"^class\s+(\w+)\s*\(\s*EhstSlave\s*\)", re.MULTILINE)
+_CLASS = re.compile(r"^class\s+(\w+)\s*\(\s*\w*Slave\s*\)", re.MULTILINE)
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 

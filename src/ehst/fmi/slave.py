@@ -87,6 +87,7 @@ class EhstSlave(Fmi2Slave):
     # ------------------------------------------------------------------ declaration
     def add_parameter(self, name, default, unit="1", description="", low=None, high=None):
         """Declare a fixed parameter; its type follows ``default`` (float, int, str, bool)."""
+        self._check_new_name(name)
         setattr(self, name, default)
         port = Port(name, "parameter", None, (unit,), description, low=low, high=high)
         self.ports[name] = port
@@ -131,6 +132,7 @@ class EhstSlave(Fmi2Slave):
         self._outputs.append(port)
 
     def _add_real_port(self, name, causality, size, unit, description, depends_on, start=0.0):
+        self._check_new_name(name)
         n = 1 if size is None else size
         units = (unit,) * n if isinstance(unit, str) else tuple(unit)
         if len(units) != n:
@@ -153,6 +155,10 @@ class EhstSlave(Fmi2Slave):
                      description=text, getter=getter, setter=setter)
             )
         return port
+
+    def _check_new_name(self, name):
+        if name in self.ports:
+            raise ValueError(f"port or parameter '{name}' is declared twice")
 
     @staticmethod
     def _input_getter(values, k):

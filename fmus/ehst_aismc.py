@@ -1,0 +1,17 @@
+"""Aismc FMU.
+
+Adaptive integral sliding-mode control (the paper's AISMC).
+Shares every common parameter with the other three sliding-mode FMUs.
+"""
+
+from ehst.fmi.controller_slave import SlidingModeSlave
+
+
+class Aismc(SlidingModeSlave):
+    """Adaptive integral sliding-mode control (the paper's AISMC)."""
+
+    description = (
+        "Adaptive integral sliding-mode control (the paper's AISMC)"
+    )
+    adaptive = True
+    integral = True

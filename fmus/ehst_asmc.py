@@ -1,0 +1,17 @@
+"""Asmc FMU.
+
+Adaptive sliding-mode control: switching gain adapted online (Eq. 20, leakage).
+Shares every common parameter with the other three sliding-mode FMUs.
+"""
+
+from ehst.fmi.controller_slave import SlidingModeSlave
+
+
+class Asmc(SlidingModeSlave):
+    """Adaptive sliding-mode control: switching gain adapted online (Eq. 20, leakage)."""
+
+    description = (
+        "Adaptive sliding-mode control: switching gain adapted online (Eq. 20, leakage)"
+    )
+    adaptive = True
+    integral = False

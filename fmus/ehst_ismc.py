@@ -1,0 +1,17 @@
+"""Ismc FMU.
+
+Integral sliding-mode control: integral of the pose error in the surface (Eq. 16).
+Shares every common parameter with the other three sliding-mode FMUs.
+"""
+
+from ehst.fmi.controller_slave import SlidingModeSlave
+
+
+class Ismc(SlidingModeSlave):
+    """Integral sliding-mode control: integral of the pose error in the surface (Eq. 16)."""
+
+    description = (
+        "Integral sliding-mode control: integral of the pose error in the surface (Eq. 16)"
+    )
+    adaptive = False
+    integral = True

@@ -1,0 +1,17 @@
+"""Smc FMU.
+
+Sliding-mode control with a fixed switching gain and no integral (the SMC baseline).
+Shares every common parameter with the other three sliding-mode FMUs.
+"""
+
+from ehst.fmi.controller_slave import SlidingModeSlave
+
+
+class Smc(SlidingModeSlave):
+    """Sliding-mode control with a fixed switching gain and no integral (the SMC baseline)."""
+
+    description = (
+        "Sliding-mode control with a fixed switching gain and no integral (the SMC baseline)"
+    )
+    adaptive = False
+    integral = False
