@@ -232,7 +232,7 @@ class _Checker:
             extra = tuple(v for v in metrics.variables() if v not in record.variables)
             record = RecordSpec(record.variables + extra, record.interval)
         return Scenario(simulation, tuple(components), tuple(connections), record, metrics,
-                        path)
+                        path, MappingProxyType(dict(self.provenance)))
 
     def simulation(self, table: dict | None) -> SimulationSettings | None:
         if table is None:
@@ -306,8 +306,7 @@ class _Checker:
             checked = self.parameter_value(value, f"{prefix}.parameters.{key}")
             if checked is not None:
                 values[key] = checked
-        origin = self.provenance.get(prefix + ".fmu", self.source)
-        return ComponentSpec(name, fmu, builtin, path, MappingProxyType(values), origin)
+        return ComponentSpec(name, fmu, builtin, path, MappingProxyType(values))
 
     def parameter_value(self, value, key: str):
         scalar = (bool, int, float, str)

@@ -65,7 +65,6 @@ class ComponentSpec:
     parameters: Mapping[str, ParameterValue] = field(
         default_factory=lambda: MappingProxyType({})
     )
-    origin: str = ""  # where ``fmu`` came from: the file, or a --swap option
 
 
 @dataclass(frozen=True)
@@ -112,6 +111,7 @@ class Scenario:
     record: RecordSpec = RecordSpec()
     metrics: MetricsSpec = MetricsSpec()
     path: Path | None = None  # the file it came from, for messages
+    origins: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
 
     def component(self, name: str) -> ComponentSpec:
         """The component called ``name``; KeyError if there is none."""
@@ -124,3 +124,7 @@ class Scenario:
     def source(self) -> str:
         """The file name used in messages."""
         return str(self.path) if self.path is not None else "<scenario>"
+
+    def source_of(self, key: str) -> str:
+        """Where the value at ``key`` came from: a ``--set``/``--swap`` option, or the file."""
+        return self.origins.get(key, self.source)

@@ -106,31 +106,30 @@ def builtin_or_file(spec: ComponentSpec) -> Path:
 def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) -> System:
     """Check ``scenario`` against its FMUs and resolve it; raise ScenarioError listing all
     problems found."""
-    source = scenario.source
     problems: list[Problem] = []
     components: list[Component] = []
     cache: dict[Path, FmuInterface] = {}
     for spec in scenario.components:
-        interface = _interface(spec, resolver, cache, problems, source)
+        interface = _interface(spec, resolver, cache, problems, scenario)
         if interface is None:
             continue
-        parameters = _parameters(spec, interface, problems, source)
+        parameters = _parameters(spec, interface, problems, scenario)
         components.append(Component(spec.name, spec, interface, tuple(parameters)))
     if problems:  # ports cannot be checked without every FMU
         raise ScenarioError(problems)
     by_name = {c.name: i for i, c in enumerate(components)}
-    links = _links(scenario, components, by_name, problems, source)
-    recorded = _recorded(scenario, components, by_name, problems, source)
+    links = _links(scenario, components, by_name, problems, scenario.source)
+    recorded = _recorded(scenario, components, by_name, problems, scenario.source)
     if scenario.metrics.enabled:
-        _check_metrics(scenario, components, by_name, problems, source)
+        _check_metrics(scenario, components, by_name, problems, scenario.source)
     if problems:
         raise ScenarioError(problems)
     return System(scenario, tuple(components), tuple(links), tuple(recorded))
 
 
-def _interface(spec, resolver, cache, problems, source) -> FmuInterface | None:
+def _interface(spec, resolver, cache, problems, scenario) -> FmuInterface | None:
     key = f"components.{spec.name}.fmu"
-    origin = spec.origin or source
+    origin = scenario.source_of(key)
     try:
         path = Path(resolver(spec))
     except ValueError as error:  # ehst.fmi.build.BuildError: unknown name or broken build
@@ -149,11 +148,12 @@ def _what(interface: FmuInterface) -> str:
     return f"{interface.model_name} ('{interface.path.name}')"
 
 
-def _parameters(spec, interface, problems, source) -> list[ParameterAssignment]:
+def _parameters(spec, interface, problems, scenario) -> list[ParameterAssignment]:
     result = []
     known = [p.name for p in interface.ports_of("parameter")]
     for name, value in spec.parameters.items():
         key = f"components.{spec.name}.parameters.{name}"
+        source = scenario.source_of(key)
         port = interface.port(name)
         if port is None or port.causality != "parameter":
             actual = f"'{name}' is an {port.causality}" if port is not None else f"no '{name}'"
