@@ -27,8 +27,8 @@ class EhstPlant(EhstSlave):
             spec = PARAMETER_SPECS[field.name]
             self.add_parameter(field.name, float(getattr(defaults, field.name)), spec.unit,
                                spec.description)
-        self.add_parameter("substeps", 1, "1", "Integrator substeps per communication step",
-                           low=1, high=1000)
+        self.add_parameter("substeps", 0, "1", "RK4 substeps per communication step; 0 = the "
+                           "fewest that are stable for the step", low=0, high=10000)
         self.add_input("i_valve", 8, "A", "Valve control current, x1 x2 y1 y2 z1 z2 z3 z4")
         self.add_input("i_offset", 8, "A", "Valve null offset current (pressure stabilizer), "
                        "summed with i_valve")
@@ -59,7 +59,7 @@ class EhstPlant(EhstSlave):
 
     def advance(self, t, h):
         current = self.i_valve + self.i_offset
-        new_state = self.model.step(self.state, current, h, int(self.substeps))
+        new_state = self.model.step(self.state, current, h, self.substeps or None)
         if not np.isfinite(new_state).all():
             raise ValueError("the plant state became non-finite (integrator diverged)")
         self.state = new_state
