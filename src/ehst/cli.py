@@ -1,0 +1,280 @@
+"""``ehst`` command line: build the FMUs, run a scenario, compare controllers.
+
+Exit codes: 0 success; 1 a run (or build) that failed; 2 a usage or input error (bad option,
+scenario, parameter, FMU missing/corrupt/wrong ports, algebraic loop); 130 interrupted. Every
+error is reported on stderr as ``ehst: error: ...`` lines naming the file/key/port and what was
+expected, never as a traceback. A scenario is fully checked before anything is written; a run
+that fails midway keeps its partial ``results.csv`` and writes ``run.json`` saying why, and never
+removes other files of ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time as _time
+from pathlib import Path
+from types import MappingProxyType
+
+from .cosim.errors import CosimError, ScenarioError
+from .cosim.loader import load_scenario
+from .cosim.master import RunResult, plan_order, simulate
+from .cosim.metrics import run_metrics
+from .cosim.report import markdown_tables
+from .cosim.system import builtin_or_file, resolve_system
+
+PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
+
+
+class UsageError(ValueError):
+    """A command-line option that cannot be used (the message says what was expected)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit code 2, no usage dump
+        raise UsageError(f"{message} (see 'ehst {self.prog.split()[-1]} --help')"
+                         if " " in self.prog else f"{message} (see 'ehst --help')")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argparse parser of ``ehst`` (subcommands build, run, compare)."""
+    parser = _Parser(prog="ehst", description="FMI 2.0 co-simulation of a 6-DOF "
+                     "electro-hydraulic shaking table")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    build = sub.add_parser("build", help="build every FMU of fmus/")
+    build.add_argument("--out", default="build/fmus", type=Path,
+                       help="output folder (default build/fmus)")
+    run = sub.add_parser("run", help="run one scenario")
+    _common(run)
+    run.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
+                     help="replace a component's FMU (built-in name or .fmu path)")
+    run.add_argument("--plot", action="store_true", help="write PNG figures")
+    compare = sub.add_parser("compare", help="run a scenario once per controller")
+    _common(compare)
+    compare.add_argument("--controllers", required=True,
+                         help="comma-separated built-in controllers (e.g. smc,asmc,ismc,aismc)"
+                              " or .fmu paths, swapped into the 'controller' component")
+    return parser
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", type=Path, help="scenario TOML file")
+    parser.add_argument("--out", default=None, type=Path,
+                        help="output folder (default out/<scenario name>)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
+                        dest="overrides", help="override a value, e.g. plant.mass=3000 or "
+                        "simulation.stop_time=20")
+
+
+def main(argv=None) -> int:
+    """Run the ``ehst`` command with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "build":
+            return _build(args)
+        if args.command == "run":
+            return _run(args)
+        return _compare(args)
+    except SystemExit as done:  # --help
+        return int(done.code or 0)
+    except KeyboardInterrupt:
+        _error("interrupted; results.csv keeps the rows recorded so far")
+        return 130
+    except (UsageError, ScenarioError, CosimError) as error:
+        for line in str(error).splitlines() or [type(error).__name__]:
+            _error(line)
+        return 2
+    except OSError as error:
+        _error(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
+        return 2
+
+
+def _error(line: str) -> None:
+    print(f"ehst: error: {line}", file=sys.stderr)
+
+
+def _build(args) -> int:
+    from .fmi.build import BuildError, build_all
+
+    try:
+        paths = build_all(args.out)
+    except BuildError as error:
+        _error(str(error))
+        return 1
+    for path in paths:
+        print(path)
+    return 0
+
+
+def _out_dir(args) -> Path:
+    return args.out if args.out is not None else Path("out") / args.scenario.stem
+
+
+def _prepare(path: Path, overrides, swaps):
+    """Load and check everything a run needs (algebraic loops too); nothing is written yet."""
+    system = resolve_system(load_scenario(path, overrides, swaps))
+    plan_order(system)
+    return system
+
+
+def _run(args) -> int:
+    system = _prepare(args.scenario, args.overrides, args.swap)
+    out = _out_dir(args)
+    result = _simulate(system, out, label=args.scenario.name)
+    if not result.ok:
+        _error(f"run failed {result.failure.describe()}; {out / 'results.csv'} keeps "
+               f"{len(result.rows)} rows up to t = {result.time[-1]:.6g} s"
+               if len(result.rows) else f"run failed {result.failure.describe()}")
+        return 1
+    written = [out / "results.csv", out / "run.json"]
+    spec = system.scenario.metrics
+    if spec.enabled:
+        metrics = run_metrics(result, spec)
+        _write_json(out / "metrics.json", metrics)
+        written.append(out / "metrics.json")
+        if args.plot:
+            from .cosim.plots import save_run_plots
+
+            written += save_run_plots(out, {"Response": result}, spec)
+    elif args.plot:
+        print("ehst: note: no [metrics] table in the scenario: no figures", file=sys.stderr)
+    for path in written:
+        print(path)
+    return 0
+
+
+def _simulate(system, out: Path, label: str) -> RunResult:
+    out.mkdir(parents=True, exist_ok=True)
+    sim = system.scenario.simulation
+    progress = _Progress(label, sim.stop_time - sim.start_time) if sys.stderr.isatty() else None
+    try:
+        result = simulate(system, csv_path=out / "results.csv", progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
+    _write_json(out / "run.json", _outcome(system, result))
+    return result
+
+
+def _outcome(system, result: RunResult) -> dict:
+    sim = system.scenario.simulation
+    simulated = result.steps * sim.step_size
+    failure = None if result.ok else {**dataclasses.asdict(result.failure),
+                                      "message": result.failure.describe()}
+    return {
+        "status": "completed" if result.ok else "failed",
+        "scenario": system.scenario.source,
+        "algorithm": sim.algorithm,
+        "start_time": sim.start_time, "stop_time": sim.stop_time, "step_size": sim.step_size,
+        "steps_done": result.steps, "steps": sim.n_steps,
+        "components": {c.name: {"model": c.interface.model_name, "fmu": str(c.interface.path)}
+                       for c in system.components},
+        "origins": dict(system.scenario.origins),
+        "wall_time_s": result.wall_time,
+        "real_time_factor": simulated / result.wall_time if result.wall_time > 0 else None,
+        "failure": failure,
+        "warnings": [str(m) for m in result.messages if m.status == 1][:100],
+    }
+
+
+def _write_json(path: Path, data) -> None:
+    partial = path.with_suffix(path.suffix + ".part")
+    partial.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n", encoding="utf-8")
+    partial.replace(path)
+
+
+def _compare(args) -> int:
+    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    if not names:
+        raise UsageError("--controllers: expected a comma-separated list such as "
+                         + ",".join(PAPER_CONTROLLERS))
+    systems, dropped = {}, {}
+    for name in names:
+        scenario = load_scenario(args.scenario, args.overrides, [("controller", name)])
+        if not scenario.metrics.enabled:
+            raise ScenarioError([_problem(scenario, "metrics", "compare needs a [metrics] "
+                                          "table (which signals to score)")])
+        scenario, dropped[name] = _keep_declared_parameters(scenario, "controller")
+        systems[name] = resolve_system(scenario)
+        plan_order(systems[name])
+    out = _out_dir(args)
+    comparison, runs, labels, failed = {}, {}, {}, []
+    for name, system in systems.items():
+        label = system.components[system.index("controller")].interface.model_name
+        if dropped[name]:
+            print(f"ehst: note: {label} does not declare controller parameter(s) "
+                  f"{', '.join(dropped[name])}: not applied", file=sys.stderr)
+        result = _simulate(system, out / name, label=f"{args.scenario.name} [{label}]")
+        if not result.ok:
+            _error(f"{label}: run failed {result.failure.describe()}")
+            failed.append(name)
+            continue
+        comparison[name] = run_metrics(result, system.scenario.metrics)
+        _write_json(out / name / "metrics.json", comparison[name])
+        labels[name] = label
+        runs[label] = result
+    if comparison:
+        _write_json(out / "comparison.json", comparison)
+        print(markdown_tables({labels[k]: v for k, v in comparison.items()}))
+        from .cosim.plots import save_run_plots
+
+        first = next(iter(systems.values()))
+        for path in save_run_plots(out, runs, first.scenario.metrics):
+            print(path, file=sys.stderr)
+        print(out / "comparison.json", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def _problem(scenario, key: str, message: str):
+    from .cosim.errors import Problem
+
+    return Problem(scenario.source, key, message)
+
+
+def _keep_declared_parameters(scenario, name: str):
+    """Drop the parameters of component ``name`` its (swapped-in) FMU does not declare."""
+    from .cosim.interface import FmuInterface
+
+    spec = scenario.component(name)
+    try:
+        interface = FmuInterface.read(builtin_or_file(spec))
+    except ValueError:
+        return scenario, []  # resolve_system reports it with the key
+    declared = {p.name for p in interface.ports_of("parameter")}
+    kept = {k: v for k, v in spec.parameters.items() if k in declared}
+    dropped = sorted(set(spec.parameters) - set(kept))
+    if not dropped:
+        return scenario, []
+    spec = dataclasses.replace(spec, parameters=MappingProxyType(kept))
+    components = tuple(spec if c.name == name else c for c in scenario.components)
+    return dataclasses.replace(scenario, components=components), dropped
+
+
+class _Progress:
+    """A one-line progress bar on stderr (only made when stderr is a terminal)."""
+
+    def __init__(self, label: str, duration: float, width: int = 30):
+        self.label, self.duration, self.width = label, duration, width
+        self.started = _time.monotonic()
+        self.last = 0.0
+
+    def __call__(self, done: int, total: int) -> None:
+        now = _time.monotonic()
+        if now - self.last < 0.1 and done < total:
+            return
+        self.last = now
+        fraction = done / total if total else 1.0
+        bar = "#" * int(fraction * self.width)
+        sys.stderr.write(f"\r{self.label} [{bar:<{self.width}}] {100 * fraction:5.1f} % "
+                         f"t = {fraction * self.duration:.3f} s, {now - self.started:.1f} s")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

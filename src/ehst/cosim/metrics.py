@@ -1,0 +1,150 @@
+"""Tracking metrics of a 6-DOF run: peaks, RMS, FRF over the reference band, PSD deviation.
+
+All values in SI units (m, rad, m/s2, rad/s2, s). Definitions, per axis X Y Z Rx Ry Rz:
+
+* ``max``: the largest absolute value; ``rms``: root mean square; both over the samples from
+  ``start_time`` to the end of the run.
+* errors are reference minus response (``pose_error = reference_pose - pose``).
+* FRF (pose response over pose reference), H1 estimator ``H = P_xy / P_xx`` from
+  ``scipy.signal.csd``/``welch`` (Hann window, 50 % overlap, segments of ``nperseg`` samples:
+  the largest power of two not above a quarter of the record, at least 64), on the bins
+  with ``band_hz[0] <= f <= band_hz[1]``: ``amplitude_ratio`` mean/min/max of ``|H|``;
+  ``phase_deg`` mean/min/max of the unwrapped phase (negative: response lags);
+  ``delay_s`` the least-squares slope of ``phase = -2 pi f delay`` through the origin.
+* ``acc_psd_deviation_db``: ``10 log10(P_acc / P_acc_ref)`` on the same bins, mean and largest
+  absolute value.
+* An axis whose reference RMS is below ``1e-9`` of the largest axis' (no excitation) gets
+  ``None`` for the FRF and PSD entries.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal
+
+AXES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
+_QUIET = 1e-9  # an axis with less reference RMS than this fraction of the largest is idle
+
+
+def peak_and_rms(values: np.ndarray) -> dict:
+    """``{axis: {"max": max |v|, "rms": sqrt(mean v^2)}}`` of a (samples, 6) array."""
+    values = np.asarray(values, dtype=float)
+    return {axis: {"max": float(np.max(np.abs(values[:, i]))),
+                   "rms": float(np.sqrt(np.mean(values[:, i] ** 2)))}
+            for i, axis in enumerate(AXES)}
+
+
+def segment_length(n: int) -> int:
+    """Welch segment: the largest power of two <= n / 4 (at least 64, at most n)."""
+    return min(n, max(64, 2 ** int(math.floor(math.log2(max(n // 4, 1))))))
+
+
+def frf_in_band(reference: np.ndarray, response: np.ndarray, fs: float,
+                band_hz: tuple[float, float]) -> dict | None:
+    """Amplitude ratio, phase and delay of ``response / reference`` over ``band_hz``.
+
+    Parameters
+    ----------
+    reference, response : ndarray
+        One axis each, sampled at ``fs`` (Hz).
+    band_hz : (float, float)
+        Band (Hz).
+
+    Returns
+    -------
+    dict or None
+        None if no frequency bin of the estimate lies in the band.
+    """
+    nperseg = segment_length(len(reference))
+    f, pxx = signal.welch(reference, fs=fs, nperseg=nperseg)
+    _, pxy = signal.csd(reference, response, fs=fs, nperseg=nperseg)
+    mask = (f >= band_hz[0]) & (f <= band_hz[1]) & (f > 0) & (pxx > 0)
+    if not mask.any():
+        return None
+    h = pxy[mask] / pxx[mask]
+    freq = f[mask]
+    phase = np.unwrap(np.angle(h))
+    delay = -float(np.sum(freq * phase) / (2 * np.pi * np.sum(freq ** 2)))
+    magnitude = np.abs(h)
+    degrees = np.degrees(phase)
+    return {"amplitude_ratio": _stats(magnitude), "phase_deg": _stats(degrees),
+            "delay_s": delay, "bins": int(mask.sum()),
+            "f_min_hz": float(freq[0]), "f_max_hz": float(freq[-1])}
+
+
+def psd_deviation_db(reference: np.ndarray, response: np.ndarray, fs: float,
+                     band_hz: tuple[float, float]) -> dict | None:
+    """``10 log10(PSD_response / PSD_reference)`` over ``band_hz``: mean and max |.| (dB)."""
+    nperseg = segment_length(len(reference))
+    f, pxx = signal.welch(reference, fs=fs, nperseg=nperseg)
+    _, pyy = signal.welch(response, fs=fs, nperseg=nperseg)
+    mask = (f >= band_hz[0]) & (f <= band_hz[1]) & (f > 0) & (pxx > 0)
+    if not mask.any():
+        return None
+    with np.errstate(divide="ignore"):
+        deviation = 10 * np.log10(pyy[mask] / pxx[mask])
+    return {"mean": float(np.mean(deviation)), "max_abs": float(np.max(np.abs(deviation)))}
+
+
+def _stats(values: np.ndarray) -> dict:
+    return {"mean": float(np.mean(values)), "min": float(np.min(values)),
+            "max": float(np.max(values))}
+
+
+def tracking_metrics(time: np.ndarray, reference_pose: np.ndarray, pose: np.ndarray,
+                     reference_acc: np.ndarray, acc: np.ndarray,
+                     band_hz: tuple[float, float] = (0.1, 10.0),
+                     start_time: float = 0.0) -> dict:
+    """Every metric of the module docstring, as a JSON-able dict.
+
+    Parameters
+    ----------
+    time : ndarray
+        Sample times (s), uniformly spaced.
+    reference_pose, pose : ndarray
+        (samples, 6) pose reference and synthesised response (m, rad).
+    reference_acc, acc : ndarray
+        (samples, 6) acceleration reference and response (m/s2, rad/s2).
+    band_hz : (float, float)
+        Reference band (Hz) for the FRF and PSD figures.
+    start_time : float
+        First time (s) included in the statistics.
+    """
+    time = np.asarray(time, dtype=float)
+    keep = time >= start_time - 1e-12
+    if keep.sum() < 2:
+        raise ValueError(f"fewer than 2 samples after start_time = {start_time} s")
+    ref_p, res_p = np.asarray(reference_pose)[keep], np.asarray(pose)[keep]
+    ref_a, res_a = np.asarray(reference_acc)[keep], np.asarray(acc)[keep]
+    fs = 1.0 / float(np.median(np.diff(time[keep])))
+    excitation = np.sqrt(np.mean(ref_p ** 2, axis=0))
+    active = excitation > _QUIET * max(float(excitation.max()), np.finfo(float).tiny)
+    frf, psd = {}, {}
+    for i, axis in enumerate(AXES):
+        frf[axis] = frf_in_band(ref_p[:, i], res_p[:, i], fs, band_hz) if active[i] else None
+        psd[axis] = psd_deviation_db(ref_a[:, i], res_a[:, i], fs, band_hz) if active[
+            i] else None
+    return {
+        "reference_pose": peak_and_rms(ref_p),
+        "pose": peak_and_rms(res_p),
+        "pose_error": peak_and_rms(ref_p - res_p),
+        "reference_acc": peak_and_rms(ref_a),
+        "acc": peak_and_rms(res_a),
+        "acc_error": peak_and_rms(ref_a - res_a),
+        "frf": frf,
+        "acc_psd_deviation_db": psd,
+        "settings": {"band_hz": list(band_hz), "start_time": float(start_time),
+                     "sample_rate_hz": fs, "nperseg": segment_length(int(keep.sum())),
+                     "samples": int(keep.sum()), "active_axes": [a for a, on in
+                                                                 zip(AXES, active, strict=True)
+                                                                 if on]},
+    }
+
+
+def run_metrics(result, spec) -> dict:
+    """:func:`tracking_metrics` of a :class:`~ehst.cosim.master.RunResult` per a
+    :class:`~ehst.cosim.model.MetricsSpec`."""
+    ref_p, pose, ref_a, acc = (result.vector(str(v)) for v in spec.variables())
+    return tracking_metrics(result.time, ref_p, pose, ref_a, acc, spec.band_hz, spec.start_time)

@@ -1,0 +1,138 @@
+"""PNG figures like the paper's Figs. 5-16: tracking and error per axis, acceleration PSD.
+
+Matplotlib's Agg canvas is used directly (no pyplot, no display needed). Per excited axis:
+``pose_<AXIS>.png`` (reference and response, 0-2 s, with a 0.3-0.4 s zoom inset),
+``pose_error_<AXIS>.png``, ``acc_<AXIS>.png``, ``acc_error_<AXIS>.png`` and
+``acc_psd_<AXIS>.png`` (Welch PSD of reference and achieved acceleration, band shaded).
+Several runs (``ehst compare``) are overlaid in one figure per quantity and axis.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from scipy import signal
+
+from .metrics import AXES, segment_length
+
+WINDOW = (0.0, 2.0)  # s, as Figs. 5-16
+ZOOM = (0.3, 0.4)  # s, the paper's insets
+_TRANSLATION = {"pose": ("mm", 1e3), "acc": ("m/s$^2$", 1.0)}
+_ROTATION = {"pose": ("mrad", 1e3), "acc": ("rad/s$^2$", 1.0)}
+
+
+def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec) -> list[Path]:
+    """Write the figures of one or more runs (label -> RunResult) into ``out_dir``.
+
+    The reference is taken from the first run; axes without reference motion are skipped.
+    Returns the paths written.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    first = next(iter(runs.values()))
+    ref_pose = first.vector(str(spec.reference_pose))
+    ref_acc = first.vector(str(spec.reference_acc))
+    rms = np.sqrt(np.mean(ref_pose ** 2, axis=0))
+    active = [i for i in range(6) if rms[i] > 1e-9 * max(float(rms.max()), 1e-300)]
+    paths = []
+    for i in active:
+        axis = AXES[i]
+        units = _TRANSLATION if i < 3 else _ROTATION
+        for quantity, ref, ref_ref in (("pose", ref_pose, spec.pose), ("acc", ref_acc, spec.acc)):
+            unit, scale = units[quantity]
+            responses = {label: r.vector(str(ref_ref))[:, i] for label, r in runs.items()}
+            times = {label: r.time for label, r in runs.items()}
+            name = "Pose" if quantity == "pose" else "Acceleration"
+            paths.append(_time_plot(
+                out_dir / f"{quantity}_{axis}.png", f"{name} tracking, {axis}",
+                f"{name} ({unit})", first.time, scale * ref[:, i],
+                {k: (times[k], scale * v) for k, v in responses.items()}))
+            errors = {k: (times[k], scale * (_aligned(first.time, ref[:, i], times[k]) - v))
+                      for k, v in responses.items()}
+            paths.append(_time_plot(
+                out_dir / f"{quantity}_error_{axis}.png", f"{name} error, {axis}",
+                f"Error ({unit})", None, None, errors))
+        paths.append(_psd_plot(out_dir / f"acc_psd_{axis}.png", axis, first.time, ref_acc[:, i],
+                               {k: (r.time, r.vector(str(spec.acc))[:, i])
+                                for k, r in runs.items()}, spec.band_hz, units["acc"][0]))
+    return paths
+
+
+def _aligned(time, values, other_time):
+    if len(time) == len(other_time):
+        return values
+    return np.interp(other_time, time, values)
+
+
+def _time_plot(path, title, ylabel, ref_time, ref, curves) -> Path:
+    fig = Figure(figsize=(8, 4.5), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    end = min(WINDOW[1], max(float(t[-1]) for t, _ in curves.values()))
+    inset = None
+    if end > ZOOM[1]:
+        inset = ax.inset_axes([0.62, 0.58, 0.35, 0.38])
+    for target in (ax, inset):
+        if target is None:
+            continue
+        if ref is not None:
+            target.plot(ref_time, ref, color="black", lw=1.2, label="Reference")
+        for label, (time, values) in curves.items():
+            target.plot(time, values, lw=0.9, label=label)
+    ax.set_xlim(WINDOW[0], end)
+    _limit_y(ax, [ref] if ref is not None else [], ref_time, curves, (WINDOW[0], end))
+    if inset is not None:
+        inset.set_xlim(*ZOOM)
+        _limit_y(inset, [ref] if ref is not None else [], ref_time, curves, ZOOM)
+        inset.tick_params(labelsize=7)
+        ax.indicate_inset_zoom(inset, edgecolor="gray")
+    ax.set_xlabel("Time (s)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    return path
+
+
+def _limit_y(ax, refs, ref_time, curves, window):
+    chunks = []
+    for time, values in curves.values():
+        mask = (time >= window[0]) & (time <= window[1])
+        chunks.append(values[mask])
+    for ref in refs:
+        mask = (ref_time >= window[0]) & (ref_time <= window[1])
+        chunks.append(ref[mask])
+    data = np.concatenate([c for c in chunks if c.size]) if chunks else np.zeros(1)
+    low, high = float(np.min(data)), float(np.max(data))
+    pad = 0.05 * (high - low) or max(abs(high), 1e-12) * 0.05
+    ax.set_ylim(low - pad, high + pad)
+
+
+def _psd_plot(path, axis, ref_time, ref, curves, band, unit) -> Path:
+    fig = Figure(figsize=(8, 4.5), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    fs = 1.0 / float(np.median(np.diff(ref_time)))
+    nperseg = segment_length(len(ref))
+    f, p = signal.welch(ref, fs=fs, nperseg=nperseg)
+    ax.loglog(f[1:], p[1:], color="black", lw=1.2, label="Reference")
+    for label, (time, values) in curves.items():
+        fr, pr = signal.welch(values, fs=1.0 / float(np.median(np.diff(time))),
+                              nperseg=segment_length(len(values)))
+        ax.loglog(fr[1:], pr[1:], lw=0.9, label=label)
+    ax.axvspan(band[0], band[1], color="tab:green", alpha=0.08, label="Reference band")
+    ax.set_xlim(max(f[1], band[0] / 2), min(f[-1], band[1] * 10))
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel(f"PSD (({unit})$^2$/Hz)")
+    ax.set_title(f"Acceleration PSD, {axis}: reference vs achieved")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    return path

@@ -1,0 +1,73 @@
+"""Markdown tables of tracking metrics side by side, as the paper's Tables 2-5."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from .metrics import AXES
+
+#: (title, metrics key, reference key or None, translation unit, rotation unit, scale)
+TABLES = (
+    ("Table 2. Pose", "pose", "reference_pose", "mm", "mrad", 1e3),
+    ("Table 3. Pose error", "pose_error", None, "mm", "mrad", 1e3),
+    ("Table 4. Acceleration", "acc", "reference_acc", "m/s^2", "rad/s^2", 1.0),
+    ("Table 5. Acceleration error", "acc_error", None, "m/s^2", "rad/s^2", 1.0),
+)
+
+
+def _axes(comparison: Mapping[str, dict]) -> list[str]:
+    first = next(iter(comparison.values()))
+    active = first.get("settings", {}).get("active_axes")
+    return list(active) if active else ["X", "Y", "Z"]
+
+
+def _number(value: float) -> str:
+    return f"{value:.4g}" if abs(value) < 1e4 else f"{value:.4e}"
+
+
+def markdown_tables(comparison: Mapping[str, dict]) -> str:
+    """Tables 2-5 (max and RMS per excited axis, one row per run) plus an FRF/PSD table.
+
+    Parameters
+    ----------
+    comparison : mapping
+        Run label -> metrics dict of :func:`ehst.cosim.metrics.tracking_metrics`.
+    """
+    axes = _axes(comparison)
+    blocks = []
+    for title, key, ref_key, t_unit, r_unit, scale in TABLES:
+        units = [t_unit if AXES.index(a) < 3 else r_unit for a in axes]
+        header = "| Control type | " + " | ".join(
+            f"{a} max ({u}) | {a} RMS ({u})" for a, u in zip(axes, units, strict=True)) + " |"
+        rule = "|---|" + "---:|---:|" * len(axes)
+        rows = []
+        if ref_key is not None:
+            rows.append(_row("Reference", next(iter(comparison.values()))[ref_key], axes, scale))
+        rows += [_row(label, metrics[key], axes, scale) for label, metrics in comparison.items()]
+        blocks.append("\n".join([f"{title} ({t_unit})", "", header, rule, *rows]))
+    blocks.append(_frf_table(comparison, axes))
+    return "\n\n".join(blocks) + "\n"
+
+
+def _row(label: str, stats: dict, axes: list[str], scale: float) -> str:
+    cells = []
+    for axis in axes:
+        cells += [_number(scale * stats[axis]["max"]), _number(scale * stats[axis]["rms"])]
+    return f"| {label} | " + " | ".join(cells) + " |"
+
+
+def _frf_table(comparison: Mapping[str, dict], axes: list[str]) -> str:
+    header = "| Control type | " + " | ".join(
+        f"{a} amplitude ratio | {a} delay (ms) | {a} acc PSD dev. (dB)" for a in axes) + " |"
+    rule = "|---|" + "---:|---:|---:|" * len(axes)
+    rows = []
+    for label, metrics in comparison.items():
+        cells = []
+        for axis in axes:
+            frf, psd = metrics["frf"].get(axis), metrics["acc_psd_deviation_db"].get(axis)
+            cells += ["-" if frf is None else _number(frf["amplitude_ratio"]["mean"]),
+                      "-" if frf is None else _number(1e3 * frf["delay_s"]),
+                      "-" if psd is None else _number(psd["mean"])]
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    title = "Frequency response over the reference band (mean |H|, phase delay, mean PSD ratio)"
+    return "\n".join([title, "", header, rule, *rows])
