@@ -15,3 +15,8 @@ class Aismc(SlidingModeSlave):
     )
     adaptive = True
     integral = True
+
+    def __init__(self, **kwargs):
+        # Keep this method: pythonfmu 0.7 crashes (segmentation fault) when a slave class
+        # without a zero-argument super() call is instantiated a second time in a process.
+        super().__init__(**kwargs)

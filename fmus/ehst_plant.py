@@ -5,12 +5,9 @@ integrated state only: the plant has no direct feedthrough. Every physical param
 :class:`~ehst.physics.parameters.PlantParameters` is an FMI parameter with its default.
 """
 
-from dataclasses import fields
-
 import numpy as np
 
 from ehst.fmi.slave import EhstSlave, pose_units
-from ehst.physics.parameters import PARAMETER_SPECS, PlantParameters, validate
 from ehst.physics.plant import PlantModel
 
 
@@ -22,11 +19,7 @@ class EhstPlant(EhstSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        defaults = PlantParameters()
-        for field in fields(PlantParameters):
-            spec = PARAMETER_SPECS[field.name]
-            self.add_parameter(field.name, float(getattr(defaults, field.name)), spec.unit,
-                               spec.description)
+        self.add_plant_parameters()
         self.add_parameter("substeps", 0, "1", "RK4 substeps per communication step; 0 = the "
                            "fewest that are stable for the step", low=0, high=10000)
         self.add_input("i_valve", 8, "A", "Valve control current, x1 x2 y1 y2 z1 z2 z3 z4")
@@ -42,9 +35,7 @@ class EhstPlant(EhstSlave):
         self.state = None
 
     def initialize(self):
-        params = validate(PlantParameters(
-            **{f.name: float(getattr(self, f.name)) for f in fields(PlantParameters)}))
-        self.model = PlantModel(params)
+        self.model = PlantModel(self.plant_parameters())
         self.state = self.model.initial_state()
         self._publish()
 

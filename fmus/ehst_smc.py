@@ -15,3 +15,8 @@ class Smc(SlidingModeSlave):
     )
     adaptive = False
     integral = False
+
+    def __init__(self, **kwargs):
+        # Keep this method: pythonfmu 0.7 crashes (segmentation fault) when a slave class
+        # without a zero-argument super() call is instantiated a second time in a process.
+        super().__init__(**kwargs)

@@ -77,15 +77,15 @@ def test_missing_script_is_a_build_error(tmp_path):
 
 
 def test_fmus_coexist_and_reload_after_their_folders_are_deleted(built_fmus):
-    # pythonfmu imports each FMU's Python by module name into this one process: a second FMU,
-    # or the same FMU extracted again after the first folder was deleted, must still load
+    # pythonfmu imports each FMU's Python into this one process: every FMU, extracted again
+    # after the previous folder was deleted, must load again (pythonfmu 0.7 segfaulted on the
+    # second instance of a slave class without a zero-argument super() call)
     from conftest import FmuHarness
 
-    for _ in range(2):
-        for name in ("DofMapping", "Reference"):
-            fmu = FmuHarness(built_fmus[name])
+    for _ in range(3):
+        for path in built_fmus.values():
+            fmu = FmuHarness(path)
             try:
                 fmu.initialize()
-                fmu.step(0.0, 5e-4)
             finally:
                 fmu.close()

@@ -16,7 +16,7 @@ from dataclasses import fields
 
 import numpy as np
 
-from ..physics.parameters import PARAMETER_SPECS, PlantParameters, validate
+from ..control.sliding_mode import SlidingModeController, SlidingModeGains
 from .slave import EhstSlave, pose_units
 
 REFERENCE_INPUTS = ("pose_ref", "vel_ref", "acc_ref", "jerk_ref")
@@ -29,11 +29,7 @@ class ControllerSlave(EhstSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        defaults = PlantParameters()
-        for field in fields(PlantParameters):
-            spec = PARAMETER_SPECS[field.name]
-            self.add_parameter(field.name, float(getattr(defaults, field.name)), spec.unit,
-                               f"Nominal plant model: {spec.description}")
+        self.add_plant_parameters("Nominal plant model: ")
         self.add_parameter("sample_time", self.default_step_size, "s", "Fixed controller "
                            "sample time; every communication step must equal it",
                            low=1e-6, high=1.0)
@@ -48,11 +44,6 @@ class ControllerSlave(EhstSlave):
                         "valve currents)", depends_on=REFERENCE_INPUTS + MEASURED_INPUTS)
         self.controller = None
         self._next_state = None
-
-    def plant_parameters(self) -> PlantParameters:
-        """The nominal plant parameters as set on this FMU (validated)."""
-        return validate(PlantParameters(
-            **{f.name: float(getattr(self, f.name)) for f in fields(PlantParameters)}))
 
     def make_controller(self):
         """Build the controller object from the parameters (subclass hook)."""
@@ -126,8 +117,6 @@ class SlidingModeSlave(ControllerSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        from ..control.sliding_mode import SlidingModeGains
-
         defaults = SlidingModeGains()
         for field in fields(SlidingModeGains):
             if field.name in _FROM_PLANT:
@@ -140,8 +129,6 @@ class SlidingModeSlave(ControllerSlave):
                         "variants)", depends_on=depends)
 
     def make_controller(self):
-        from ..control.sliding_mode import SlidingModeController, SlidingModeGains
-
         values = {f.name: getattr(self, f.name) for f in fields(SlidingModeGains)
                   if f.name not in _FROM_PLANT}
         return SlidingModeController(self.plant_parameters(), SlidingModeGains(**values),

@@ -20,6 +20,7 @@ What this adds to pythonfmu 0.7 (measured facts in DESIGN.md):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from xml.etree.ElementTree import Element, SubElement
@@ -29,6 +30,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Intege
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
+from ..physics.parameters import PARAMETER_SPECS, PlantParameters, validate
 from .units import BASE, base_exponents
 
 #: Units of a pose-like vector X Y Z Rx Ry Rz (rotations in rad).
@@ -67,6 +69,7 @@ class Port:
 
 class EhstSlave(Fmi2Slave):
     """pythonfmu slave with declared, documented, checked ports. See the module docstring."""
+
 
     #: Communication step (s) and stop time (s) written as the DefaultExperiment.
     default_step_size = 5e-4
@@ -108,6 +111,19 @@ class EhstSlave(Fmi2Slave):
                 setter=setter,
             )
         )
+
+    def add_plant_parameters(self, description_prefix=""):
+        """Declare every PlantParameters field as a parameter, with its default and unit."""
+        defaults = PlantParameters()
+        for field in dataclasses.fields(PlantParameters):
+            spec = PARAMETER_SPECS[field.name]
+            self.add_parameter(field.name, float(getattr(defaults, field.name)), spec.unit,
+                               description_prefix + spec.description)
+
+    def plant_parameters(self) -> PlantParameters:
+        """The plant parameters as set on this FMU; ParameterError names a bad one."""
+        return validate(PlantParameters(**{f.name: float(getattr(self, f.name))
+                                           for f in dataclasses.fields(PlantParameters)}))
 
     def add_input(self, name, size=None, unit="1", description="", start=0.0):
         """Declare a Real input port; ``self.<name>`` becomes a float array."""

@@ -1,0 +1,87 @@
+"""Controller FMUs standalone under fmpy: feedthrough, adaptation, integral action, state."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import FMICallException
+from numpy.testing import assert_allclose
+
+H = 5e-4  # s, the controllers' default sample time
+SLIDING = ["Smc", "Asmc", "Ismc", "Aismc"]
+ALL = SLIDING + ["ThreeState"]
+
+
+def _drive(fmu, steps, error=1e-4):
+    """Hold a constant pose error of ``error`` m on X (reference ahead of the table)."""
+    fmu.set("pose_ref", [error, 0, 0, 0, 0, 0])
+    u = []
+    for k in range(steps):
+        u.append(fmu.get("u_dof"))
+        fmu.step(k * H, H)
+    return np.array(u)
+
+
+@pytest.mark.parametrize("model", ALL)
+def test_u_dof_is_direct_feedthrough_and_pushes_toward_the_reference(harness, model):
+    fmu = harness(model)
+    fmu.initialize()
+    rest = fmu.get("u_dof")
+    fmu.set("pose_ref", [1e-4, 0, 0, 0, 0, 0])
+    # read before any doStep: the output follows the new input at once
+    u = fmu.get("u_dof")
+    assert u[0] > rest[0]
+
+
+@pytest.mark.parametrize("model", ALL)
+def test_state_save_step_restore_step_is_identical(harness, model):
+    fmu = harness(model)
+    fmu.initialize()
+    _drive(fmu, 20)
+    state = fmu.fmu.getFMUstate()
+    fmu.step(20 * H, H)
+    first = fmu.get("u_dof")
+    fmu.fmu.setFMUstate(state)
+    fmu.step(20 * H, H)
+    assert_allclose(fmu.get("u_dof"), first, rtol=0, atol=0)
+    fmu.fmu.freeFMUstate(state)
+
+
+def test_integral_variant_grows_its_command_under_a_constant_error(harness):
+    smc, ismc = harness("Smc", "smc"), harness("Ismc", "ismc")
+    smc.initialize(valve_compensation=False)
+    ismc.initialize(valve_compensation=False)
+    u_smc, u_ismc = _drive(smc, 200)[:, 0], _drive(ismc, 200)[:, 0]
+    # a constant error: SMC's command settles (no integral), ISMC's keeps rising by C3 * e * t
+    assert abs(u_smc[-1] - u_smc[-100]) < 1e-3 * abs(u_smc[-1])
+    assert u_ismc[-1] - u_ismc[-100] > 0.01 * abs(u_ismc[-1])
+
+
+def test_adaptive_gain_rises_outside_the_boundary_layer_and_fixed_gain_does_not(harness):
+    smc, asmc = harness("Smc", "smc"), harness("Asmc", "asmc")
+    smc.initialize()
+    asmc.initialize()
+    k0 = asmc.get("k0")[0]  # the shared initial / fixed switching gain
+    _drive(smc, 100, error=1e-3)
+    _drive(asmc, 100, error=1e-3)
+    assert asmc.get("k_hat")[0] > 1.5 * k0
+    assert smc.get("k_hat")[0] == k0
+
+
+def test_step_other_than_the_sample_time_is_rejected_with_a_message(harness):
+    fmu = harness("Aismc")
+    fmu.initialize()
+    with pytest.raises(FMICallException, match="discard"):
+        fmu.step(0.0, 1e-3)
+    assert any("sample_time" in m for m in fmu.errors())
+
+
+@pytest.mark.parametrize("model, name, value", [("Aismc", "eps", 0.0), ("Ismc", "c1", -1.0),
+                                                ("Asmc", "adapt_exponent", 1.5),
+                                                ("ThreeState", "xi_h", 0.0)],
+                         ids=["eps-zero", "c1-negative", "gamma-above-one", "xi_h-zero"])
+def test_out_of_range_gain_is_refused_naming_it(harness, model, name, value):
+    fmu = harness(model)
+    with pytest.raises(FMICallException):
+        fmu.initialize(**{name: value})
+    assert any(f"'{name}'" in m for m in fmu.errors()), fmu.errors()
