@@ -1,0 +1,66 @@
+"""Command compensations shared by the controllers: valve-lag inverse and dead-zone inverse.
+
+Valve inverse: the servo valve follows its current command through V(s) =
+s^2/w_v^2 + 2 xi_v s/w_v + 1 (in the denominator). Multiplying the command by the realisable
+lead filter L(s) = V(s) / F(s), F(s) = s^2/w_f^2 + 2 xi_f s/w_f + 1 with w_f > w_v, makes the
+spool follow the wanted current through 1/F(s) instead: the lag moves from w_v to w_f.
+L is discretised by the bilinear transform prewarped at w_v, as a biquad in direct form II
+transposed (two states per channel).
+
+Dead-zone inverse: the valve passes no flow for |i| < d. Adding d tanh(u / w) to a wanted
+current u cancels the dead band for |u| >> w; w is a small smoothing width that keeps the
+command continuous through zero.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def bilinear_biquad(num: tuple[float, float, float], den: tuple[float, float, float],
+                    h: float, prewarp: float) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete (b, a) of H(s) = (n2 s^2 + n1 s + n0) / (d2 s^2 + d1 s + d0), a[0] = 1.
+
+    Bilinear transform s = c (z - 1)/(z + 1) with c = w_p / tan(w_p h / 2), so H(j w_p) is
+    kept exactly. ``h`` in s, ``prewarp`` w_p in rad/s (w_p h < pi).
+    """
+    c = prewarp / math.tan(0.5 * prewarp * h)
+
+    def z_poly(p2: float, p1: float, p0: float) -> np.ndarray:
+        cc = c * c
+        return np.array([p2 * cc + p1 * c + p0, 2.0 * (p0 - p2 * cc), p2 * cc - p1 * c + p0])
+
+    b, a = z_poly(*num), z_poly(*den)
+    return b / a[0], a / a[0]
+
+
+def valve_inverse_biquad(omega_v: float, xi_v: float, omega_f: float, xi_f: float,
+                         h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(b, a) of L(s) = V(s)/F(s) at sample step ``h`` (s); frequencies in rad/s."""
+    num = (1.0 / omega_v**2, 2.0 * xi_v / omega_v, 1.0)
+    den = (1.0 / omega_f**2, 2.0 * xi_f / omega_f, 1.0)
+    return bilinear_biquad(num, den, h, omega_v)
+
+
+def biquad_step(b: np.ndarray, a: np.ndarray, x: np.ndarray, z1: np.ndarray,
+                z2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One step of y = H(z) x per channel (direct form II transposed): (y, z1', z2')."""
+    y = b[0] * x + z1
+    return y, b[1] * x - a[1] * y + z2, b[2] * x - a[2] * y
+
+
+def biquad_rest_state(b: np.ndarray, a: np.ndarray, x: np.ndarray) -> tuple[np.ndarray,
+                                                                                np.ndarray]:
+    """States (z1, z2) at which a constant input x gives the steady output y = H(1) x."""
+    y = x * (b.sum() / a.sum())
+    z2 = b[2] * x - a[2] * y
+    return y - b[0] * x, z2
+
+
+def dead_zone_inverse(u: np.ndarray, dead_zone: float, width: float) -> np.ndarray:
+    """u + d tanh(u / w) (A): the current that a dead band of half-width d (A) turns into u."""
+    if dead_zone == 0.0:
+        return np.asarray(u, dtype=float)
+    return u + dead_zone * np.tanh(u / width)

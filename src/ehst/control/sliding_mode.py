@@ -1,0 +1,273 @@
+"""Sliding-mode family SMC, ASMC, ISMC, AISMC: one implementation with two flags.
+
+Per DOF, in paper units (rotations as equivalent stroke, see :mod:`nominal`), with
+e = ref - measured:
+
+    s = e'' + C1 e' + C2 e (+ C3 int e  if integral)                         (Eq. 16)
+    u = g0^-1 [ r''' + a2 q' + a3 q'' + C1 e'' + C2 e' (+ C3 e) + Gamma s + K sat(s/eps) ]
+
+which makes the nominal model (Eq. 13, rho = 0) obey s' = -Gamma s - K sat(s/eps)
+(Eq. 19 with a boundary layer; derivation in docs/control.md). K is fixed (= k0) unless
+``adaptive``; then, per DOF (Eq. 20 with sigma-modification leakage and floor beta):
+
+    k' = kbar |s|^gamma sign(|s| - eps) - sigma (k - beta),    beta <= k <= k_max.
+
+The wanted current then goes through the valve-lag inverse and the dead-zone inverse (in
+actuator space, around the loop's bias current; the plant's dead band acts on the current
+before the spool dynamics), see :mod:`compensation`; both are on by default and shared.
+Anti-windup: while a DOF's command saturates an actuator (|J u| >= current limit), its
+integral of e and the rise of its adaptive gain are frozen (conditional integration).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS
+from ..physics.parameters import PlantParameters
+from .compensation import (
+    biquad_rest_state,
+    biquad_step,
+    dead_zone_inverse,
+    valve_inverse_biquad,
+)
+from .nominal import nominal_model
+from .validation import ControlParameterError, check_range
+
+#: actuators driven by each DOF (nonzero entries of the paper's J, per column)
+_DOF_ACTUATORS = PAPER_DECOMPOSITION.T != 0.0
+
+
+@dataclass(frozen=True)
+class SlidingModeGains:
+    """Gains common to SMC, ASMC, ISMC and AISMC (units for the paper-unit DOFs, m).
+
+    ``k0`` is the fixed switching gain of SMC/ISMC and the initial adaptive gain of
+    ASMC/AISMC; the adaptive fields are used only when adaptive, ``c3`` only when integral.
+    """
+
+    c1: float = 540.0  # 1/s
+    c2: float = 97200.0  # 1/s^2
+    c3: float = 5.832e6  # 1/s^3 (c1 c2 > c3 for a stable integral surface)
+    gamma: float = 100.0  # 1/s, Gamma of the exponential reaching term
+    eps: float = 0.5  # m/s^2, boundary-layer half width on s
+    k0: float = 50.0  # m/s^3, switching gain K (initial k_hat)
+    adapt_rate: float = 2000.0  # kbar, (m/s^3)/s per (m/s^2)^gamma
+    adapt_exponent: float = 0.5  # gamma of Eq. 20, in (0, 1)
+    leakage: float = 1.0  # sigma, 1/s
+    k_floor: float = 1.0  # beta, m/s^3
+    k_max: float = 500.0  # m/s^3, cap of k_hat
+    valve_compensation: bool = True
+    lead_frequency: float = 400.0  # Hz, w_f of the valve-lag inverse (above the valve's)
+    lead_damping: float = 0.8  # xi_f
+    dead_zone_compensation: bool = True
+    dead_zone: float | None = None  # A; None: the plant's dead_zone * rated_current
+    dead_zone_smoothing: float = 0.1  # w / d of the dead-zone inverse
+    current_limit: float | None = None  # A, anti-windup threshold; None: the plant's
+
+    def __post_init__(self) -> None:
+        pos = {"c1": "1/s", "c2": "1/s^2", "c3": "1/s^3", "gamma": "1/s", "eps": "m/s^2",
+               "k0": "m/s^3", "k_floor": "m/s^3", "lead_frequency": "Hz",
+               "lead_damping": "-", "dead_zone_smoothing": "-"}
+        for name, unit in pos.items():
+            check_range(name, getattr(self, name), 0.0, unit=unit)
+        check_range("adapt_rate", self.adapt_rate, 0.0, low_inclusive=True,
+                    unit="(m/s^3)/s/(m/s^2)^gamma")
+        check_range("adapt_exponent", self.adapt_exponent, 0.0, 1.0, high_inclusive=False,
+                    unit="-")
+        check_range("leakage", self.leakage, 0.0, low_inclusive=True, unit="1/s")
+        check_range("k_max", self.k_max, self.k0, low_inclusive=True, unit="m/s^3 (>= k0)")
+        check_range("k0", self.k0, self.k_floor, low_inclusive=True,
+                    unit="m/s^3 (>= k_floor)")
+        check_range("c3", self.c3, 0.0, self.c1 * self.c2, high_inclusive=False,
+                    unit="1/s^3 (below c1*c2: Hurwitz integral surface)")
+        if self.dead_zone is not None:
+            check_range("dead_zone", self.dead_zone, 0.0, low_inclusive=True, unit="A")
+        if self.current_limit is not None:
+            check_range("current_limit", self.current_limit, 0.0, unit="A")
+
+
+class SlidingModeController:
+    """SMC / ASMC / ISMC / AISMC for the six DOFs (flags ``adaptive``, ``integral``).
+
+    Parameters
+    ----------
+    params : plant parameters for the nominal model (default ``PlantParameters()``).
+    gains : :class:`SlidingModeGains` (default ``SlidingModeGains()``).
+    adaptive : adapt the switching gain per DOF (Eq. 20 with leakage).
+    integral : add C3 * int(e) to the sliding surface (Eq. 16).
+    bias_current : (8,) A added to J u at the valves by the loop (e.g. the plant's holding
+        current), default zeros; the dead-zone inverse and the saturation test use the total.
+
+    ``update`` returns u_dof (6,) in A; after it, ``s`` (6,) m/s^2 holds the surface of that
+    step and ``k_hat`` (6,) m/s^3 the (adapted) switching gain of the next (paper units).
+    """
+
+    STATE_SIZE = 43
+    _SLICES = {"integral": slice(0, 6), "k_hat": slice(6, 12), "z1": slice(12, 18),
+               "z2": slice(18, 24), "saturated": slice(24, 30), "s": slice(30, 36),
+               "u": slice(36, 42), "primed": slice(42, 43)}
+
+    def __init__(self, params: PlantParameters | None = None,
+                 gains: SlidingModeGains | None = None, *, adaptive: bool = False,
+                 integral: bool = False, bias_current: np.ndarray | None = None) -> None:
+        self.params = params if params is not None else PlantParameters()
+        self.gains = gains if gains is not None else SlidingModeGains()
+        self.adaptive, self.integral = bool(adaptive), bool(integral)
+        model = nominal_model(self.params)
+        self.model = model
+        self._scale = model.scaling
+        self._g0_inv = np.linalg.inv(model.g0)
+        g = self.gains
+        self._dead_zone = (self.params.dead_zone * self.params.rated_current
+                           if g.dead_zone is None else g.dead_zone)
+        self._limit = self.params.current_limit if g.current_limit is None else g.current_limit
+        self._c3 = g.c3 if self.integral else 0.0
+        bias = np.zeros(8) if bias_current is None else np.asarray(bias_current, float)
+        if bias.shape != (8,) or not np.all(np.isfinite(bias)):
+            raise ControlParameterError(f"parameter 'bias_current': expected 8 finite "
+                                        f"currents (A), got shape {bias.shape}")
+        self._bias = bias.copy()
+        # the part of the bias the dead band lets through
+        self._effective_bias = np.sign(bias) * np.maximum(np.abs(bias) - self._dead_zone, 0.0)
+        self._filter_h = None
+        self._b = self._a = None
+        self._state = np.zeros(self.STATE_SIZE)
+        self.reset()
+
+    # --- state -------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to the initial state: zero integral, k_hat = k0, filter unprimed."""
+        self._state[:] = 0.0
+        self._state[self._SLICES["k_hat"]] = self.gains.k0
+
+    def get_state(self) -> np.ndarray:
+        """A copy of the whole internal state as one flat float array (STATE_SIZE,)."""
+        return self._state.copy()
+
+    def set_state(self, state: np.ndarray) -> None:
+        """Restore a state from :meth:`get_state` (exactly; raises on a wrong size)."""
+        arr = np.asarray(state, dtype=float).ravel()
+        if arr.size != self.STATE_SIZE or not np.all(np.isfinite(arr)):
+            raise ControlParameterError(
+                f"state: expected {self.STATE_SIZE} finite values, got {arr.size}")
+        self._state[:] = arr
+
+    @property
+    def s(self) -> np.ndarray:
+        """Sliding variable of the last update (6,), m/s^2 (paper units)."""
+        return self._state[self._SLICES["s"]].copy()
+
+    @property
+    def k_hat(self) -> np.ndarray:
+        """Switching gain for the next update (6,), m/s^3: k0 after reset, then adapted."""
+        return self._state[self._SLICES["k_hat"]].copy()
+
+    @property
+    def integral_of_error(self) -> np.ndarray:
+        """int(e) dt (6,), m s (paper units); stays zero unless ``integral``."""
+        return self._state[self._SLICES["integral"]].copy()
+
+    # --- law ---------------------------------------------------------------------------
+    def _coefficients(self, h: float) -> None:
+        if self._filter_h != h:
+            check_range("h", h, 0.0, math.pi / self.params.valve_omega, unit="s "
+                        "(below pi / valve omega)")
+            g = self.gains
+            self._b, self._a = valve_inverse_biquad(
+                self.params.valve_omega, self.params.valve_damping,
+                2.0 * math.pi * g.lead_frequency, g.lead_damping, h)
+            self._filter_h = h
+
+    def equivalent_current(self, e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat) -> np.ndarray:
+        """g0^-1 [r''' + a2 q' + a3 q'' + C1 e'' + C2 e' + C3 e + Gamma s + K sat(s/eps)] (A).
+
+        All arguments (6,) in paper units (m and derivatives); ``k_hat`` in m/s^3.
+        """
+        g, m = self.gains, self.model
+        sat = np.clip(s / g.eps, -1.0, 1.0)
+        v = (ref_jerk + m.a2 @ vel + m.a3 @ acc + g.c1 * e_dd + g.c2 * e_d + self._c3 * e
+             + g.gamma * s + k_hat * sat)
+        return self._g0_inv @ v
+
+    def update(self, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc) -> np.ndarray:
+        """Advance one control step of ``h`` (s); return u_dof (6,) A.
+
+        References and measurements are SI (m, rad and their derivatives), (6,) each.
+        """
+        st, sl, g = self._state, self._SLICES, self.gains
+        sc = self._scale
+        e = sc * (np.asarray(ref_pose) - pose)
+        e_d = sc * (np.asarray(ref_vel) - vel)
+        e_dd = sc * (np.asarray(ref_acc) - acc)
+        saturated = st[sl["saturated"]] > 0.5
+        if self.integral:
+            st[sl["integral"]] += np.where(saturated, 0.0, h * e)
+        s = e_dd + g.c1 * e_d + g.c2 * e + self._c3 * st[sl["integral"]]
+        k_hat = st[sl["k_hat"]].copy()
+        u = self.equivalent_current(e, e_d, e_dd, sc * np.asarray(ref_jerk), sc * vel,
+                                    sc * acc, s, k_hat)
+        if g.valve_compensation:
+            self._coefficients(h)
+            z1, z2 = st[sl["z1"]], st[sl["z2"]]
+            if st[42] < 0.5:  # first step: start the filter at rest on its input
+                z1[:], z2[:] = biquad_rest_state(self._b, self._a, u)
+                st[42] = 1.0
+            u, z1[:], z2[:] = biquad_step(self._b, self._a, u, z1.copy(), z2.copy())
+        u_act = PAPER_DECOMPOSITION @ u
+        if g.dead_zone_compensation and self._dead_zone > 0.0:
+            # the plant's dead band acts on the total current bias + J u: invert it there
+            wanted = self._effective_bias + u_act
+            total = dead_zone_inverse(wanted, self._dead_zone,
+                                      g.dead_zone_smoothing * self._dead_zone)
+            u_act = total - self._bias
+            u = PAPER_SYNTHESIS @ u_act
+        act_saturated = np.abs(self._bias + u_act) >= self._limit
+        st[sl["saturated"]] = np.any(_DOF_ACTUATORS & act_saturated[None, :], axis=1)
+        if self.adaptive:
+            abs_s = np.abs(s)
+            rise = g.adapt_rate * abs_s**g.adapt_exponent * np.sign(abs_s - g.eps)
+            rise = np.where(saturated & (rise > 0.0), 0.0, rise)
+            k_next = k_hat + h * (rise - g.leakage * (k_hat - g.k_floor))
+            st[sl["k_hat"]] = np.clip(k_next, g.k_floor, g.k_max)
+        st[sl["s"]] = s
+        st[sl["u"]] = u
+        return u.copy()
+
+
+class Smc(SlidingModeController):
+    """Conventional SMC: fixed switching gain k0, no integral term."""
+
+    def __init__(self, params=None, gains=None, bias_current=None) -> None:
+        super().__init__(params, gains, adaptive=False, integral=False,
+                         bias_current=bias_current)
+
+
+class Asmc(SlidingModeController):
+    """Adaptive SMC: switching gain adapted from k0, no integral term."""
+
+    def __init__(self, params=None, gains=None, bias_current=None) -> None:
+        super().__init__(params, gains, adaptive=True, integral=False,
+                         bias_current=bias_current)
+
+
+class Ismc(SlidingModeController):
+    """Integral SMC: fixed switching gain k0, integral sliding surface."""
+
+    def __init__(self, params=None, gains=None, bias_current=None) -> None:
+        super().__init__(params, gains, adaptive=False, integral=True,
+                         bias_current=bias_current)
+
+
+class Aismc(SlidingModeController):
+    """Adaptive integral SMC (the paper's proposal): both parts."""
+
+    def __init__(self, params=None, gains=None, bias_current=None) -> None:
+        super().__init__(params, gains, adaptive=True, integral=True,
+                         bias_current=bias_current)
+
+
+CONTROLLERS = {"smc": Smc, "asmc": Asmc, "ismc": Ismc, "aismc": Aismc}

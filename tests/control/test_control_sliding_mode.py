@@ -1,0 +1,250 @@
+"""Sliding-mode family: hand-computed laws, nominal-loop behaviour, state, validation."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+from scipy.linalg import expm
+
+from ehst.control.nominal import nominal_model
+from ehst.control.sliding_mode import (
+    CONTROLLERS,
+    Aismc,
+    Asmc,
+    Ismc,
+    SlidingModeController,
+    SlidingModeGains,
+    Smc,
+)
+from ehst.control.validation import ControlParameterError
+from ehst.physics.parameters import PlantParameters
+
+H = 5e-4  # s, control step
+PLAIN = dict(valve_compensation=False, dead_zone_compensation=False)  # the bare law
+DECOUPLED = PlantParameters(payload_cg_z=0.0)  # payload on the reference point: diagonal M
+Z6 = np.zeros(6)
+
+
+def _g0_xx(p: PlantParameters) -> float:
+    """g0 of X by hand: 4 beta A K_q / V_t * (J^T J)_XX / m = ... * 2 / 3000 (m/s^3/A)."""
+    k_q = 400e-3 / 60 / 0.01 * math.sqrt(25 / 7)
+    return 4 * 700e6 * 0.0019 * k_q / 3.8e-4 * 2 / 3000
+
+
+def test_smc_current_by_hand_outside_the_boundary_layer():
+    g = SlidingModeGains(**PLAIN)
+    ctl = Smc(DECOUPLED, g)
+    pose_ref = np.array([1e-4, 0, 0, 0, 0, 0])  # 0.1 mm error on X, the rest at rest
+    u = ctl.update(H, pose_ref, Z6, Z6, Z6, Z6, Z6, Z6)
+    s = g.c2 * 1e-4  # = 9.72 m/s^2 > eps: sat = 1
+    expected = (g.gamma * s + g.k0 * 1.0) / _g0_xx(DECOUPLED)
+    assert_allclose(ctl.s, [s, 0, 0, 0, 0, 0], rtol=1e-12)
+    assert_allclose(u[0], expected, rtol=1e-9)
+    assert_allclose(u[1:], 0.0, atol=1e-15)
+
+
+def test_smc_current_by_hand_inside_the_layer_with_all_terms():
+    g = SlidingModeGains(**PLAIN)
+    ctl = Smc(DECOUPLED, g)
+    m = nominal_model(DECOUPLED)
+    e, e_d, e_dd, jerk = 1e-7, -2e-5, 0.05, 3.0  # m, m/s, m/s^2, m/s^3
+    vel, acc = 0.01, -0.2  # measured X velocity and acceleration
+    u = ctl.update(H, [e, 0, 0, 0, 0, 0], [vel + e_d, 0, 0, 0, 0, 0],
+                   [acc + e_dd, 0, 0, 0, 0, 0], [jerk, 0, 0, 0, 0, 0],
+                   Z6, [vel, 0, 0, 0, 0, 0], [acc, 0, 0, 0, 0, 0])
+    s = e_dd + g.c1 * e_d + g.c2 * e  # 0.05 - 0.0108 + 0.00972 = 0.04892, |s| < eps
+    assert abs(s) < g.eps
+    v = (jerk + m.a2[0, 0] * vel + m.a3[0, 0] * acc + g.c1 * e_dd + g.c2 * e_d
+         + g.gamma * s + g.k0 * s / g.eps)
+    assert_allclose(u[0], v / _g0_xx(DECOUPLED), rtol=1e-9)
+
+
+def test_rotation_dofs_use_paper_units():
+    g = SlidingModeGains(**PLAIN)
+    ctl = Smc(DECOUPLED, g)
+    ctl.update(H, [0, 0, 0, 1e-4, 0, 0], Z6, Z6, Z6, Z6, Z6, Z6)
+    # 1e-4 rad on Rx is 0.32e-4 m of equivalent stroke
+    assert_allclose(ctl.s[3], g.c2 * 0.32e-4, rtol=1e-12)
+
+
+def test_integral_accumulates_and_enters_the_surface():
+    g = SlidingModeGains(**PLAIN)
+    ctl = Ismc(DECOUPLED, g)
+    for _ in range(10):
+        ctl.update(H, [1e-6, 0, 0, 0, 0, 0], Z6, Z6, Z6, Z6, Z6, Z6)
+    integral = 10 * H * 1e-6  # backward Euler: the current error is included
+    assert_allclose(ctl.integral_of_error[0], integral, rtol=1e-12)
+    assert_allclose(ctl.s[0], g.c2 * 1e-6 + g.c3 * integral, rtol=1e-12)
+    plain = Smc(DECOUPLED, g)
+    plain.update(H, [1e-6, 0, 0, 0, 0, 0], Z6, Z6, Z6, Z6, Z6, Z6)
+    assert plain.integral_of_error[0] == 0.0
+
+
+def test_adaptive_gain_rises_outside_and_decays_inside_to_the_floor():
+    g = SlidingModeGains(**PLAIN, adapt_rate=1000.0, leakage=2.0, k_floor=1.0)
+    ctl = Asmc(DECOUPLED, g)
+    big = [1e-4, 0, 0, 0, 0, 0]  # s = 9.72 > eps
+    ctl.update(H, big, Z6, Z6, Z6, Z6, Z6, Z6)
+    s = g.c2 * 1e-4
+    k1 = g.k0 + H * (1000.0 * math.sqrt(s) - 2.0 * (g.k0 - 1.0))
+    assert_allclose(ctl.k_hat[0], k1, rtol=1e-12)
+    # other DOFs have s = 0 < eps: sign(-eps) = -1, |s|^gamma = 0 -> leakage only
+    assert_allclose(ctl.k_hat[1], g.k0 - H * 2.0 * (g.k0 - 1.0), rtol=1e-12)
+    small = [1e-7, 0, 0, 0, 0, 0]  # |s| = 0.00972 < eps: k falls by >= 1000 sqrt(|s|) = 98/s
+    for _ in range(2000):  # 1 s: enough to fall from ~50 to the floor
+        ctl.update(H, small, Z6, Z6, Z6, Z6, Z6, Z6)
+    assert np.all(ctl.k_hat >= 1.0)
+    assert ctl.k_hat[0] == 1.0  # clamped at the floor beta
+    # DOFs with s = 0 only leak: k_n = beta + (k0 - beta)(1 - sigma h)^n, n = 2001 steps
+    assert_allclose(ctl.k_hat[1:], 1.0 + (g.k0 - 1.0) * (1 - 2.0 * H) ** 2001, rtol=1e-9)
+
+
+def test_fixed_gain_variants_keep_k0():
+    g = SlidingModeGains(**PLAIN)
+    for cls in (Smc, Ismc):
+        ctl = cls(DECOUPLED, g)
+        ctl.update(H, [1e-4, 0, 0, 0, 0, 0], Z6, Z6, Z6, Z6, Z6, Z6)
+        assert_array_equal(ctl.k_hat, g.k0)
+
+
+def test_four_named_configurations():
+    assert [(c().adaptive, c().integral) for c in (Smc, Asmc, Ismc, Aismc)] == [
+        (False, False), (True, False), (False, True), (True, True)]
+    assert set(CONTROLLERS) == {"smc", "asmc", "ismc", "aismc"}
+
+
+def test_anti_windup_freezes_the_integral_while_saturated():
+    g = SlidingModeGains(**PLAIN)
+    ctl = Aismc(DECOUPLED, g)
+    huge = [0.01, 0, 0, 0, 0, 0]  # 10 mm error: far beyond the 10 mA current limit
+    ctl.update(H, huge, Z6, Z6, Z6, Z6, Z6, Z6)
+    first = ctl.integral_of_error[0]
+    k_first = ctl.k_hat[0]
+    for _ in range(20):
+        u = ctl.update(H, huge, Z6, Z6, Z6, Z6, Z6, Z6)
+    assert abs(u[0]) > 0.01  # still saturated
+    assert ctl.integral_of_error[0] == first  # integrated once, then frozen
+    assert ctl.k_hat[0] <= k_first  # no rise while saturated (leakage may act)
+
+
+class _NominalPlant:
+    """Exact zero-order-hold discretisation of Eq. 13 with a constant disturbance rho."""
+
+    def __init__(self, params, rho):
+        m = nominal_model(params)
+        a = np.zeros((18, 18))
+        a[0:6, 6:12] = np.eye(6)
+        a[6:12, 12:18] = np.eye(6)
+        a[12:18, 6:12] = -m.a2
+        a[12:18, 12:18] = -m.a3
+        b = np.zeros((18, 7))
+        b[12:18, :6] = m.g0
+        b[12:18, 6] = -rho  # constant input 1 times -rho
+        big = np.zeros((25, 25))
+        big[:18, :18], big[:18, 18:] = a * H, b * H
+        phi = expm(big)
+        self.ad, self.bd = phi[:18, :18], phi[:18, 18:]
+        self.scale = m.scaling
+        self.x = np.zeros(18)
+
+    def step(self, u):
+        self.x = self.ad @ self.x + self.bd @ np.append(u, 1.0)
+
+    def measured(self):  # SI pose, vel, acc
+        return (self.x[0:6] / self.scale, self.x[6:12] / self.scale,
+                self.x[12:18] / self.scale)
+
+
+def _run(ctl, params, rho, seconds):
+    plant = _NominalPlant(params, rho)
+    errors, gains = [], []
+    for _ in range(int(round(seconds / H))):
+        pose, vel, acc = plant.measured()
+        plant.step(ctl.update(H, Z6, Z6, Z6, Z6, pose, vel, acc))
+        errors.append(-plant.x[0:6].copy())  # e = ref - pose with ref = 0 (paper units)
+        gains.append(ctl.k_hat.copy())
+    return np.array(errors), np.array(gains)
+
+
+def test_ismc_removes_the_steady_error_that_smc_leaves():
+    g = SlidingModeGains(**PLAIN)
+    rho = np.array([50.0, 0, -30.0, 0, 0, 0])  # m/s^3, constant, inside the layer
+    e_smc, _ = _run(Smc(DECOUPLED, g), DECOUPLED, rho, 1.0)
+    e_ismc, _ = _run(Ismc(DECOUPLED, g), DECOUPLED, rho, 1.0)
+    # SMC: s' = rho - (Gamma + K/eps) s in the layer -> s* = rho / (Gamma + K/eps) and
+    # e'' + C1 e' + C2 e = s* -> e* = s* / C2 (2.57e-6 m for rho = 50 m/s^3)
+    e_star = rho / (g.gamma + g.k0 / g.eps) / g.c2
+    assert_allclose(e_smc[-1], e_star, rtol=1e-6, atol=1e-15)
+    # ISMC: the integral term absorbs s*, the error goes to zero (1e-6 of SMC's)
+    assert np.all(np.abs(e_ismc[-1]) <= 1e-6 * np.abs(e_star).max())
+
+
+def test_asmc_gain_stays_bounded_under_a_persistent_disturbance():
+    g = SlidingModeGains(**PLAIN, k_max=1e9, adapt_rate=2000.0, leakage=0.1)
+    rho = np.array([500.0, 0, 0, 0, 0, 0])  # m/s^3: K0 = 50 cannot hold s inside eps
+    _, k = _run(Asmc(DECOUPLED, g), DECOUPLED, rho, 1.5)
+    # the gain rises until the layer holds: rho / (Gamma + k / eps) = eps -> k = rho -
+    # Gamma eps = 450 m/s^3. There sign(|s| - eps) flips, so k saws around that value
+    # (+-h kbar sqrt(eps) per step): check the mean, the band and the absence of drift
+    last, before = k[-500:, 0], k[-1000:-500, 0]
+    assert_allclose(last.mean(), 500.0 - g.gamma * g.eps, rtol=0.01)
+    assert np.ptp(last) < 0.02 * last.mean()
+    assert abs(last.mean() - before.mean()) < 0.002 * last.mean()  # no drift
+    assert np.all(k <= 500.0)  # never above rho: bounded well below k_max
+    # undisturbed DOFs (s = 0): only the leakage acts, k_n = beta + (k0 - beta)(1 - sigma h)^n
+    n = k.shape[0]
+    expected = g.k_floor + (g.k0 - g.k_floor) * (1 - g.leakage * H) ** n
+    assert_allclose(k[-1, 1:], expected, rtol=1e-9)
+
+
+def test_state_round_trip_reproduces_the_next_outputs_exactly():
+    ctl = Aismc()  # with both compensations on
+    rng = np.random.default_rng(7)
+    inputs = [tuple(rng.normal(scale=sc, size=6) for sc in (1e-4, 1e-3, 1e-2, 1.0, 1e-4,
+                                                               1e-3, 1e-2)) for _ in range(60)]
+
+    def step(args):
+        ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc = args
+        return ctl.update(H, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)
+
+    for args in inputs[:40]:
+        step(args)
+    saved = ctl.get_state()
+    first = [(step(a), ctl.s, ctl.k_hat) for a in inputs[40:]]
+    ctl.set_state(saved)
+    again = [(step(a), ctl.s, ctl.k_hat) for a in inputs[40:]]
+    for (u1, s1, k1), (u2, s2, k2) in zip(first, again, strict=True):
+        assert_array_equal(u1, u2)
+        assert_array_equal(s1, s2)
+        assert_array_equal(k1, k2)
+    fresh = Aismc()
+    fresh.set_state(saved)  # a new instance continues identically too
+    assert_array_equal(fresh.update(H, *inputs[40]), first[0][0])
+    ctl.reset()
+    assert_array_equal(ctl.get_state(), Aismc().get_state())
+
+
+def test_set_state_rejects_a_wrong_size():
+    with pytest.raises(ControlParameterError, match="expected 43 finite values"):
+        Smc().set_state(np.zeros(5))
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(c1=0.0), "'c1'"), (dict(c2=-1.0), "'c2'"), (dict(c3=0.0), "'c3'"),
+    (dict(c3=1e12), r"'c3'.*below c1\*c2"), (dict(eps=0.0), "'eps'"),
+    (dict(gamma=-1.0), "'gamma'"), (dict(adapt_exponent=1.0), r"'adapt_exponent'.*\(0, 1\)"),
+    (dict(adapt_exponent=0.0), "'adapt_exponent'"), (dict(leakage=-0.1), "'leakage'"),
+    (dict(k0=0.5, k_floor=1.0), "'k0'"), (dict(k_max=10.0), "'k_max'"),
+    (dict(lead_frequency=0.0), "'lead_frequency'"), (dict(dead_zone=-1e-5), "'dead_zone'"),
+    (dict(current_limit=0.0), "'current_limit'"),
+], ids=["c1", "c2", "c3", "c3-hurwitz", "eps", "gamma", "exp1", "exp0", "leak", "k0",
+        "kmax", "lead", "dz", "limit"])
+def test_gain_validation_names_parameter_and_range(kwargs, match):
+    with pytest.raises(ControlParameterError, match=match):
+        SlidingModeGains(**kwargs)
+
+
+def test_bias_current_shape_is_checked():
+    with pytest.raises(ControlParameterError, match="'bias_current'"):
+        SlidingModeController(bias_current=np.zeros(6))
