@@ -80,7 +80,7 @@ def test_fmus_coexist_and_reload_after_their_folders_are_deleted(built_fmus):
     # pythonfmu imports each FMU's Python into this one process: every FMU, extracted again
     # after the previous folder was deleted, must load again (pythonfmu 0.7 segfaulted on the
     # second instance of a slave class without a zero-argument super() call)
-    from conftest import FmuHarness
+    from fmu_harness import FmuHarness
 
     for _ in range(3):
         for path in built_fmus.values():

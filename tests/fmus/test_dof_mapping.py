@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import FMICallException
 from fmpy import read_model_description
+from fmu_harness import FMICallException
 from numpy.testing import assert_allclose
 
 R = 0.32  # m, lever arm: half the 0.64 m hinge spacing

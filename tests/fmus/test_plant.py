@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import FMICallException
+from fmu_harness import FMICallException
 from numpy.testing import assert_allclose
 
 from ehst.physics.parameters import PlantParameters

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import FMICallException
 from fmpy import simulate_fmu
+from fmu_harness import FMICallException
 from numpy.testing import assert_allclose
 
 H = 5e-4  # s, the scenario's communication step
