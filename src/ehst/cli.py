@@ -19,9 +19,8 @@ from pathlib import Path
 from types import MappingProxyType
 
 from .cosim.errors import CosimError, ScenarioError
-from .cosim.loader import load_scenario
+from .cosim.loader import is_fmu_path, load_scenario
 from .cosim.master import RunResult, plan_order, simulate
-from .cosim.metrics import run_metrics
 from .cosim.report import markdown_tables
 from .cosim.system import builtin_or_file, resolve_system
 
@@ -131,6 +130,8 @@ def _run(args) -> int:
     written = [out / "results.csv", out / "run.json"]
     spec = system.scenario.metrics
     if spec.enabled:
+        from .cosim.metrics import run_metrics
+
         metrics = run_metrics(result, spec)
         _write_json(out / "metrics.json", metrics)
         written.append(out / "metrics.json")
@@ -190,16 +191,26 @@ def _compare(args) -> int:
     if not names:
         raise UsageError("--controllers: expected a comma-separated list such as "
                          + ",".join(PAPER_CONTROLLERS))
+    base = load_scenario(args.scenario, args.overrides)
+    if not any(c.name == "controller" for c in base.components):
+        raise ScenarioError([_problem(base, "components.controller", "compare swaps each "
+                                      "controller into the component 'controller': expected "
+                                      "one in the scenario")])
+    if not base.metrics.enabled:
+        raise ScenarioError([_problem(base, "metrics", "compare needs a [metrics] table "
+                                      "(which signals to score)")])
     systems, dropped = {}, {}
-    for name in names:
-        scenario = load_scenario(args.scenario, args.overrides, [("controller", name)])
-        if not scenario.metrics.enabled:
-            raise ScenarioError([_problem(scenario, "metrics", "compare needs a [metrics] "
-                                          "table (which signals to score)")])
+    for given in names:
+        name = Path(given).stem if is_fmu_path(given) else given
+        if name in systems:
+            raise UsageError(f"--controllers: '{given}' appears twice")
+        scenario = load_scenario(args.scenario, args.overrides, [("controller", given)])
         scenario, dropped[name] = _keep_declared_parameters(scenario, "controller")
         systems[name] = resolve_system(scenario)
         plan_order(systems[name])
     out = _out_dir(args)
+    from .cosim.metrics import run_metrics
+
     comparison, runs, labels, failed = {}, {}, {}, []
     for name, system in systems.items():
         label = system.components[system.index("controller")].interface.model_name

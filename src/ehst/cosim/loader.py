@@ -221,8 +221,9 @@ class _Checker:
     def scenario(self, raw: dict, base_dir: Path, path: Path | None) -> Scenario | None:
         self.unknown_keys(raw, "", _TOP_KEYS)
         simulation = self.simulation(self.table(raw, "simulation", required=True))
-        components = self.components(self.table(raw, "components", required=True), base_dir)
-        names = {c.name: c for c in components}
+        table = self.table(raw, "components", required=True) or {}
+        components = self.components(table, base_dir)
+        names = dict.fromkeys(table)  # every declared name, also those with a problem
         connections = self.connections(raw.get("connections", []), names)
         record = self.record(self.table(raw, "record", required=False) or {}, names, simulation)
         metrics = self.metrics(raw.get("metrics"), names, simulation)
@@ -262,9 +263,7 @@ class _Checker:
             ok = False
         return SimulationSettings(stop, step, start, algorithm) if ok else None
 
-    def components(self, table: dict | None, base_dir: Path) -> list[ComponentSpec]:
-        if table is None:
-            return []
+    def components(self, table: dict, base_dir: Path) -> list[ComponentSpec]:
         if not table:
             self.problem("components", "expected at least one component")
         specs = []

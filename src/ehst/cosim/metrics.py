@@ -24,7 +24,8 @@ import math
 import numpy as np
 from scipy import signal
 
-AXES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
+from .model import AXES
+
 _QUIET = 1e-9  # an axis with less reference RMS than this fraction of the largest is idle
 
 

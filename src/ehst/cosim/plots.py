@@ -17,7 +17,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from scipy import signal
 
-from .metrics import AXES, segment_length
+from .metrics import segment_length
+from .model import AXES
 
 WINDOW = (0.0, 2.0)  # s, as Figs. 5-16
 ZOOM = (0.3, 0.4)  # s, the paper's insets
@@ -121,13 +122,20 @@ def _psd_plot(path, axis, ref_time, ref, curves, band, unit) -> Path:
     fs = 1.0 / float(np.median(np.diff(ref_time)))
     nperseg = segment_length(len(ref))
     f, p = signal.welch(ref, fs=fs, nperseg=nperseg)
+    low, high = max(f[1], band[0] / 2), min(f[-1], band[1] * 10)
     ax.loglog(f[1:], p[1:], color="black", lw=1.2, label="Reference")
+    shown = [p[(f >= low) & (f <= high)]]
     for label, (time, values) in curves.items():
         fr, pr = signal.welch(values, fs=1.0 / float(np.median(np.diff(time))),
                               nperseg=segment_length(len(values)))
         ax.loglog(fr[1:], pr[1:], lw=0.9, label=label)
+        shown.append(pr[(fr >= low) & (fr <= high)])
     ax.axvspan(band[0], band[1], color="tab:green", alpha=0.08, label="Reference band")
-    ax.set_xlim(max(f[1], band[0] / 2), min(f[-1], band[1] * 10))
+    ax.set_xlim(low, high)
+    positive = np.concatenate(shown)
+    positive = positive[positive > 0]
+    if positive.size:
+        ax.set_ylim(positive.min() / 3, positive.max() * 3)
     ax.set_xlabel("Frequency (Hz)")
     ax.set_ylabel(f"PSD (({unit})$^2$/Hz)")
     ax.set_title(f"Acceleration PSD, {axis}: reference vs achieved")

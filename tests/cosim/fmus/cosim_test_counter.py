@@ -14,9 +14,10 @@ class CosimCounter(EhstSlave):
         self.add_parameter("offset_steps", 0, "1", "Steps added to the count")
         self.add_parameter("negate", False, "1", "Negate every output")
         self.add_parameter("label", "counter", "1", "Free text")
+        self.add_parameter("axes", 6, "1", "Elements of y6 that move (the others stay 0)")
         self.add_output("y", None, "m", "scale * (k + offset_steps)")
         self.add_output("speed", None, "m/s", "Same number, in m/s (for unit checks)")
-        self.add_output("y6", 6, pose_units(), "y * (1, 2, .., 6)")
+        self.add_output("y6", 6, pose_units(), "y * (1, 2, .., 6), elements past 'axes' 0")
         self.count = 0
 
     def initialize(self):
@@ -27,7 +28,7 @@ class CosimCounter(EhstSlave):
         value = sign * self.scale * (self.count + self.offset_steps)
         self.y[0] = value
         self.speed[0] = value
-        self.y6[:] = [value * (i + 1) for i in range(6)]
+        self.y6[:] = [value * (i + 1) if i < self.axes else 0.0 for i in range(6)]
 
     def advance(self, t, h):
         self.count += 1

@@ -1,0 +1,249 @@
+"""The ehst CLI end to end on test FMUs: outputs, overrides, swaps, failures, exit codes."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+from ehst.cli import main
+from ehst.cosim.recorder import read_results_csv
+
+N = 100  # steps of 0.01 s
+SCALE = 1e-3  # m per step of the counter
+# The counter is the "reference" (pose and acc), a gain of 0.5 the "response"; X gets
+# element 1 of y6 = SCALE * k * 1, Y element 2, ... so every axis is excited.
+LOOP = """
+[simulation]
+stop_time = 1.0
+step_size = 0.01
+[components.reference]
+fmu = "{CosimCounter}"
+parameters = { scale = 0.001 }
+[components.controller]
+fmu = "{CosimGain}"
+parameters = { k = 0.5 }
+[[connections]]
+from = "reference.y6"
+to = "controller.u6"
+[record]
+variables = ["controller.y6"]
+[metrics]
+reference_pose = "reference.y6"
+pose = "controller.y6"
+reference_acc = "reference.y6"
+acc = "controller.y6"
+"""
+
+
+def ramp_rms(n: int) -> float:
+    """RMS of 0, 1, .., n: sqrt(n (n + 1) (2n + 1) / 6 / (n + 1))."""
+    return float(np.sqrt(n * (2 * n + 1) / 6))
+
+
+def test_run_writes_results_metrics_and_outcome(cli_scenario, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(cli_scenario(LOOP)), "--out", str(out)]) == 0
+    columns, data = read_results_csv(out / "results.csv")
+    assert columns[:6] == tuple(f"controller.y6[{i}]" for i in range(1, 7))
+    assert set(columns[6:]) == {f"reference.y6[{i}]" for i in range(1, 7)}  # metric signals
+    assert_allclose(data[:, 0], np.arange(N + 1) * 0.01, rtol=0, atol=1e-15)
+    k = np.arange(N + 1)
+    assert_allclose(data[:, 1], 0.5 * SCALE * k, rtol=1e-15)  # 15 significant digits in CSV
+    metrics = json.loads((out / "metrics.json").read_text())
+    for i, axis in enumerate(("X", "Y", "Z", "Rx", "Ry", "Rz")):
+        peak, rms = SCALE * N * (i + 1), SCALE * (i + 1) * ramp_rms(N)
+        # rtol 1e-12: sums of squares of exact multiples of 1e-3, rounded once per sample
+        assert_allclose(metrics["reference_pose"][axis]["max"], peak, rtol=1e-12)
+        assert_allclose(metrics["pose"][axis]["rms"], 0.5 * rms, rtol=1e-12)
+        assert_allclose(metrics["pose_error"][axis]["max"], 0.5 * peak, rtol=1e-12)
+        assert_allclose(metrics["acc_error"][axis]["rms"], 0.5 * rms, rtol=1e-12)
+    outcome = json.loads((out / "run.json").read_text())
+    assert outcome["status"] == "completed" and outcome["steps_done"] == N
+    printed = capsys.readouterr()
+    assert str(out / "metrics.json") in printed.out and printed.err == ""
+
+
+def test_set_and_swap(cli_scenario, tmp_path, cli_fmus, capsys):
+    path = str(cli_scenario(LOOP))
+    out = tmp_path / "set"
+    assert main(["run", path, "--out", str(out), "--set", "controller.k=0.25",
+                 "--set", "simulation.stop_time=0.5"]) == 0
+    _, data = read_results_csv(out / "results.csv")
+    assert len(data) == 51
+    assert_allclose(data[:, 1], 0.25 * SCALE * np.arange(51), rtol=1e-15)
+    # --swap keeps the scenario's parameters: a delay has no 'k', which is named
+    out = tmp_path / "swap"
+    swap = f"controller={cli_fmus['CosimDelay']}"
+    assert main(["run", path, "--out", str(out), "--swap", swap]) == 2
+    assert "components.controller.parameters.k: CosimDelay ('CosimDelay.fmu') has no 'k'" in (
+        capsys.readouterr().err)
+    path = str(cli_scenario(LOOP.replace("parameters = { k = 0.5 }\n", ""), "nok.toml"))
+    assert main(["run", path, "--out", str(out), "--swap", swap]) == 0
+    _, data = read_results_csv(out / "results.csv")
+    # the delay passes the reference one step late (rtol 1e-15: 15 digits in the CSV)
+    assert_allclose(data[:, 1], SCALE * np.maximum(np.arange(N + 1) - 1, 0), rtol=1e-15)
+
+
+def test_plot_writes_the_figures_of_the_excited_axes(cli_scenario, tmp_path, capsys):
+    out = tmp_path / "plots"
+    assert main(["run", str(cli_scenario(LOOP)), "--out", str(out), "--plot",
+                 "--set", "reference.axes=2"]) == 0  # only X and Y move
+    stems = ("pose", "pose_error", "acc", "acc_error", "acc_psd")
+    expected = {f"{stem}_{axis}.png" for stem in stems for axis in ("X", "Y")}
+    assert {p.name for p in out.glob("*.png")} == expected
+    for name in expected:
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert str(out / "pose_X.png") in capsys.readouterr().out
+
+
+FAILING = """
+[simulation]
+stop_time = 1.0
+step_size = 0.01
+[components.src]
+fmu = "{CosimCounter}"
+[components.bad]
+fmu = "{CosimFailer}"
+[[connections]]
+from = "src.y"
+to = "bad.u"
+[record]
+variables = ["src.y"]
+"""
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "ehst.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=120)
+
+
+def test_failed_run_exits_1_keeps_rows_and_other_files(cli_scenario, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    (out / "metrics.json").write_text("{}")
+    done = run_cli("run", str(cli_scenario(FAILING)), "--out", str(out))
+    assert done.returncode == 1
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr
+    assert lines[0].startswith("ehst: error: run failed at t = 0.5 s, component 'bad' "
+                               "(CosimFailer) fmi2DoStep returned fmi2Discard")
+    assert "pressure relief valve opened" in lines[0]
+    _, data = read_results_csv(out / "results.csv")
+    assert_array_equal(data[:, 1], np.arange(51))  # t = 0 .. 0.5 s
+    assert (out / "notes.txt").read_text() == "keep me"
+    assert (out / "metrics.json").read_text() == "{}"
+    outcome = json.loads((out / "run.json").read_text())
+    assert outcome["status"] == "failed" and outcome["failure"]["component"] == "bad"
+
+
+@pytest.mark.parametrize("args,match", [
+    (["run", "{scenario}", "--set", "src.scale=big"],
+     r"--set src\.scale: components\.src\.parameters\.scale: expected a number"),
+    (["run", "{scenario}", "--sett", "x"], r"unrecognized arguments: --sett x"),
+    (["run", "{missing}"], r"missing\.toml: \(file\): cannot read the scenario"),
+    (["run", "{scenario}", "--swap", "bad=Nothing.fmu"],
+     r"--swap bad=Nothing\.fmu: components\.bad\.fmu: expected an FMU file, found none"),
+    (["compare", "{scenario}", "--controllers", "smc"],
+     r"components\.controller: compare swaps each controller into the component 'controller'"),
+    (["frobnicate"], r"argument command: invalid choice: 'frobnicate'"),
+], ids=["bad-set", "bad-option", "missing-file", "missing-fmu", "compare-no-metrics",
+        "bad-command"])
+def test_input_errors_exit_2_with_one_line_and_write_nothing(cli_scenario, tmp_path, args,
+                                                              match):
+    scenario = cli_scenario(FAILING)
+    out = tmp_path / "never"
+    argv = [a.format(scenario=scenario, missing=tmp_path / "missing.toml") for a in args]
+    if argv[0] in ("run", "compare"):
+        argv += ["--out", str(out)]
+    done = run_cli(*argv)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ehst: error: "), done.stderr
+    assert "Traceback" not in done.stderr
+    assert re.search(match, lines[0]), lines[0]
+    assert not out.exists()
+
+
+def test_algebraic_loop_is_an_input_error(cli_scenario, tmp_path):
+    text = """
+    [simulation]
+    stop_time = 0.1
+    step_size = 0.01
+    [components.a]
+    fmu = "{CosimGain}"
+    [components.b]
+    fmu = "{CosimGain}"
+    [[connections]]
+    from = "a.y"
+    to = "b.u"
+    [[connections]]
+    from = "b.y"
+    to = "a.u"
+    """
+    out = tmp_path / "loop"
+    assert main(["run", str(cli_scenario(text)), "--out", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_every_scenario_problem_gets_its_line(cli_scenario, tmp_path, capsys):
+    text = FAILING.replace("stop_time = 1.0", "stop_time = -1").replace('to = "bad.u"',
+                                                                       'to = "bad.v"')
+    text = text.replace("[components.src]", "[components.src]\nfmu_path = 1")
+    assert main(["run", str(cli_scenario(text)), "--out", str(tmp_path / "x")]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert [line.split(": ")[3] for line in lines] == [
+        "simulation.stop_time", "components.src.fmu_path"]
+
+
+def test_success_prints_no_progress_when_not_a_terminal(cli_scenario, tmp_path):
+    done = run_cli("run", str(cli_scenario(LOOP)), "--out", str(tmp_path / "o"))
+    assert done.returncode == 0 and done.stderr == ""
+
+
+def test_progress_bar_on_a_terminal(cli_scenario, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(["run", str(cli_scenario(LOOP)), "--out", str(tmp_path / "o")]) == 0
+    err = capsys.readouterr().err
+    assert "\r" in err and "100.0 %" in err and "t = 1.000 s" in err
+
+
+def test_compare_prints_tables_and_writes_comparison(cli_scenario, tmp_path, cli_fmus,
+                                                     capsys):
+    text = LOOP.replace("parameters = { k = 0.5 }\n", "")  # the delay has no k
+    out = tmp_path / "cmp"
+    controllers = f"{cli_fmus['CosimGain']},{cli_fmus['CosimDelay']}"
+    assert main(["compare", str(cli_scenario(text)), "--controllers", controllers,
+                 "--out", str(out), "--set", "reference.axes=1"]) == 0
+    printed = capsys.readouterr().out
+    assert "Table 2. Pose (mm)" in printed and "Table 5. Acceleration error (m/s^2)" in printed
+    table3 = printed.split("Table 3. Pose error (mm)")[1].split("Table 4")[0]
+    # default gain k = 2: error = ref - 2 ref = -ref, so max |error| on X = 1e-3 * 100 m = 100 mm
+    assert "| CosimGain | 100 |" in table3
+    # the delay: error = ref(t) - ref(t - h) = 1e-3 m = 1 mm at every step after the first
+    assert "| CosimDelay | 1 | " in table3
+    comparison = json.loads((out / "comparison.json").read_text())
+    assert list(comparison) == ["CosimGain", "CosimDelay"]
+    assert_allclose(comparison["CosimDelay"]["pose_error"]["X"]["max"], SCALE, rtol=1e-12)
+    assert (out / "CosimGain" / "results.csv").exists()
+    assert (out / "pose_X.png").exists()
+
+
+def test_build_lists_the_built_fmus(monkeypatch, tmp_path, capsys):
+    calls = []
+
+    def fake_build_all(out_dir):
+        calls.append(out_dir)
+        return [out_dir / "A.fmu", out_dir / "B.fmu"]
+
+    monkeypatch.setattr("ehst.fmi.build.build_all", fake_build_all)
+    assert main(["build", "--out", str(tmp_path / "f")]) == 0
+    assert calls == [tmp_path / "f"]
+    assert capsys.readouterr().out.split() == [str(tmp_path / "f" / "A.fmu"),
+                                               str(tmp_path / "f" / "B.fmu")]
