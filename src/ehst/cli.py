@@ -52,6 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--plot", action="store_true", help="write PNG figures")
     compare = sub.add_parser("compare", help="run a scenario once per controller")
     _common(compare)
+    compare.add_argument("--jobs", type=int, default=1, help="runs in parallel processes "
+                         "(default 1; FMU calls hold the GIL, so threads would not help)")
     compare.add_argument("--controllers", required=True,
                          help="comma-separated built-in controllers (e.g. smc,asmc,ismc,aismc)"
                               " or .fmu paths, swapped into the 'controller' component")
@@ -146,10 +148,11 @@ def _run(args) -> int:
     return 0
 
 
-def _simulate(system, out: Path, label: str) -> RunResult:
+def _simulate(system, out: Path, label: str, progress: bool = True) -> RunResult:
     out.mkdir(parents=True, exist_ok=True)
     sim = system.scenario.simulation
-    progress = _Progress(label, sim.stop_time - sim.start_time) if sys.stderr.isatty() else None
+    progress = (_Progress(label, sim.stop_time - sim.start_time)
+                if progress and sys.stderr.isatty() else None)
     try:
         result = simulate(system, csv_path=out / "results.csv", progress=progress)
     finally:
@@ -191,6 +194,8 @@ def _compare(args) -> int:
     if not names:
         raise UsageError("--controllers: expected a comma-separated list such as "
                          + ",".join(PAPER_CONTROLLERS))
+    if args.jobs < 1:
+        raise UsageError(f"--jobs: expected a positive number of processes, got {args.jobs}")
     base = load_scenario(args.scenario, args.overrides)
     if not any(c.name == "controller" for c in base.components):
         raise ScenarioError([_problem(base, "components.controller", "compare swaps each "
@@ -199,43 +204,93 @@ def _compare(args) -> int:
     if not base.metrics.enabled:
         raise ScenarioError([_problem(base, "metrics", "compare needs a [metrics] table "
                                       "(which signals to score)")])
-    systems, dropped = {}, {}
-    for given in names:
+    variants = {}
+    for given in names:  # check every variant before the first run
         name = Path(given).stem if is_fmu_path(given) else given
-        if name in systems:
+        if name in variants:
             raise UsageError(f"--controllers: '{given}' appears twice")
-        scenario = load_scenario(args.scenario, args.overrides, [("controller", given)])
-        scenario, dropped[name] = _keep_declared_parameters(scenario, "controller")
-        systems[name] = resolve_system(scenario)
-        plan_order(systems[name])
-    out = _out_dir(args)
-    from .cosim.metrics import run_metrics
-
-    comparison, runs, labels, failed = {}, {}, {}, []
-    for name, system in systems.items():
+        system, dropped = _variant_system(args.scenario, args.overrides, given)
         label = system.components[system.index("controller")].interface.model_name
-        if dropped[name]:
+        if dropped:
             print(f"ehst: note: {label} does not declare controller parameter(s) "
-                  f"{', '.join(dropped[name])}: not applied", file=sys.stderr)
-        result = _simulate(system, out / name, label=f"{args.scenario.name} [{label}]")
-        if not result.ok:
-            _error(f"{label}: run failed {result.failure.describe()}")
+                  f"{', '.join(dropped)}: not applied", file=sys.stderr)
+        variants[name] = (given, system, label)
+    out = _out_dir(args)
+    outcomes = _run_variants(args, variants, out)
+    comparison, runs, labels, failed = {}, {}, {}, []
+    for name, (ok, message, metrics, result) in outcomes.items():
+        label = variants[name][2]
+        if not ok:
+            _error(f"{label}: run failed {message}")
             failed.append(name)
             continue
-        comparison[name] = run_metrics(result, system.scenario.metrics)
-        _write_json(out / name / "metrics.json", comparison[name])
-        labels[name] = label
-        runs[label] = result
+        comparison[name], labels[name], runs[label] = metrics, label, result
     if comparison:
         _write_json(out / "comparison.json", comparison)
         print(markdown_tables({labels[k]: v for k, v in comparison.items()}))
         from .cosim.plots import save_run_plots
 
-        first = next(iter(systems.values()))
-        for path in save_run_plots(out, runs, first.scenario.metrics):
+        spec = next(iter(variants.values()))[1].scenario.metrics
+        for path in save_run_plots(out, runs, spec):
             print(path, file=sys.stderr)
         print(out / "comparison.json", file=sys.stderr)
     return 1 if failed else 0
+
+
+def _variant_system(scenario_path: Path, overrides, given: str):
+    """The scenario with ``given`` swapped into 'controller', checked; and dropped params."""
+    scenario = load_scenario(scenario_path, overrides, [("controller", given)])
+    scenario, dropped = _keep_declared_parameters(scenario, "controller")
+    system = resolve_system(scenario)
+    plan_order(system)
+    return system, dropped
+
+
+def _run_variants(args, variants: dict, out: Path) -> dict:
+    """name -> (ok, failure text, metrics, RunResult); in --jobs processes if more than 1."""
+    jobs = min(args.jobs, len(variants))
+    if jobs == 1:
+        outcomes = {}
+        for name, (_given, system, label) in variants.items():
+            result = _simulate(system, out / name, label=f"{args.scenario.name} [{label}]")
+            outcomes[name] = _score(system, result, out / name) + (result,)
+        return outcomes
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .cosim.master import RunResult
+    from .cosim.recorder import read_results_csv
+
+    with ProcessPoolExecutor(max_workers=jobs,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {name: pool.submit(_variant_worker, str(args.scenario), list(args.overrides),
+                                     given, str(out / name))
+                   for name, (given, _system, _label) in variants.items()}
+        outcomes = {}
+        for name, future in futures.items():
+            ok, message, metrics = future.result()
+            columns, rows = read_results_csv(out / name / "results.csv")
+            outcomes[name] = (ok, message, metrics, RunResult(columns, rows, 0, 0.0))
+            print(f"ehst: {variants[name][2]}: {'done' if ok else 'failed'}", file=sys.stderr)
+        return outcomes
+
+
+def _variant_worker(scenario_path: str, overrides: list, given: str, out_dir: str):
+    """One compare run in a worker process: (ok, failure text, metrics or None)."""
+    system, _ = _variant_system(Path(scenario_path), overrides, given)
+    result = _simulate(system, Path(out_dir), label=given, progress=False)
+    return _score(system, result, Path(out_dir))
+
+
+def _score(system, result: RunResult, out: Path):
+    """(ok, failure text, metrics) of a run; metrics.json written for a completed run."""
+    if not result.ok:
+        return False, result.failure.describe(), None
+    from .cosim.metrics import run_metrics
+
+    metrics = run_metrics(result, system.scenario.metrics)
+    _write_json(out / "metrics.json", metrics)
+    return True, "", metrics
 
 
 def _problem(scenario, key: str, message: str):

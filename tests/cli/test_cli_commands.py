@@ -214,13 +214,14 @@ def test_progress_bar_on_a_terminal(cli_scenario, tmp_path, capsys, monkeypatch)
     assert "\r" in err and "100.0 %" in err and "t = 1.000 s" in err
 
 
+@pytest.mark.parametrize("jobs", ["1", "2"], ids=["sequential", "two-processes"])
 def test_compare_prints_tables_and_writes_comparison(cli_scenario, tmp_path, cli_fmus,
-                                                     capsys):
+                                                     capsys, jobs):
     text = LOOP.replace("parameters = { k = 0.5 }\n", "")  # the delay has no k
     out = tmp_path / "cmp"
     controllers = f"{cli_fmus['CosimGain']},{cli_fmus['CosimDelay']}"
     assert main(["compare", str(cli_scenario(text)), "--controllers", controllers,
-                 "--out", str(out), "--set", "reference.axes=1"]) == 0
+                 "--out", str(out), "--set", "reference.axes=1", "--jobs", jobs]) == 0
     printed = capsys.readouterr().out
     assert "Table 2. Pose (mm)" in printed and "Table 5. Acceleration error (m/s^2)" in printed
     table3 = printed.split("Table 3. Pose error (mm)")[1].split("Table 4")[0]
