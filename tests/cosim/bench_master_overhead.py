@@ -28,7 +28,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from cosim_testkit import build_test_fmus, write_scenario  # noqa: E402
 
 from ehst.cosim import load_scenario, resolve_system, simulate  # noqa: E402
-from ehst.cosim.master import _Instance, _Plan  # noqa: E402
+from ehst.cosim.instance import FmuInstance  # noqa: E402
+from ehst.cosim.plan import Plan  # noqa: E402
 
 STEPS = 20_000
 SCENARIO = """
@@ -66,13 +67,13 @@ def bare_loop(system, api: str) -> float:
     """Seconds per step of the master's FMI calls alone (``api``: 'ctypes' or 'fmpy')."""
     from fmpy import extract
 
-    plan = _Plan(system)
+    plan = Plan(system)
     work = tempfile.mkdtemp()
     instances = []
     try:
         for i, comp in enumerate(system.components):
             unzipped = extract(str(comp.interface.path), unzipdir=f"{work}/{i}")
-            instances.append(_Instance(i, comp.name, comp.interface, unzipped, []))
+            instances.append(FmuInstance(i, comp.name, comp.interface, unzipped, []))
         plan.bind(instances)
         for inst in instances:
             inst.instantiate()
@@ -131,7 +132,7 @@ def main() -> None:
 
 
 def _merged_calls(system):
-    plan = _Plan(system)
+    plan = Plan(system)
     nodes, runs = plan.order, []
     for node in nodes:
         if not runs or (runs[-1][0], runs[-1][2]) != (node[0], node[2]):

@@ -46,41 +46,20 @@ import shutil
 import tempfile
 import time as _time
 from collections.abc import Callable
-from ctypes import c_char_p, c_double, c_int, c_size_t, c_void_p
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract
-from fmpy.fmi1 import FMICallException, calloc, free
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
+from fmpy.fmi1 import FMICallException
 
-from .errors import AlgebraicLoopError, SimulationError
-from .graph import CycleError, evaluation_order
+from .errors import SimulationError
+from .instance import STATUS_NAMES, FmuInstance, LogMessage
+from .plan import Plan, plan_order
 from .recorder import Recorder
 from .system import System
 
-STATUS_NAMES = ("fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending")
-
-
-@dataclass(frozen=True)
-class LogMessage:
-    """One message an FMU logged through the fmi2 logger callback."""
-
-    component: str
-    status: int
-    category: str
-    message: str
-
-    def __str__(self) -> str:
-        return f"[{STATUS_NAMES[self.status][4:]}] {self.component}: {self.message}"
-
+__all__ = ["LogMessage", "RunFailure", "RunResult", "plan_order", "simulate"]
 
 @dataclass(frozen=True)
 class RunFailure:
@@ -149,178 +128,6 @@ class _StepFailed(Exception):
         self.instance, self.function, self.status, self.step = instance, function, status, step
 
 
-class _Instance:
-    """One instantiated FMU with raw ctypes entry points for the hot loop."""
-
-    def __init__(self, index: int, name: str, interface, unzip_dir: str, sink: list):
-        self.index, self.name, self.interface = index, name, interface
-        self.failed = False
-        self.initialized = False
-        self.fmu = FMU2Slave(guid=interface.guid, unzipDirectory=unzip_dir,
-                             modelIdentifier=interface.model_identifier, instanceName=name)
-
-        def log(env, instance, status, category, message):
-            sink.append(LogMessage(name, int(status), _text(category), _text(message)))
-
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        dll = self.fmu.dll
-        self.get_real = dll["fmi2GetReal"]  # fresh function objects: our own argtypes
-        self.set_real = dll["fmi2SetReal"]
-        self.do_step = dll["fmi2DoStep"]
-        for fn in (self.get_real, self.set_real):
-            fn.argtypes, fn.restype = [c_void_p, c_void_p, c_size_t, c_void_p], c_int
-        self.do_step.argtypes = [c_void_p, c_double, c_double, c_int]
-        self.do_step.restype = c_int
-
-    def instantiate(self) -> None:
-        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
-        self.handle = self.fmu.component
-
-    def free(self) -> None:
-        try:
-            if self.initialized and not self.failed:
-                self.fmu.terminate()
-        except FMICallException:
-            pass  # already stopping; the status was logged
-        finally:
-            if getattr(self, "handle", None) is not None:
-                self.fmu.freeInstance()
-            else:
-                self.fmu.freeLibrary()
-
-
-def _text(value) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, bytes):
-        return value.decode("utf-8", "replace")
-    return (c_char_p(value).value or b"").decode("utf-8", "replace")
-
-
-class _Plan:
-    """Value buffer layout and evaluation order of one system (built once, before a run)."""
-
-    def __init__(self, system: System):
-        self.system = system
-        self.sources = {}  # (comp, input vr) -> (comp, output vr)
-        for link in system.links:
-            for s, t in zip(link.source_vrs, link.target_vrs, strict=True):
-                self.sources[(link.target, t)] = (link.source, s)
-        needed = {(link.source, vr) for link in system.links for vr in link.source_vrs}
-        needed |= {(r.component, vr) for r in system.recorded if r.causality == "output"
-                   for vr in r.vrs}
-        self.outputs = sorted(needed)
-        self.inputs = sorted(self.sources)
-        self.jacobi = system.scenario.simulation.algorithm == "jacobi"
-        self.order = self._order()
-        slots = self.outputs if self.jacobi else [node[:2] for node in self.order
-                                                  if node[2] == "out"]
-        self.slot = {key: i for i, key in enumerate(slots)}
-        self.extra = sorted({(r.component, vr) for r in system.recorded
-                             if r.causality != "output" for vr in r.vrs})
-        for key in self.extra:
-            self.slot[key] = len(self.slot)
-        self.values = np.zeros(max(len(self.slot), 1))
-        self.record_index = np.array([self.slot[(r.component, vr)] for r in system.recorded
-                                      for vr in r.vrs], dtype=np.intp)
-        self.columns = tuple(c for r in system.recorded for c in r.columns)
-
-    def bind(self, instances: list[_Instance]) -> None:
-        """Make the merged FMI calls on the instantiated FMUs."""
-        self.instances = instances
-        self.propagate = self._calls(self.order)
-        self.jacobi_transfer = self._calls(
-            [(c, vr, "out") for c, vr in self.outputs] + [(c, vr, "in") for c, vr in self.inputs])
-        self.record_extra = self._calls([(c, vr, "extra") for c, vr in self.extra])
-
-    def _order(self) -> list:
-        system = self.system
-        nodes = [(c, vr, "out") for c, vr in self.outputs] + [(c, vr, "in")
-                                                               for c, vr in self.inputs]
-        edges: dict = {node: [] for node in nodes}
-        for (tc, tvr), (sc, svr) in self.sources.items():
-            edges[(sc, svr, "out")].append((tc, tvr, "in"))
-        inputs_of: dict = {}
-        for c, vr in self.inputs:
-            inputs_of.setdefault(c, []).append(vr)
-        for c, vr in self.outputs:
-            deps = system.components[c].interface.feedthrough(vr)
-            for ivr in inputs_of.get(c, []) if deps is None else deps:
-                if (c, ivr, "in") in edges:
-                    edges[(c, ivr, "in")].append((c, vr, "out"))
-        nodes.sort(key=lambda node: (node[0], node[2] == "out", node[1]))
-        try:
-            return evaluation_order(nodes, edges, group=lambda node: (node[0], node[2]),
-                                    break_cycles=self.jacobi)
-        except CycleError as error:
-            names: list[str] = []
-            for c, vr, _kind in error.cycle:
-                name = system.port_name(c, vr)
-                if not names or names[-1] != name:
-                    names.append(name)
-            raise AlgebraicLoopError(names) from None
-
-    def _calls(self, nodes: list) -> list:
-        """Merge runs of nodes of one FMU and kind into one getReal/setReal call each."""
-        calls, run = [], []
-        for node in nodes:
-            if run and (run[-1][0], run[-1][2]) != (node[0], node[2]):
-                calls.append(self._call(run))
-                run = []
-            run.append(node)
-        if run:
-            calls.append(self._call(run))
-        return calls
-
-    def _call(self, run: list):
-        inst = self.instances[run[0][0]]
-        write = run[0][2] == "in"
-        vrs = np.array([vr for _, vr, _ in run], dtype=np.uint32)
-        keys = [self.sources[(c, vr)] if write else (c, vr) for c, vr, _ in run]
-        index = np.array([self.slot[key] for key in keys], dtype=np.intp)
-        fn = inst.set_real if write else inst.get_real
-        name = "fmi2SetReal" if write else "fmi2GetReal"
-        return _make_call(fn, inst, vrs, self.values, index, write), inst.index, name
-
-
-def _make_call(fn, inst: _Instance, vrs: np.ndarray, values: np.ndarray, index: np.ndarray,
-               write: bool) -> Callable[[], int]:
-    n = len(vrs)
-    vr_ptr = vrs.ctypes.data
-    contiguous = bool(np.all(np.diff(index) == 1)) if n > 1 else True
-    if contiguous:
-        ptr = values.ctypes.data + values.itemsize * int(index[0])
-
-        def direct(keep=(vrs, values)):  # keep: the arrays the raw pointers point into
-            return fn(inst.handle, vr_ptr, n, ptr)
-        return direct
-    buffer = np.zeros(n)
-    buf_ptr = buffer.ctypes.data
-    if write:
-        def gather_and_set():
-            np.take(values, index, out=buffer)
-            return fn(inst.handle, vr_ptr, n, buf_ptr)
-        gather_and_set.keep = (vrs, buffer, values)
-        return gather_and_set
-
-    def get_and_scatter():
-        status = fn(inst.handle, vr_ptr, n, buf_ptr)
-        values[index] = buffer
-        return status
-    get_and_scatter.keep = (vrs, buffer, values)
-    return get_and_scatter
-
-
-def plan_order(system: System) -> list[str]:
-    """The gauss-seidel evaluation order as ``'set comp.var'``/``'get comp.var'`` strings
-    (for inspection and tests; raises AlgebraicLoopError for a loop)."""
-    return [("get " if kind == "out" else "set ") + system.scalar_name(c, vr)
-            for c, vr, kind in _Plan(system).order]
-
-
 def simulate(system: System, csv_path: Path | None = None,
              progress: Callable[[int, int], None] | None = None,
              flush_seconds: float = 1.0) -> RunResult:
@@ -353,12 +160,12 @@ def simulate(system: System, csv_path: Path | None = None,
     interval = system.scenario.record.interval
     every = 1 if interval is None else max(1, round(interval / h))
     messages: list[LogMessage] = []
-    instances: list[_Instance] = []
+    instances: list[FmuInstance] = []
     recorder = None
     started = _time.perf_counter()
     done = 0
     failure = None
-    plan = _Plan(system)  # an algebraic loop is refused before any FMU is loaded
+    plan = Plan(system)  # an algebraic loop is refused before any FMU is loaded
     workdir = tempfile.mkdtemp(prefix="ehst_cosim_")
     try:
         unzipped: dict[Path, str] = {}
@@ -366,7 +173,7 @@ def simulate(system: System, csv_path: Path | None = None,
             path = comp.interface.path
             if path not in unzipped:
                 unzipped[path] = extract(str(path), unzipdir=f"{workdir}/{index}")
-            instances.append(_Instance(index, comp.name, comp.interface, unzipped[path],
+            instances.append(FmuInstance(index, comp.name, comp.interface, unzipped[path],
                                        messages))
         plan.bind(instances)
         recorder = Recorder(plan.columns, n_steps // every + 1, csv_path, flush_seconds)
@@ -397,7 +204,7 @@ def simulate(system: System, csv_path: Path | None = None,
                      tuple(messages))
 
 
-def _failure(inst: _Instance, failed: _StepFailed, now: float, messages) -> RunFailure:
+def _failure(inst: FmuInstance, failed: _StepFailed, now: float, messages) -> RunFailure:
     said = tuple(m.message for m in messages if m.component == inst.name and m.status >= 1)
     status = STATUS_NAMES[failed.status] if 0 <= failed.status < len(STATUS_NAMES) else str(
         failed.status)
@@ -405,10 +212,10 @@ def _failure(inst: _Instance, failed: _StepFailed, now: float, messages) -> RunF
                       said[-5:])
 
 
-def _initialize(system: System, instances: list[_Instance], plan: _Plan, t0: float,
+def _initialize(system: System, instances: list[FmuInstance], plan: Plan, t0: float,
                 t_stop: float) -> None:
     """Instantiate, set parameters, propagate in initialization mode, exit it."""
-    def checked(inst: _Instance, function: str, call):
+    def checked(inst: FmuInstance, function: str, call):
         try:
             call()
         except FMICallException as error:

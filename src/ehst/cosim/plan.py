@@ -1,0 +1,142 @@
+"""The evaluation plan of a system: value-buffer layout, evaluation order, merged FMI calls.
+
+All connected (and recorded) output scalars live in one float64 buffer. The gauss-seidel order
+is a topological order of the scalar dependency graph (:mod:`ehst.cosim.graph`) that prefers
+to keep scalars of one FMU and kind together; consecutive reads (or writes) of one FMU become
+one ``fmi2GetReal``/``fmi2SetReal`` call on a value-reference array, writing straight into (or
+reading straight from) the buffer when the slots are contiguous.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .errors import AlgebraicLoopError
+from .graph import CycleError, evaluation_order
+from .instance import FmuInstance
+from .system import System
+
+
+class Plan:
+    """Value buffer layout and evaluation order of one system (built once, before a run)."""
+
+    def __init__(self, system: System):
+        self.system = system
+        self.sources = {}  # (comp, input vr) -> (comp, output vr)
+        for link in system.links:
+            for s, t in zip(link.source_vrs, link.target_vrs, strict=True):
+                self.sources[(link.target, t)] = (link.source, s)
+        needed = {(link.source, vr) for link in system.links for vr in link.source_vrs}
+        needed |= {(r.component, vr) for r in system.recorded if r.causality == "output"
+                   for vr in r.vrs}
+        self.outputs = sorted(needed)
+        self.inputs = sorted(self.sources)
+        self.jacobi = system.scenario.simulation.algorithm == "jacobi"
+        self.order = self._order()
+        slots = self.outputs if self.jacobi else [node[:2] for node in self.order
+                                                  if node[2] == "out"]
+        self.slot = {key: i for i, key in enumerate(slots)}
+        self.extra = sorted({(r.component, vr) for r in system.recorded
+                             if r.causality != "output" for vr in r.vrs})
+        for key in self.extra:
+            self.slot[key] = len(self.slot)
+        self.values = np.zeros(max(len(self.slot), 1))
+        self.record_index = np.array([self.slot[(r.component, vr)] for r in system.recorded
+                                      for vr in r.vrs], dtype=np.intp)
+        self.columns = tuple(c for r in system.recorded for c in r.columns)
+
+    def bind(self, instances: list[FmuInstance]) -> None:
+        """Make the merged FMI calls on the instantiated FMUs."""
+        self.instances = instances
+        self.propagate = self._calls(self.order)
+        self.jacobi_transfer = self._calls(
+            [(c, vr, "out") for c, vr in self.outputs] + [(c, vr, "in") for c, vr in self.inputs])
+        self.record_extra = self._calls([(c, vr, "extra") for c, vr in self.extra])
+
+    def _order(self) -> list:
+        system = self.system
+        nodes = [(c, vr, "out") for c, vr in self.outputs] + [(c, vr, "in")
+                                                               for c, vr in self.inputs]
+        edges: dict = {node: [] for node in nodes}
+        for (tc, tvr), (sc, svr) in self.sources.items():
+            edges[(sc, svr, "out")].append((tc, tvr, "in"))
+        inputs_of: dict = {}
+        for c, vr in self.inputs:
+            inputs_of.setdefault(c, []).append(vr)
+        for c, vr in self.outputs:
+            deps = system.components[c].interface.feedthrough(vr)
+            for ivr in inputs_of.get(c, []) if deps is None else deps:
+                if (c, ivr, "in") in edges:
+                    edges[(c, ivr, "in")].append((c, vr, "out"))
+        nodes.sort(key=lambda node: (node[0], node[2] == "out", node[1]))
+        try:
+            return evaluation_order(nodes, edges, group=lambda node: (node[0], node[2]),
+                                    break_cycles=self.jacobi)
+        except CycleError as error:
+            names: list[str] = []
+            for c, vr, _kind in error.cycle:
+                name = system.port_name(c, vr)
+                if not names or names[-1] != name:
+                    names.append(name)
+            raise AlgebraicLoopError(names) from None
+
+    def _calls(self, nodes: list) -> list:
+        """Merge runs of nodes of one FMU and kind into one getReal/setReal call each."""
+        calls, run = [], []
+        for node in nodes:
+            if run and (run[-1][0], run[-1][2]) != (node[0], node[2]):
+                calls.append(self._call(run))
+                run = []
+            run.append(node)
+        if run:
+            calls.append(self._call(run))
+        return calls
+
+    def _call(self, run: list):
+        inst = self.instances[run[0][0]]
+        write = run[0][2] == "in"
+        vrs = np.array([vr for _, vr, _ in run], dtype=np.uint32)
+        keys = [self.sources[(c, vr)] if write else (c, vr) for c, vr, _ in run]
+        index = np.array([self.slot[key] for key in keys], dtype=np.intp)
+        fn = inst.set_real if write else inst.get_real
+        name = "fmi2SetReal" if write else "fmi2GetReal"
+        return _make_call(fn, inst, vrs, self.values, index, write), inst.index, name
+
+
+def _make_call(fn, inst: FmuInstance, vrs: np.ndarray, values: np.ndarray, index: np.ndarray,
+               write: bool) -> Callable[[], int]:
+    n = len(vrs)
+    vr_ptr = vrs.ctypes.data
+    contiguous = bool(np.all(np.diff(index) == 1)) if n > 1 else True
+    if contiguous:
+        ptr = values.ctypes.data + values.itemsize * int(index[0])
+
+        def direct(keep=(vrs, values)):  # keep: the arrays the raw pointers point into
+            return fn(inst.handle, vr_ptr, n, ptr)
+        return direct
+    buffer = np.zeros(n)
+    buf_ptr = buffer.ctypes.data
+    if write:
+        def gather_and_set():
+            np.take(values, index, out=buffer)
+            return fn(inst.handle, vr_ptr, n, buf_ptr)
+        gather_and_set.keep = (vrs, buffer, values)
+        return gather_and_set
+
+    def get_and_scatter():
+        status = fn(inst.handle, vr_ptr, n, buf_ptr)
+        values[index] = buffer
+        return status
+    get_and_scatter.keep = (vrs, buffer, values)
+    return get_and_scatter
+
+
+def plan_order(system: System) -> list[str]:
+    """The gauss-seidel evaluation order as ``'set comp.var'``/``'get comp.var'`` strings
+    (for inspection and tests; raises AlgebraicLoopError for a loop)."""
+    return [("get " if kind == "out" else "set ") + system.scalar_name(c, vr)
+            for c, vr, kind in Plan(system).order]
+
+
