@@ -109,19 +109,11 @@ class FmuInterface:
         return self.ports.get(name)
 
     def ports_of(self, causality: str) -> list[Port]:
-        """Top-level ports (vectors whole, not their elements) of a causality, in vr order."""
-        seen, result = set(), []
-        for port in self.ports.values():
-            if port.causality == causality and port.scalars not in seen:
-                if not port.vector and _ELEMENT.match(port.name) and self._in_vector(port):
-                    continue
-                seen.add(port.scalars)
-                result.append(port)
+        """Top-level ports of a causality (vectors whole, not their elements), in vr order."""
+        elements = {s for p in self.ports.values() if p.vector for s in p.scalars}
+        result = [p for p in self.ports.values() if p.causality == causality
+                  and (p.vector or p.scalars[0] not in elements)]
         return sorted(result, key=lambda p: p.scalars[0].vr)
-
-    def _in_vector(self, port: Port) -> bool:
-        base = _ELEMENT.match(port.name).group(1)
-        return base in self.ports and self.ports[base].vector
 
     def feedthrough(self, output_vr: int) -> tuple[int, ...] | None:
         """Input vrs that output ``output_vr`` depends on directly (None: every input)."""

@@ -30,11 +30,15 @@ from .model import (
     SimulationSettings,
     VariableRef,
 )
+from .overrides import apply_overrides, is_fmu_path, no_component, parse_override, parse_swap
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
+
+__all__ = ["is_fmu_path", "load_scenario", "parse_override", "parse_swap",
+           "scenario_from_dict"]
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _TOP_KEYS = ("simulation", "components", "connections", "record", "metrics")
@@ -45,35 +49,6 @@ _RECORD_KEYS = ("variables", "interval")
 _METRICS_KEYS = ("enabled", "reference_pose", "pose", "reference_acc", "acc", "band_hz",
                  "start_time")
 _GRID_TOLERANCE = 1e-9  # relative: a time that is a whole number of steps up to rounding
-
-
-def parse_override(text: str) -> tuple[str, object]:
-    """``"plant.mass=3000"`` -> ``("plant.mass", 3000)``; the value is read as a TOML value
-    (number, boolean, quoted string, array), else taken as a bare string."""
-    key, eq, value = text.partition("=")
-    key = key.strip()
-    if not eq or not key or "." not in key:
-        raise ScenarioError([Problem("--set", text, "expected NAME.KEY=VALUE, e.g. "
-                                     "plant.mass=3000 or simulation.stop_time=20")])
-    try:
-        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        parsed = value.strip()
-    return key, parsed
-
-
-def parse_swap(text: str) -> tuple[str, str]:
-    """``"controller=Smc"`` -> ``("controller", "Smc")`` (a built-in name or an .fmu path)."""
-    name, eq, fmu = text.partition("=")
-    if not eq or not name.strip() or not fmu.strip():
-        raise ScenarioError([Problem("--swap", text, "expected NAME=FMU, e.g. controller=Smc "
-                                     "or controller=path/Other.fmu")])
-    return name.strip(), fmu.strip()
-
-
-def is_fmu_path(text: str) -> bool:
-    """True if ``text`` names an .fmu file rather than a built-in model."""
-    return text.lower().endswith(".fmu") or "/" in text or "\\" in text
 
 
 def load_scenario(path, overrides=(), swaps=()) -> Scenario:
@@ -115,45 +90,11 @@ def scenario_from_dict(raw: dict, source: str = "<scenario>", base_dir: Path | N
     """Check a parsed scenario (as from ``tomllib``) and build the :class:`Scenario`."""
     checker = _Checker(source)
     raw = copy.deepcopy(raw)
-    _apply_overrides(raw, overrides, swaps, checker)
+    apply_overrides(raw, overrides, swaps, checker.problems, checker.provenance)
     scenario = checker.scenario(raw, base_dir or Path.cwd(), path)
     if checker.problems:
         raise ScenarioError(checker.problems)
     return scenario
-
-
-def _apply_overrides(raw: dict, overrides, swaps, checker: _Checker) -> None:
-    components = raw.get("components") if isinstance(raw.get("components"), dict) else {}
-    for item in overrides:
-        key, value = parse_override(item) if isinstance(item, str) else item
-        head, _, rest = key.partition(".")
-        option = f"--set {key}"
-        if head in ("simulation", "record", "metrics"):
-            table = raw.setdefault(head, {})
-            if not isinstance(table, dict):
-                continue  # the file's own problem is reported by the checks
-            table[rest] = value
-            checker.provenance[f"{head}.{rest}"] = option
-        elif head in components and isinstance(components[head], dict):
-            parameters = components[head].setdefault("parameters", {})
-            if isinstance(parameters, dict):
-                parameters[rest] = value
-                checker.provenance[f"components.{head}.parameters.{rest}"] = option
-        else:
-            checker.problems.append(Problem(option, head, _no_component(head, components)))
-    for item in swaps:
-        name, fmu = parse_swap(item) if isinstance(item, str) else item
-        if name not in components or not isinstance(components[name], dict):
-            checker.problems.append(Problem(f"--swap {name}={fmu}", name,
-                                            _no_component(name, components)))
-            continue
-        components[name]["fmu"] = str(Path(fmu).resolve()) if is_fmu_path(fmu) else fmu
-        checker.provenance[f"components.{name}.fmu"] = f"--swap {name}={fmu}"
-
-
-def _no_component(name: str, components) -> str:
-    known = ", ".join(components) or "none"
-    return f"no component '{name}' in the scenario (components: {known})"
 
 
 class _Checker:
@@ -210,7 +151,7 @@ class _Checker:
             self.problem(key, str(error))
             return None
         if ref.component not in components:
-            self.problem(key, _no_component(ref.component, components))
+            self.problem(key, no_component(ref.component, components))
             return None
         if ref.variable == "*" and not allow_star:
             self.problem(key, "'*' (every output) is only allowed in record.variables")
@@ -389,7 +330,7 @@ class _Checker:
                 refs[key] = getattr(defaults, key)
                 if enabled and refs[key].component not in components:
                     self.problem(f"metrics.{key}", f"the default {refs[key]} names "
-                                 + _no_component(refs[key].component, components)
+                                 + no_component(refs[key].component, components)
                                  + ": set it, or set metrics.enabled = false")
         band = table.get("band_hz", list(defaults.band_hz))
         if (not isinstance(band, list) or len(band) != 2
