@@ -1,0 +1,133 @@
+"""Closed-loop tuning bench: controller + nonlinear plant in a pure-Python loop.
+
+Runs the paper's random test (0.1-10 Hz, RMS 0.881 mm on X, Y, Z at once) at h = 0.5 ms and
+prints pose-error and acceleration-error RMS per axis for each controller. Gains can be
+overridden with ``--set name=value`` (fields of SlidingModeGains); plant parameters with
+``--plant name=value``.
+
+    /tmp/venv0/bin/python benchmarks/tune_loop.py --seconds 10 smc asmc ismc aismc
+    /tmp/venv0/bin/python benchmarks/tune_loop.py --seconds 3 --fast --set c1=600 aismc
+
+``--fast`` uses the plant's small-angle geometry (for quick scans; report full runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+
+import numpy as np
+
+from ehst.control.pressure_stabilizer import PressureStabilizer
+from ehst.control.reference import make_reference
+from ehst.control.sliding_mode import CONTROLLERS, SlidingModeGains
+from ehst.control.three_state import ThreeState
+from ehst.physics.kinematics import PAPER_DECOMPOSITION, synthesis_matrix
+from ehst.physics.parameters import PlantParameters
+from ehst.physics.plant import PlantModel
+
+H = 5e-4  # s
+
+
+def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, seconds: float,
+             fast: bool, stabilizer: bool, seed: int = 0, record: bool = False) -> dict:
+    """One closed-loop run; returns error RMS/peaks (mm, m/s^2) per axis X, Y, Z."""
+    plant = PlantModel(params, exact_geometry=not fast)
+    x = plant.initial_state()
+    hold = plant.holding_current()
+    if name == "three_state":
+        ctl = ThreeState(params)
+    else:
+        ctl = CONTROLLERS[name](params, gains, bias_current=hold)
+    stab = PressureStabilizer(params) if stabilizer else None
+    ref = make_reference(signal="random", duration=seconds, fade=0.5, seed=seed)
+    jt = synthesis_matrix(params.rotation_scale)
+    n = int(round(seconds / H))
+    err = np.zeros((n, 6))
+    acc_err = np.zeros((n, 6))
+    k_hat = np.zeros((n, 6))
+    s_val = np.zeros((n, 6))
+    u_max = 0.0
+    for k in range(n):
+        t = k * H
+        out = plant.outputs(x)
+        pose, vel, acc = jt @ out.x_act, jt @ out.v_act, jt @ out.a_act
+        r_pose, r_vel, r_acc, r_jerk = ref.at(t)
+        err[k] = r_pose - pose
+        acc_err[k] = r_acc - acc
+        u = ctl.update(H, r_pose, r_vel, r_acc, r_jerk, pose, vel, acc)
+        current = hold + PAPER_DECOMPOSITION @ u
+        if stab is not None:
+            current = current + stab.offsets(out.f_act)
+        u_max = max(u_max, float(np.abs(current).max()))
+        if name != "three_state":
+            k_hat[k] = ctl.k_hat
+            s_val[k] = ctl.s
+        x = plant.step(x, current, H)
+        if not np.all(np.isfinite(x)):
+            raise RuntimeError(f"{name}: the state diverged at t = {t:.4f} s")
+    result = {
+        "controller": name,
+        "pose_rms_mm": (np.sqrt(np.mean(err[:, :3] ** 2, axis=0)) * 1e3).tolist(),
+        "pose_max_mm": (np.abs(err[:, :3]).max(axis=0) * 1e3).tolist(),
+        "acc_rms": np.sqrt(np.mean(acc_err[:, :3] ** 2, axis=0)).tolist(),
+        "acc_max": np.abs(acc_err[:, :3]).max(axis=0).tolist(),
+        "rot_rms_urad": (np.sqrt(np.mean(err[:, 3:] ** 2, axis=0)) * 1e6).tolist(),
+        "k_hat_final": k_hat[-1, :3].tolist(),
+        "k_hat_mean": k_hat[:, :3].mean(axis=0).tolist(),
+        "s_rms": np.sqrt(np.mean(s_val[:, :3] ** 2, axis=0)).tolist(),
+        "current_max_mA": u_max * 1e3,
+    }
+    if record:
+        result["_err"], result["_acc_err"], result["_k"] = err, acc_err, k_hat
+    return result
+
+
+def _parse_pairs(pairs: list[str], cls) -> dict:
+    names = {f.name: f.type for f in dataclasses.fields(cls)}
+    out = {}
+    for pair in pairs:
+        key, _, value = pair.partition("=")
+        if key not in names:
+            raise SystemExit(f"unknown field '{key}' of {cls.__name__}")
+        out[key] = value.lower() in ("1", "true", "yes") if value.lower() in (
+            "0", "1", "true", "false", "yes", "no") else float(value)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("controllers", nargs="*", default=["smc", "asmc", "ismc", "aismc"])
+    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--fast", action="store_true")
+    parser.add_argument("--stabilizer", action="store_true")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--set", action="append", default=[], metavar="GAIN=VALUE")
+    parser.add_argument("--plant", action="append", default=[], metavar="PARAM=VALUE")
+    parser.add_argument("--json", action="store_true", help="print one JSON line per run")
+    args = parser.parse_args(argv)
+    gains = SlidingModeGains(**_parse_pairs(args.set, SlidingModeGains))
+    params = PlantParameters().with_values(**_parse_pairs(args.plant, PlantParameters))
+    if not args.json:
+        print(f"{'controller':12s} {'pose err RMS mm X Y Z':>27s} {'acc err RMS m/s2 X Y Z':>27s}"
+              f" {'k_hat X':>8s} {'s RMS X':>8s} {'I max mA':>8s} {'wall s':>6s}")
+    for name in args.controllers:
+        start = time.perf_counter()
+        r = run_loop(name, gains, params, args.seconds, args.fast, args.stabilizer, args.seed)
+        wall = time.perf_counter() - start
+        if args.json:
+            print(json.dumps(r | {"wall_s": wall}))
+        else:
+            pose = " ".join(f"{v:8.4f}" for v in r["pose_rms_mm"])
+            acc = " ".join(f"{v:8.4f}" for v in r["acc_rms"])
+            print(f"{name:12s} {pose:>27s} {acc:>27s} {r['k_hat_mean'][0]:8.2f} "
+                  f"{r['s_rms'][0]:8.3f} {r['current_max_mA']:8.3f} {wall:6.1f}")
+        sys.stdout.flush()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
