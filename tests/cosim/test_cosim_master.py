@@ -6,6 +6,7 @@ integers, so most comparisons are exact (rtol 0); where a tolerance appears it s
 
 from __future__ import annotations
 
+import gc
 import tempfile
 
 import numpy as np
@@ -330,3 +331,18 @@ def test_initialization_propagates_feedthrough_values(scenario_file):
     result = run(scenario_file, text)
     assert_array_equal(result.column("g.u"), [5.0, 6.0])
     assert_array_equal(result.column("g.y"), [10.0, 10.0])  # jacobi: one step behind at t_1
+
+
+def test_fatal_at_initialization_is_reported_and_the_process_survives(scenario_file):
+    text = FAILING.format(algorithm="gauss-seidel").replace(
+        'fmu = "{CosimFailer}"', 'fmu = "{CosimFailer}"\nparameters = { margin = -1.0 }')
+    for _ in range(2):  # a second run in the same process, then a full garbage collection
+        result = run(scenario_file, text)
+        failure = result.failure
+        assert (failure.component, failure.status) == ("bad", "fmi2Fatal")
+        assert failure.function == "fmi2EnterInitializationMode"
+        assert failure.time == 0.0 and len(result.rows) == 0
+        # the slave's own reason, not pythonfmu's generic wrapper, on one line
+        assert "parameter 'margin' = -1.0 is out of range" in failure.describe()
+        assert "\n" not in failure.describe()
+        gc.collect()

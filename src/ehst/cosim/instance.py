@@ -42,6 +42,7 @@ class FmuInstance:
     def __init__(self, index: int, name: str, interface, unzip_dir: str, sink: list):
         self.index, self.name, self.interface = index, name, interface
         self.failed = False
+        self.failed_status = 0  # the fmi2Status that failed it, if any
         self.initialized = False
         self.fmu = FMU2Slave(guid=interface.guid, unzipDirectory=unzip_dir,
                              modelIdentifier=interface.model_identifier, instanceName=name)
@@ -67,16 +68,29 @@ class FmuInstance:
         self.handle = self.fmu.component
 
     def free(self) -> None:
+        """Terminate (if it ran and did not fail), free the instance, unload the library.
+
+        After fmi2Error or fmi2Fatal the library stays loaded: with pythonfmu 0.7 a Python
+        exception in the slave leaves objects that still point into the library, and
+        unloading it then makes a later garbage collection crash the process (measured).
+        """
         try:
             if self.initialized and not self.failed:
                 self.fmu.terminate()
         except FMICallException:
             pass  # already stopping; the status was logged
         finally:
-            if getattr(self, "handle", None) is not None:
-                self.fmu.freeInstance()
-            else:
+            if getattr(self, "handle", None) is None:
                 self.fmu.freeLibrary()
+            elif self.failed_status >= 3:
+                self.fmu.fmi2FreeInstance(self.handle)
+                _KEPT_LOADED.append(self.fmu.dll)
+            else:
+                self.fmu.freeInstance()
+
+
+#: Libraries of FMUs that failed with Error/Fatal: never unloaded (see FmuInstance.free).
+_KEPT_LOADED: list = []
 
 
 def _text(value) -> str:

@@ -73,10 +73,18 @@ class RunFailure:
     messages: tuple[str, ...]
 
     def describe(self) -> str:
-        """One line: when, who, which call, which status, and the FMU's last message."""
-        said = f": {self.messages[-1]}" if self.messages else " (the FMU logged nothing)"
+        """One line: when, who, which call, which status, and what the FMU said about it."""
+        said = f": {self.reason}" if self.messages else " (the FMU logged nothing)"
         return (f"at t = {self.time:.6g} s, component '{self.component}' ({self.model}) "
                 f"{self.function} returned {self.status}{said}")
+
+
+    @property
+    def reason(self) -> str:
+        """The FMU's own last message, on one line (pythonfmu's generic 'Fatal py exception'
+        wrapper is skipped when the slave logged its reason before it)."""
+        own = [m for m in self.messages if not m.startswith("Fatal py exception")]
+        return " ".join((own or list(self.messages) or [""])[-1].split())
 
 
 @dataclass
@@ -190,6 +198,7 @@ def simulate(system: System, csv_path: Path | None = None,
             now = t0 + done * h
             inst = instances[failed.instance]
             inst.failed = True
+            inst.failed_status = failed.status
             failure = _failure(inst, failed, now, messages)
     finally:
         try:

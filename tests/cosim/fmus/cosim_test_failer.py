@@ -12,6 +12,7 @@ class CosimFailer(EhstSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.add_parameter("fail_time", 0.5, "s", "Time of the first rejected step")
+        self.add_parameter("margin", 1.0, "1", "Unused; must be in [0, 10]", low=0.0, high=10.0)
         self.add_input("u", None, "m", "Ignored input")
         self.add_output("y", None, "m", "Steps done")
 
