@@ -46,7 +46,9 @@ class PlantParameters:
     leakage_coefficient: float = 2e-12  # m^3/(s Pa), internal cross-port leakage
     dead_zone: float = 0.005  # -, valve null dead band as a fraction of rated current
     current_limit: float = 0.01  # A, servo-amplifier saturation of the total valve current
-    laminar_pressure: float = 0.1e6  # Pa, orifice laminar/turbulent transition drop
+    # Pa, width of the orifice's laminar (C1 cubic) band: a numerical regularisation sized so
+    # that RK4 with 3 substeps per 0.5 ms stays stable at a stalled actuator (docs/model.md)
+    laminar_pressure: float = 2.5e6
     # --- actuator mechanics ---
     viscous_damping: float = 2000.0  # N s/m, per actuator
     coulomb_friction: float = 150.0  # N, per actuator
@@ -68,6 +70,9 @@ class PlantParameters:
     payload_inertia: float = 60.0  # kg m^2, payload about its own CoG (each axis)
     gravity: float = 9.81  # m/s^2, acts along -Z
     hinge_spacing: float = 0.64  # m, distance between the hinges of an actuator pair
+    # --- actuator geometry, our choices (docs/model.md, "Geometry") ---
+    actuator_length: float = 1.0  # m, hinge-to-hinge length of every actuator at mid stroke
+    horizontal_hinge_distance: float = 0.7  # m, platform hinge of x/y actuators from the centre
 
     @property
     def rotation_scale(self) -> float:
@@ -142,6 +147,9 @@ PARAMETER_SPECS: dict[str, Spec] = {
     "payload_inertia": Spec("kg.m2", "Payload inertia about its CoG, each axis", 0.0, _POS, True),
     "gravity": Spec("m/s2", "Gravitational acceleration (along -Z)", 0.0, _POS, True),
     "hinge_spacing": Spec("m", "Spacing of the hinges of an actuator pair", 0.0, _POS),
+    "actuator_length": Spec("m", "Hinge-to-hinge actuator length at mid stroke", 0.0, _POS),
+    "horizontal_hinge_distance": Spec("m", "Distance of the x/y actuators' platform hinges "
+                                      "from the table centre, along their axis", 0.0, _POS, True),
 }
 
 assert set(PARAMETER_SPECS) == {f.name for f in fields(PlantParameters)}

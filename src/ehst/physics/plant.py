@@ -1,0 +1,331 @@
+"""The EHST plant: 8 valve-controlled cylinders driving a coupled 6-DOF rigid table.
+
+State layout (36,), slices exported as module constants (and PlantModel attributes):
+
+=========  ==========  ========  =====================================================
+slice      name        unit      content
+=========  ==========  ========  =====================================================
+0:8        SPOOL       -         normalised spool positions xv, actuators x1 .. z4
+8:16       SPOOL_RATE  1/s       spool velocities xv'
+16:24      PRESSURE    Pa        load pressures P_L
+24:30      POSE        m, rad    table pose X Y Z Rx Ry Rz
+30:36      POSE_RATE   m/s, r/s  pose rates (rotations: rates of the angles of R)
+=========  ==========  ========  =====================================================
+
+Input: the total valve current (8,) in A (i_valve + i_offset). The plant has no direct
+feedthrough: every output is a function of the state. Equations and parameter sources are
+in docs/model.md.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ._plant_constants import (
+    POSE,
+    POSE_RATE,
+    PRESSURE,
+    SPOOL,
+    SPOOL_RATE,
+    STATE_SIZE,
+    constants,
+    linear_part,
+)
+from .actuator import beyond_stroke, end_stop_force
+from .geometry import actuator_geometry, rotation_rate_matrices
+from .kinematics import decomposition_matrix
+from .orifice import LAMINAR_SLOPE_FACTOR, orifice_area_coefficient, spool_for_flow
+from .parameters import ParameterError, PlantParameters, validate
+from .rigid_body import mass_matrix, payload_offset, static_gravity_force
+from .valve import holding_current
+
+__all__ = ["STATE_SIZE", "SPOOL", "SPOOL_RATE", "PRESSURE", "POSE", "POSE_RATE",
+           "RK4_STABLE_STEP", "IntegrationError", "PlantOutputs", "PlantModel"]
+
+#: RK4 stability bound used to size the substep: h_sub * stiffest_rate <= this. Classical
+#: RK4 is stable on the negative real axis up to 2.785; the margin covers the valve's
+#: complex pole pair (RK4's region reaches 2.6-2.8 in the directions of those poles).
+RK4_STABLE_STEP = 2.5
+
+
+class IntegrationError(ValueError):
+    """A step request that the explicit integrator cannot carry out stably."""
+
+
+class PlantOutputs(NamedTuple):
+    """Measured signals of the plant, all from the state alone (SI units)."""
+
+    x_act: np.ndarray  # (8,) m, actuator stroke from mid position
+    v_act: np.ndarray  # (8,) m/s
+    a_act: np.ndarray  # (8,) m/s^2
+    p_load: np.ndarray  # (8,) Pa
+    f_act: np.ndarray  # (8,) N, net actuator force on the table
+    pose_true: np.ndarray  # (6,) m, rad
+
+
+class PlantModel:
+    """Nonlinear plant with every constant precomputed from ``params``.
+
+    ``exact_geometry=False`` replaces the exact stroke geometry by the small-angle Jacobian
+    (strokes = J0 q, constant gravity moment): for error budgets, and 40 % cheaper.
+    """
+
+    STATE_SIZE = STATE_SIZE
+    SPOOL = SPOOL
+    SPOOL_RATE = SPOOL_RATE
+    PRESSURE = PRESSURE
+    POSE = POSE
+    POSE_RATE = POSE_RATE
+
+    def __init__(self, params: PlantParameters | None = None, *, exact_geometry: bool = True):
+        p = validate(PlantParameters() if params is None else params)
+        if p.laminar_pressure >= p.supply_pressure:
+            raise ParameterError(
+                f"parameter 'laminar_pressure' = {p.laminar_pressure!r} Pa must be below "
+                f"supply_pressure = {p.supply_pressure!r} Pa")
+        self.params = p
+        self.exact_geometry = bool(exact_geometry)
+        self.geometry = actuator_geometry(p)
+        self.jacobian0 = decomposition_matrix(p.rotation_scale)
+        self.mass_matrix = mass_matrix(p)
+        self.mass_matrix_inverse = np.linalg.inv(self.mass_matrix)
+        self.pressure_gain = 4.0 * p.bulk_modulus / p.total_volume  # c_h, Pa/m^3
+        self.area_coefficient = orifice_area_coefficient(p.rated_flow, p.rated_pressure_drop,
+                                                         p.oil_density)
+        self._flow_coeff = self.area_coefficient * math.sqrt(2.0 / p.oil_density)
+        self._const = constants(p, self.pressure_gain, self._flow_coeff)
+        self._linear = linear_part(p, self.pressure_gain)
+        self._stroke2 = p.stroke**2
+        # geometry: the rows [R | p] and [dR/dR{x,y,z} | 0] act on the hinges [b_i; 1]
+        self._hinges = np.ones((4, 8))
+        self._hinges[:3] = self.geometry.platform
+        self._base = np.array(self.geometry.base)
+        self._length0 = self.geometry.length
+        self._offset = tuple(float(v) for v in payload_offset(p))
+        self._offset_z0 = (self._offset[1], -self._offset[0], 0.0)
+        self._jt0 = np.ascontiguousarray(self.jacobian0.T)
+        self._weight = p.total_mass * p.gravity
+        self._payload_weight = p.payload_mass * p.gravity
+        self._static_gravity = static_gravity_force(p)
+        self._equilibrium()
+
+    # ----------------------------------------------------------------- equilibrium
+    def _equilibrium(self) -> None:
+        p = self.params
+        jac = self.jacobian0
+        # minimum-norm actuator forces against gravity: free of internal force (Eq. 10)
+        force = jac @ np.linalg.solve(jac.T @ jac, -self._static_gravity)
+        pressure = force / p.area
+        if np.any(np.abs(pressure) >= p.supply_pressure - p.laminar_pressure):
+            raise ParameterError(
+                "parameter 'payload_mass' (or 'mass', 'area', 'supply_pressure'): the static "
+                f"load pressures {pressure!r} Pa reach the supply pressure")
+        spool = spool_for_flow(p.leakage_coefficient * pressure, pressure,
+                               self.area_coefficient, p.oil_density, p.supply_pressure,
+                               p.laminar_pressure)
+        current = holding_current(spool, p.rated_current, p.dead_zone * p.rated_current)
+        if np.any(np.abs(current) > p.current_limit):
+            raise ParameterError(
+                f"parameter 'current_limit' = {p.current_limit!r} A is below the holding "
+                f"current {np.max(np.abs(current))!r} A needed against leakage")
+        state = np.zeros(STATE_SIZE)
+        state[SPOOL] = spool
+        state[PRESSURE] = pressure
+        self._initial_state = state
+        self._holding_current = current
+        self.static_forces = force  # (8,) N at initial_state()
+
+    def initial_state(self) -> np.ndarray:
+        """Static equilibrium at mid stroke (36,): pressures hold the weight, spools supply
+        the leakage, all rates zero (a fresh copy)."""
+        return self._initial_state.copy()
+
+    def holding_current(self) -> np.ndarray:
+        """Total valve current (8,), A, that holds initial_state() (includes the dead band)."""
+        return self._holding_current.copy()
+
+    # ----------------------------------------------------------------- kinematics
+    def _kinematics(self, x):
+        """Strokes (8,), stroke rates (8,), J^T (6, 8), z of dR/dR{x,y,z} c (3,), and the
+        hinge products [R b + p; dR/dR_k b] (12, 8) (None for small-angle geometry)."""
+        qd = x[30:36]
+        if not self.exact_geometry:
+            jt = self._jt0
+            return jt.T @ x[24:30], qd @ jt, jt, self._offset_z0, None
+        px, py, pz, rx, ry, rz = x[24:30].tolist()
+        cx, sx = math.cos(rx), math.sin(rx)
+        cy, sy = math.cos(ry), math.sin(ry)
+        cz, sz = math.cos(rz), math.sin(rz)
+        r00, r10, r20 = cz * cy, sz * cy, -sy
+        r01 = cz * sy * sx - sz * cx
+        r11 = sz * sy * sx + cz * cx
+        r21 = cy * sx
+        r02 = cz * sy * cx + sz * sx
+        r12 = sz * sy * cx - cz * sx
+        r22 = cy * cx
+        mats = np.array([
+            r00, r01, r02, px,
+            r10, r11, r12, py,
+            r20, r21, r22, pz,
+            0.0, r02, -r01, 0.0,  # dR/dRx = R [e_x]x
+            0.0, r12, -r11, 0.0,
+            0.0, r22, -r21, 0.0,
+            -cz * sy, r21 * cz, r22 * cz, 0.0,  # dR/dRy
+            -sz * sy, r21 * sz, r22 * sz, 0.0,
+            -cy, -sy * sx, -sy * cx, 0.0,
+            -r10, -r11, -r12, 0.0,  # dR/dRz = [e_z]x R
+            r00, r01, r02, 0.0,
+            0.0, 0.0, 0.0, 0.0,
+        ]).reshape(12, 4)
+        prod = mats @ self._hinges
+        d = prod[0:3] - self._base
+        d2 = d * d
+        length = np.sqrt(d2[0] + d2[1] + d2[2])
+        n = d / length
+        jt = np.empty((6, 8))
+        jt[0:3] = n
+        np.einsum("kci,ci->ki", prod[3:12].reshape(3, 3, 8), n, out=jt[3:6])
+        ox, oy, oz = self._offset
+        offset_z = (r22 * oy - r21 * oz, -cy * ox - sy * sx * oy - sy * cx * oz, 0.0)
+        return length - self._length0, qd @ jt, jt, offset_z, prod
+
+    # ----------------------------------------------------------------- right-hand side
+    def _rates(self, x, forcing):
+        """(dx/dt (36,), actuator forces (8,)) for state x; forcing (36,) holds omega^2 u."""
+        c = self._const
+        dx = self._linear @ x
+        dx += forcing
+        stroke, velocity, jt, offset_z, _ = self._kinematics(x)
+        spool = x[0:8]
+        pressure = x[16:24]
+        # orifice flow Q = k_q xv g(Ps - sgn(xv) P_L) with the C1 laminar band, then dP/dt
+        opening = np.minimum(np.maximum(spool, c.minus_one), c.one)
+        dp = c.supply - np.sign(opening) * pressure
+        dp2 = dp * dp
+        root = dp / np.sqrt(np.sqrt(np.maximum(dp2, c.laminar2)))
+        gain = c.gain_full - np.minimum(dp2 * c.gain_slope, c.gain_cap)
+        dx[16:24] += opening * root * gain - c.ch_area * velocity
+        # actuator force: hydraulic, viscous, Coulomb + Stribeck (tanh-smoothed), end stops
+        friction = (c.coulomb + c.stribeck * np.exp(velocity * velocity * c.inv_vs2)) * np.tanh(
+            velocity * c.inv_vf) + c.viscous * velocity
+        force = c.area * pressure - friction
+        if stroke @ stroke > self._stroke2 and np.abs(stroke).max() > self.params.stroke:
+            p = self.params
+            force -= end_stop_force(stroke, velocity, p.stroke, p.end_stop_stiffness,
+                                    p.end_stop_damping)
+        # rigid table: M q'' = J^T f + Q_g
+        gen = jt @ force
+        gen[2] -= self._weight
+        gen[3] -= self._payload_weight * offset_z[0]
+        gen[4] -= self._payload_weight * offset_z[1]
+        dx[30:36] = self.mass_matrix_inverse @ gen
+        return dx, force
+
+    def _forcing(self, current):
+        """(36,) constant part of dx/dt: omega^2 u in the spool-rate rows, u from the current."""
+        c = self._const
+        current = np.asarray(current, dtype=float)
+        magnitude = np.minimum(np.maximum(np.abs(current) - c.dead_band, 0.0), c.command_cap)
+        forcing = np.zeros(STATE_SIZE)
+        forcing[8:16] = np.copysign(magnitude, current) * c.omega2_per_amp
+        return forcing
+
+    def derivatives(self, x, current) -> np.ndarray:
+        """dx/dt (36,) for state x (36,) and total valve current (8,) in A."""
+        return self._rates(np.asarray(x, dtype=float), self._forcing(current))[0]
+
+    # ----------------------------------------------------------------- integration
+    def stiffest_rate(self) -> float:
+        """Upper bound (1/s) of the fastest eigenvalue magnitude of the plant, over all states.
+
+        The maximum of: the orifice pressure pole c_h (k_q 1.25/sqrt(p_l) + C_tl) (spool
+        opening at most 1, the laminar band bounds dQ/dP_L); the valve natural frequency;
+        the friction slope ((F_c + F_s)/v_f + B) and the end-stop spring-damper, each on the
+        lightest actuator-space mass.
+        """
+        p = self.params
+        pressure_pole = self.pressure_gain * (
+            self._flow_coeff * LAMINAR_SLOPE_FACTOR / math.sqrt(p.laminar_pressure)
+            + p.leakage_coefficient)
+        jac = self.jacobian0
+        inv_mass = float(np.max(np.linalg.eigvalsh(jac @ self.mass_matrix_inverse @ jac.T)))
+        friction_slope = (p.coulomb_friction + p.stribeck_friction) / p.friction_velocity
+        friction_pole = (friction_slope + p.viscous_damping) * inv_mass
+        stop = 0.5 * p.end_stop_damping * inv_mass
+        stop_pole = stop + math.sqrt(stop * stop + p.end_stop_stiffness * inv_mass)
+        return float(max(pressure_pole, p.valve_omega, friction_pole, stop_pole))
+
+    def min_substeps(self, h: float) -> int:
+        """Fewest RK4 substeps for a stable step h (s): (h/n) * stiffest_rate <= 2.5."""
+        return max(1, math.ceil(h * self.stiffest_rate() / RK4_STABLE_STEP - 1e-9))
+
+    def default_substeps(self, h: float) -> int:
+        """The substeps step() uses when none are given: min_substeps(h) (3 at 0.5 ms)."""
+        return self.min_substeps(h)
+
+    @staticmethod
+    def derivative_evaluations(substeps: int) -> int:
+        """Calls of the right-hand side per step (RK4: 4 per substep)."""
+        return 4 * int(substeps)
+
+    def step(self, x, current, h: float, substeps: int | None = None) -> np.ndarray:
+        """State after h (s) with the total valve current (8,) A held constant.
+
+        Classical RK4 with ``substeps`` equal substeps (4 derivative evaluations each);
+        None or 0 uses default_substeps(h). Raises IntegrationError below min_substeps(h).
+        """
+        if not (h > 0.0 and math.isfinite(h)):
+            raise IntegrationError(f"step size h must be positive and finite, got {h!r} s")
+        n = self.default_substeps(h) if not substeps else int(substeps)
+        if n < self.min_substeps(h):
+            raise IntegrationError(
+                f"substeps = {n} is unstable for h = {h!r} s: RK4 needs at least "
+                f"{self.min_substeps(h)} (stiffest rate {self.stiffest_rate():.4g} 1/s)")
+        return self._integrate(np.array(x, dtype=float), self._forcing(current), h, n)
+
+    def _integrate(self, y, forcing, h, n):
+        """n RK4 substeps of h/n without the stability check (y is not modified)."""
+        rates = self._rates
+        dt = h / n
+        half = 0.5 * dt
+        sixth = dt / 6.0
+        for _ in range(n):
+            k1 = rates(y, forcing)[0]
+            k2 = rates(y + half * k1, forcing)[0]
+            k3 = rates(y + half * k2, forcing)[0]
+            k4 = rates(y + dt * k3, forcing)[0]
+            y = y + sixth * (k1 + 2.0 * (k2 + k3) + k4)
+        return y
+
+    # ----------------------------------------------------------------- outputs
+    def outputs(self, x) -> PlantOutputs:
+        """Measured signals for state x (no current input: no direct feedthrough).
+
+        a_act = J(q) q'' + (velocity-product terms of the exact geometry), with q'' from the
+        state's forces through the mass matrix.
+        """
+        x = np.asarray(x, dtype=float)
+        stroke, velocity, jt, _, prod = self._kinematics(x)
+        dx, force = self._rates(x, np.zeros(STATE_SIZE))  # the input does not enter f or q''
+        acceleration = dx[30:36] @ jt
+        if prod is not None:
+            qd = x[30:36]
+            d = prod[0:3] - self._base
+            length = stroke + self._length0
+            n = d / length
+            hinge_rate = (qd[3:6] @ prod[3:12].reshape(3, 24)).reshape(3, 8) + qd[0:3, None]
+            rotated = prod[0:3] - x[24:27, None]  # R b
+            second = rotation_rate_matrices(x[27:30], qd[3:6])[1] @ rotated  # R'' b
+            acceleration += (np.sum(n * second, axis=0)
+                             + (np.sum(hinge_rate**2, axis=0) - velocity**2) / length)
+        return PlantOutputs(x_act=stroke, v_act=velocity, a_act=acceleration,
+                            p_load=x[16:24].copy(), f_act=force, pose_true=x[24:30].copy())
+
+    def end_stop_hit(self, x) -> np.ndarray:
+        """Bool (8,): actuator beyond its stroke (in contact with an end stop)."""
+        stroke = self._kinematics(np.asarray(x, dtype=float))[0]
+        return beyond_stroke(stroke, self.params.stroke)
+

@@ -1,0 +1,86 @@
+"""Servo valve: dead band, saturation and the second-order spool step response."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from ehst.physics.parameters import PlantParameters
+from ehst.physics.plant import SPOOL, SPOOL_RATE, PlantModel
+from ehst.physics.valve import holding_current, spool_acceleration, valve_command
+
+P = PlantParameters()
+RATED = P.rated_current
+BAND = P.dead_zone * P.rated_current  # 5e-5 A
+
+
+@pytest.mark.parametrize(
+    ("current", "expected"),
+    [
+        (0.0, 0.0),
+        (0.5 * BAND, 0.0),  # inside the dead band
+        (-BAND, 0.0),  # its edge
+        (BAND + 1e-3, 0.1),  # 1 mA past the band: 10 % of the rated current
+        (-(BAND + 2e-3), -0.2),
+        (RATED, (RATED - BAND) / RATED),  # rated current: the band is still subtracted
+        (5 * RATED, (RATED - BAND) / RATED),  # amplifier limit at current_limit = rated
+        (-5 * RATED, -(RATED - BAND) / RATED),
+    ],
+    ids=["zero", "inside", "edge", "plus-1mA", "minus-2mA", "rated", "over", "under"],
+)
+def test_valve_command_dead_band_and_limit(current, expected):
+    # exact arithmetic up to rounding of a few operations
+    assert_allclose(valve_command(current, RATED, BAND, P.current_limit), expected,
+                    rtol=1e-12, atol=1e-15)
+
+
+def test_valve_command_is_continuous_at_the_band_edge():
+    eps = 1e-12  # A
+    inside = valve_command(BAND - eps, RATED, BAND, P.current_limit)
+    outside = valve_command(BAND + eps, RATED, BAND, P.current_limit)
+    # the jump across the edge is at most the slope 1/i_r times 2 eps
+    assert abs(outside - inside) <= 2 * eps / RATED * 1.000001
+
+
+def test_holding_current_inverts_the_dead_band():
+    command = np.array([0.0, 1e-3, -0.3, 0.9])
+    current = holding_current(command, RATED, BAND)
+    assert_allclose(valve_command(current, RATED, BAND, P.current_limit), command,
+                    rtol=1e-12, atol=1e-16)
+
+
+def test_spool_acceleration_formula():
+    w, z = 2 * math.pi * 120.0, 0.6
+    # by hand: w^2 (0.3 - 0.1) - 2 z w * 2.0
+    expected = w * w * 0.2 - 2 * z * w * 2.0
+    assert_allclose(spool_acceleration(0.1, 2.0, 0.3, w, z), expected, rtol=1e-14)
+
+
+def test_spool_step_response_matches_the_analytic_second_order_solution():
+    """A small current step (no saturation) against x(t) = u (1 - e^{-zwt}(cos + z/sqrt sin))."""
+    model = PlantModel()
+    x = model.initial_state()
+    x[SPOOL] = 0.0  # start from the centred spool, at rest
+    step_current = np.full(8, BAND + 0.05 * RATED)  # u = 0.05
+    u = 0.05
+    w, z = P.valve_omega, P.valve_damping
+    wd = w * math.sqrt(1 - z * z)
+    h = 5e-4
+    times, spool, rate = [], [], []
+    for k in range(1, 41):  # 20 ms: many valve time constants
+        x = model.step(x, step_current, h)
+        times.append(k * h)
+        spool.append(x[SPOOL].copy())
+        rate.append(x[SPOOL_RATE].copy())
+    t = np.array(times)[:, None]
+    decay = np.exp(-z * w * t)
+    expected = u * (1 - decay * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t)))
+    expected_rate = u * w / math.sqrt(1 - z * z) * decay * np.sin(wd * t)
+    # RK4 with 3 substeps of 0.167 ms: w h_sub = 0.126, local error ~ (w h)^5/120 ~ 3e-7;
+    # 1e-5 of the step size leaves a wide margin and still catches any wrong coefficient
+    assert_allclose(np.array(spool), np.broadcast_to(expected, (40, 8)), atol=1e-5 * u)
+    assert_allclose(np.array(rate), np.broadcast_to(expected_rate, (40, 8)), atol=1e-5 * u * w)
+    # overshoot of a z = 0.6 second-order system: exp(-pi z / sqrt(1 - z^2)) = 9.48 %
+    assert_allclose(np.max(spool) / u - 1, math.exp(-math.pi * z / math.sqrt(1 - z * z)),
+                    atol=5e-3)  # sampled at 0.5 ms: the true peak falls between samples
