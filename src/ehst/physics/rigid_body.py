@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry import rotation_matrix_derivatives
 from .kinematics import decomposition_matrix
 from .parameters import PlantParameters
 
@@ -64,6 +65,13 @@ def gravity_force(d_rotation_offset_z, params: PlantParameters) -> np.ndarray:
     force[2] = -params.total_mass * params.gravity
     force[3:] = -params.payload_mass * params.gravity * np.asarray(d_rotation_offset_z)
     return force
+
+
+def gravity_force_at(pose, params: PlantParameters) -> np.ndarray:
+    """Exact Q_g(q) (6,) for a pose [X Y Z Rx Ry Rz] (m, rad): the payload's weight moment
+    follows its rotated CoG (an inverted-pendulum stiffness m_p g c_z for a raised payload)."""
+    derivatives = rotation_matrix_derivatives(np.asarray(pose, dtype=float)[3:])
+    return gravity_force(derivatives[:, 2, :] @ payload_offset(params), params)
 
 
 def static_gravity_force(params: PlantParameters) -> np.ndarray:
