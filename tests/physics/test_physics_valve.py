@@ -84,3 +84,33 @@ def test_spool_step_response_matches_the_analytic_second_order_solution():
     # overshoot of a z = 0.6 second-order system: exp(-pi z / sqrt(1 - z^2)) = 9.48 %
     assert_allclose(np.max(spool) / u - 1, math.exp(-math.pi * z / math.sqrt(1 - z * z)),
                     atol=5e-3)  # sampled at 0.5 ms: the true peak falls between samples
+
+
+def test_flow_saturates_at_the_spool_stops():
+    model = PlantModel()
+    x = model.initial_state()
+    current = model.holding_current()
+    x[SPOOL] = 1.0
+    at_stop = model.derivatives(x, current)
+    x[SPOOL] = 1.15  # the spool state overshoots; the orifice sees the stop at 1
+    beyond = model.derivatives(x, current)
+    assert_allclose(beyond[16:24], at_stop[16:24], rtol=1e-15)
+    assert np.all(beyond[SPOOL_RATE] < at_stop[SPOOL_RATE])  # the state is pulled back
+
+
+def test_spool_state_stays_within_the_impulse_response_bound():
+    """|xv| <= max|u| * integral |g| dt for the valve's impulse response g (-)."""
+    w, z = P.valve_omega, P.valve_damping
+    wd = w * math.sqrt(1 - z * z)
+    t = np.linspace(0.0, 0.05, 500001)
+    bound = np.trapezoid(np.abs(w * w / wd * np.exp(-z * w * t) * np.sin(wd * t)), t)
+    model = PlantModel()
+    x = model.initial_state()
+    x[SPOOL] = 0.0
+    peak = 0.0
+    # bang-bang full current, reversed every 5 ms (about half the damped period 10.4 ms)
+    for k in range(80):
+        sign = 1.0 if (k // 10) % 2 == 0 else -1.0
+        x = model.step(x, np.full(8, sign * P.current_limit), 5e-4)
+        peak = max(peak, np.abs(x[SPOOL]).max())
+    assert 1.0 < peak <= bound  # beyond the stop, but bounded (bound = 1.209)

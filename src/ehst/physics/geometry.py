@@ -123,13 +123,16 @@ def rotation_rate_matrices(angles, rates) -> tuple[np.ndarray, np.ndarray]:
     _, ry, rz = (float(a) for a in angles)
     wx, wy, wz = (float(w) for w in rates)
     cy, sy, cz, sz = math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
-    ax = np.array([cz * cy, sz * cy, -sy])
-    ay = np.array([-sz, cz, 0.0])
-    az = np.array([0.0, 0.0, 1.0])
-    omega = wx * ax + wy * ay + wz * az
-    alpha = wy * np.cross(wz * az, ay) + wx * np.cross(wz * az + wy * ay, ax)
-    w_cross = skew_matrix(omega)
-    return w_cross, skew_matrix(alpha) + w_cross @ w_cross
+    ax = (cz * cy, sz * cy, -sy)  # Rz Ry e_x
+    ay = (-sz, cz, 0.0)  # Rz e_y
+    om = (wx * ax[0] + wy * ay[0], wx * ax[1] + wy * ay[1], wx * ax[2] + wz)
+    # rate_z a_z x a_y = rate_z (-cz, -sz, 0); (rate_z a_z + rate_y a_y) = u, u x a_x
+    u = (wy * ay[0], wy * ay[1], wz)
+    al = (wy * -wz * cz + wx * (u[1] * ax[2] - u[2] * ax[1]),
+          wy * -wz * sz + wx * (u[2] * ax[0] - u[0] * ax[2]),
+          wx * (u[0] * ax[1] - u[1] * ax[0]))
+    w_cross = skew_matrix(om)
+    return w_cross, skew_matrix(al) + w_cross @ w_cross
 
 
 def skew_matrix(vector) -> np.ndarray:

@@ -110,6 +110,7 @@ class PlantModel:
         self._weight = p.total_mass * p.gravity
         self._payload_weight = p.payload_mass * p.gravity
         self._static_gravity = static_gravity_force(p)
+        self._no_forcing = np.zeros(STATE_SIZE)
         self._equilibrium()
 
     # ----------------------------------------------------------------- equilibrium
@@ -193,12 +194,15 @@ class PlantModel:
         return length - self._length0, qd @ jt, jt, offset_z, prod
 
     # ----------------------------------------------------------------- right-hand side
-    def _rates(self, x, forcing):
-        """(dx/dt (36,), actuator forces (8,)) for state x; forcing (36,) holds omega^2 u."""
+    def _rates(self, x, forcing, detail=False):
+        """(dx/dt (36,), actuator forces (8,)) for state x; forcing (36,) holds omega^2 u.
+
+        ``detail=True`` appends the _kinematics tuple."""
         c = self._const
         dx = self._linear @ x
         dx += forcing
-        stroke, velocity, jt, offset_z, _ = self._kinematics(x)
+        kinematics = self._kinematics(x)
+        stroke, velocity, jt, offset_z, _ = kinematics
         spool = x[0:8]
         pressure = x[16:24]
         # orifice flow Q = k_q xv g(Ps - sgn(xv) P_L) with the C1 laminar band, then dP/dt
@@ -222,6 +226,8 @@ class PlantModel:
         gen[3] -= self._payload_weight * offset_z[0]
         gen[4] -= self._payload_weight * offset_z[1]
         dx[30:36] = self.mass_matrix_inverse @ gen
+        if detail:
+            return dx, force, kinematics
         return dx, force
 
     def _forcing(self, current):
@@ -308,19 +314,18 @@ class PlantModel:
         state's forces through the mass matrix.
         """
         x = np.asarray(x, dtype=float)
-        stroke, velocity, jt, _, prod = self._kinematics(x)
-        dx, force = self._rates(x, np.zeros(STATE_SIZE))  # the input does not enter f or q''
+        # the input does not enter the forces or q'': zero forcing
+        dx, force, (stroke, velocity, jt, _, prod) = self._rates(x, self._no_forcing, True)
         acceleration = dx[30:36] @ jt
         if prod is not None:
             qd = x[30:36]
-            d = prod[0:3] - self._base
             length = stroke + self._length0
-            n = d / length
             hinge_rate = (qd[3:6] @ prod[3:12].reshape(3, 24)).reshape(3, 8) + qd[0:3, None]
             rotated = prod[0:3] - x[24:27, None]  # R b
             second = rotation_rate_matrices(x[27:30], qd[3:6])[1] @ rotated  # R'' b
-            acceleration += (np.sum(n * second, axis=0)
-                             + (np.sum(hinge_rate**2, axis=0) - velocity**2) / length)
+            acceleration += (np.einsum("ci,ci->i", jt[0:3], second)
+                             + (np.einsum("ci,ci->i", hinge_rate, hinge_rate)
+                                - velocity * velocity) / length)
         return PlantOutputs(x_act=stroke, v_act=velocity, a_act=acceleration,
                             p_load=x[16:24].copy(), f_act=force, pose_true=x[24:30].copy())
 
