@@ -11,6 +11,7 @@ from ehst.physics.geometry import forward_kinematics, stroke_jacobian
 from ehst.physics.kinematics import synthesis_matrix
 from ehst.physics.parameters import ParameterError, PlantParameters
 from ehst.physics.plant import (
+    DEFAULT_SUBSTEPS,
     POSE,
     POSE_RATE,
     PRESSURE,
@@ -253,12 +254,39 @@ def test_end_stop_hit_and_stall_stay_bounded(model):
     assert_allclose(model.outputs(x).v_act[4:], 0.0, atol=1e-4)
 
 
-def test_step_rejects_unstable_substeps(model):
-    assert model.min_substeps(H) == 3
-    with pytest.raises(IntegrationError, match="at least 3"):
-        model.step(model.initial_state(), model.holding_current(), H, 2)
-    with pytest.raises(IntegrationError, match="positive"):
+def test_quiet_states_need_one_substep(model):
+    assert model.stable_substeps(model.initial_state(), model.holding_current(), H) == 1
+
+
+def test_full_opening_needs_the_worst_case_substeps(model):
+    x = model.initial_state()
+    x[SPOOL] = 1.0
+    current = np.full(8, P.current_limit)
+    # the orifice pressure pole bound, written independently: c_h k_q 1.25 / sqrt(p_l)
+    # (plus the leakage pole c_h C_tl), with k_q = Q_r / sqrt(dp_r)
+    c_h = 4 * P.bulk_modulus / P.total_volume
+    pole = c_h * (P.rated_flow / math.sqrt(P.rated_pressure_drop) * 1.25
+                  / math.sqrt(P.laminar_pressure) + P.leakage_coefficient)
+    expected = math.ceil(H * pole / 2.5)
+    assert expected == 5  # 1 MPa laminar band: 23,200 1/s
+    assert model.stable_substeps(x, current, H) == expected
+    assert model.min_substeps(H) == expected
+    model.step(x, current, H, 1)  # asked for one, the bound adds four
+    assert model.last_substeps == expected
+
+
+def test_default_substeps_when_quiet(model):
+    model.step(model.initial_state(), model.holding_current(), H)
+    assert model.last_substeps == DEFAULT_SUBSTEPS == 2
+    model.step(model.initial_state(), model.holding_current(), H, 3)
+    assert model.last_substeps == 3
+
+
+def test_step_rejects_bad_requests(model):
+    with pytest.raises(IntegrationError, match="positive and finite"):
         model.step(model.initial_state(), model.holding_current(), 0.0)
+    with pytest.raises(IntegrationError, match="substeps must be positive"):
+        model.step(model.initial_state(), model.holding_current(), H, -1)
 
 
 @pytest.mark.parametrize(

@@ -30,6 +30,7 @@ class Constants(NamedTuple):
     coulomb: np.ndarray
     stribeck: np.ndarray
     inv_vs2: np.ndarray
+    exp_floor: np.ndarray
     inv_vf: np.ndarray
     viscous: np.ndarray
     area: np.ndarray
@@ -48,7 +49,8 @@ def constants(p: PlantParameters, pressure_gain: float, flow_coeff: float) -> Co
         gain_full=1.25 * ch_kq, gain_slope=0.25 * ch_kq / p.laminar_pressure**2,
         gain_cap=0.25 * ch_kq, ch_area=pressure_gain * p.area,
         coulomb=p.coulomb_friction, stribeck=p.stribeck_friction,
-        inv_vs2=-1.0 / p.stribeck_velocity**2, inv_vf=1.0 / p.friction_velocity,
+        inv_vs2=-1.0 / p.stribeck_velocity**2, exp_floor=-50.0,
+        inv_vf=1.0 / p.friction_velocity,
         viscous=p.viscous_damping, area=p.area, dead_band=dead_band,
         # |i| <= current_limit, then the dead band, then |u| <= 1 (in A before scaling)
         command_cap=max(min(p.current_limit - dead_band, p.rated_current), 0.0),

@@ -46,9 +46,9 @@ class PlantParameters:
     leakage_coefficient: float = 2e-12  # m^3/(s Pa), internal cross-port leakage
     dead_zone: float = 0.005  # -, valve null dead band as a fraction of rated current
     current_limit: float = 0.01  # A, servo-amplifier saturation of the total valve current
-    # Pa, width of the orifice's laminar (C1 cubic) band: a numerical regularisation sized so
-    # that RK4 with 3 substeps per 0.5 ms stays stable at a stalled actuator (docs/model.md)
-    laminar_pressure: float = 2.5e6
+    # Pa, width of the orifice's laminar (C1 cubic) band: a regularisation that bounds
+    # dQ/dP_L near stall, so the explicit integrator stays stable there (docs/model.md)
+    laminar_pressure: float = 1e6
     # --- actuator mechanics ---
     viscous_damping: float = 2000.0  # N s/m, per actuator
     coulomb_friction: float = 150.0  # N, per actuator

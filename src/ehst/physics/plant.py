@@ -43,7 +43,10 @@ from .rigid_body import mass_matrix, payload_offset, static_gravity_force
 from .valve import holding_current
 
 __all__ = ["STATE_SIZE", "SPOOL", "SPOOL_RATE", "PRESSURE", "POSE", "POSE_RATE",
-           "RK4_STABLE_STEP", "IntegrationError", "PlantOutputs", "PlantModel"]
+           "DEFAULT_SUBSTEPS", "RK4_STABLE_STEP", "IntegrationError", "PlantOutputs", "PlantModel"]
+
+#: the substeps step() uses at least: the accuracy choice (docs/model.md, "Integrator")
+DEFAULT_SUBSTEPS = 2
 
 #: RK4 stability bound used to size the substep: h_sub * stiffest_rate <= this. Classical
 #: RK4 is stable on the negative real axis up to 2.785; the margin covers the valve's
@@ -111,6 +114,10 @@ class PlantModel:
         self._payload_weight = p.payload_mass * p.gravity
         self._static_gravity = static_gravity_force(p)
         self._no_forcing = np.zeros(STATE_SIZE)
+        self._pressure_pole, self._other_poles = self._pole_bounds()
+        self._omega2 = p.valve_omega**2
+        self._inv_omega = 1.0 / p.valve_omega
+        self.last_substeps = 0
         self._equilibrium()
 
     # ----------------------------------------------------------------- equilibrium
@@ -213,8 +220,11 @@ class PlantModel:
         gain = c.gain_full - np.minimum(dp2 * c.gain_slope, c.gain_cap)
         dx[16:24] += opening * root * gain - c.ch_area * velocity
         # actuator force: hydraulic, viscous, Coulomb + Stribeck (tanh-smoothed), end stops
-        friction = (c.coulomb + c.stribeck * np.exp(velocity * velocity * c.inv_vs2)) * np.tanh(
-            velocity * c.inv_vf) + c.viscous * velocity
+        # the exponent is floored at -50 (the Stribeck term < 1e-20 N): exp of very negative
+        # numbers returns denormals, which are ~5x slower to compute and to multiply
+        decay = np.exp(np.maximum(velocity * velocity * c.inv_vs2, c.exp_floor))
+        friction = ((c.coulomb + c.stribeck * decay) * np.tanh(velocity * c.inv_vf)
+                    + c.viscous * velocity)
         force = c.area * pressure - friction
         if stroke @ stroke > self._stroke2 and np.abs(stroke).max() > self.params.stroke:
             p = self.params
@@ -244,33 +254,52 @@ class PlantModel:
         return self._rates(np.asarray(x, dtype=float), self._forcing(current))[0]
 
     # ----------------------------------------------------------------- integration
-    def stiffest_rate(self) -> float:
-        """Upper bound (1/s) of the fastest eigenvalue magnitude of the plant, over all states.
+    def _pole_bounds(self) -> tuple[float, float]:
+        """(pressure-pole bound per unit spool opening, bound of every other pole), 1/s.
 
-        The maximum of: the orifice pressure pole c_h (k_q 1.25/sqrt(p_l) + C_tl) (spool
-        opening at most 1, the laminar band bounds dQ/dP_L); the valve natural frequency;
-        the friction slope ((F_c + F_s)/v_f + B) and the end-stop spring-damper, each on the
+        The orifice pressure pole is c_h (k_q |xv| dg/ddp + C_tl) with dg/ddp at most
+        1.25/sqrt(p_l) (the laminar band); the others: the valve natural frequency, the
+        friction slope ((F_c + F_s)/v_f + B) and the end-stop spring-damper, each on the
         lightest actuator-space mass.
         """
         p = self.params
-        pressure_pole = self.pressure_gain * (
-            self._flow_coeff * LAMINAR_SLOPE_FACTOR / math.sqrt(p.laminar_pressure)
-            + p.leakage_coefficient)
+        per_opening = self.pressure_gain * self._flow_coeff * LAMINAR_SLOPE_FACTOR / math.sqrt(
+            p.laminar_pressure)
         jac = self.jacobian0
         inv_mass = float(np.max(np.linalg.eigvalsh(jac @ self.mass_matrix_inverse @ jac.T)))
         friction_slope = (p.coulomb_friction + p.stribeck_friction) / p.friction_velocity
         friction_pole = (friction_slope + p.viscous_damping) * inv_mass
         stop = 0.5 * p.end_stop_damping * inv_mass
         stop_pole = stop + math.sqrt(stop * stop + p.end_stop_stiffness * inv_mass)
-        return float(max(pressure_pole, p.valve_omega, friction_pole, stop_pole))
+        leak_pole = self.pressure_gain * p.leakage_coefficient
+        return per_opening, float(max(p.valve_omega, friction_pole, stop_pole)) + leak_pole
+
+    def stiffest_rate(self, spool_bound: float = 1.0) -> float:
+        """Upper bound (1/s) of the plant's fastest eigenvalue magnitude over every state
+        whose spool opening stays below ``spool_bound`` (-, at most 1: the stops)."""
+        return max(self._pressure_pole * min(spool_bound, 1.0), self._other_poles)
 
     def min_substeps(self, h: float) -> int:
-        """Fewest RK4 substeps for a stable step h (s): (h/n) * stiffest_rate <= 2.5."""
+        """RK4 substeps that keep a step h (s) stable in any state (spool fully open)."""
         return max(1, math.ceil(h * self.stiffest_rate() / RK4_STABLE_STEP - 1e-9))
 
-    def default_substeps(self, h: float) -> int:
-        """The substeps step() uses when none are given: min_substeps(h) (3 at 0.5 ms)."""
-        return self.min_substeps(h)
+    def stable_substeps(self, x, current, h: float) -> int:
+        """RK4 substeps that keep the step h (s) from state x under ``current`` (A) stable.
+
+        With u held over the step the spool error e = xv - u obeys e'' = -w^2 e - 2 zeta w e',
+        whose energy e^2 + (e'/w)^2 never grows (its rate is -4 zeta e'^2 / w), so
+        |xv(t)| <= |u| + sqrt(e^2 + (e'/w)^2) over the whole step. This bounds the orifice
+        pressure pole, and (h/n) stiffest_rate(bound) <= 2.5 fixes n.
+        """
+        x = np.asarray(x, dtype=float)
+        command = self._forcing(current)[8:16] / self._omega2
+        return self._stable_substeps(x, command, h)
+
+    def _stable_substeps(self, x, command, h):
+        error = x[0:8] - command
+        swing = x[8:16] * self._inv_omega
+        bound = float(np.max(np.abs(command) + np.sqrt(error * error + swing * swing)))
+        return max(1, math.ceil(h * self.stiffest_rate(bound) / RK4_STABLE_STEP - 1e-9))
 
     @staticmethod
     def derivative_evaluations(substeps: int) -> int:
@@ -280,17 +309,20 @@ class PlantModel:
     def step(self, x, current, h: float, substeps: int | None = None) -> np.ndarray:
         """State after h (s) with the total valve current (8,) A held constant.
 
-        Classical RK4 with ``substeps`` equal substeps (4 derivative evaluations each);
-        None or 0 uses default_substeps(h). Raises IntegrationError below min_substeps(h).
+        Classical RK4 with n equal substeps (4 derivative evaluations each), where
+        n = max(substeps, stable_substeps(x, current, h)); ``substeps`` None or 0 means
+        DEFAULT_SUBSTEPS (2). ``last_substeps`` records the n used.
         """
         if not (h > 0.0 and math.isfinite(h)):
             raise IntegrationError(f"step size h must be positive and finite, got {h!r} s")
-        n = self.default_substeps(h) if not substeps else int(substeps)
-        if n < self.min_substeps(h):
-            raise IntegrationError(
-                f"substeps = {n} is unstable for h = {h!r} s: RK4 needs at least "
-                f"{self.min_substeps(h)} (stiffest rate {self.stiffest_rate():.4g} 1/s)")
-        return self._integrate(np.array(x, dtype=float), self._forcing(current), h, n)
+        requested = DEFAULT_SUBSTEPS if not substeps else int(substeps)
+        if requested < 0:
+            raise IntegrationError(f"substeps must be positive, got {substeps!r}")
+        y = np.array(x, dtype=float)
+        forcing = self._forcing(current)
+        n = max(requested, self._stable_substeps(y, forcing[8:16] / self._omega2, h))
+        self.last_substeps = n
+        return self._integrate(y, forcing, h, n)
 
     def _integrate(self, y, forcing, h, n):
         """n RK4 substeps of h/n without the stability check (y is not modified)."""
