@@ -20,8 +20,9 @@ class EhstPlant(EhstSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.add_plant_parameters()
-        self.add_parameter("substeps", 0, "1", "RK4 substeps per communication step; 0 = the "
-                           "fewest that are stable for the step", low=0, high=10000)
+        self.add_parameter("substeps", 0, "1", "Least RK4 substeps per communication step; "
+                           "0 = the default (2); more are taken whenever stability needs them",
+                           low=0, high=10000)
         self.add_input("i_valve", 8, "A", "Valve control current, x1 x2 y1 y2 z1 z2 z3 z4")
         self.add_input("i_offset", 8, "A", "Valve null offset current (pressure stabilizer), "
                        "summed with i_valve")
