@@ -6,6 +6,7 @@ libcosim); ``load_system("system.ssp")`` reads one (ours or another tool's) into
 """
 
 from .export import SspExportError, export_ssp
-from .importer import SSP_SUFFIXES, is_ssp_path, load_system
+from .importer import SSP_SUFFIXES, is_ssp_path, load_any, load_system
 
-__all__ = ["SSP_SUFFIXES", "SspExportError", "export_ssp", "is_ssp_path", "load_system"]
+__all__ = ["SSP_SUFFIXES", "SspExportError", "export_ssp", "is_ssp_path", "load_any",
+           "load_system"]
