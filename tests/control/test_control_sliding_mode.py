@@ -48,12 +48,12 @@ def test_smc_current_by_hand_inside_the_layer_with_all_terms():
     g = SlidingModeGains(**PLAIN)
     ctl = Smc(DECOUPLED, g)
     m = nominal_model(DECOUPLED)
-    e, e_d, e_dd, jerk = 1e-7, -2e-5, 0.05, 3.0  # m, m/s, m/s^2, m/s^3
+    e, e_d, e_dd, jerk = 1e-7, -2e-5, 0.03, 3.0  # m, m/s, m/s^2, m/s^3
     vel, acc = 0.01, -0.2  # measured X velocity and acceleration
     u = ctl.update(H, [e, 0, 0, 0, 0, 0], [vel + e_d, 0, 0, 0, 0, 0],
                    [acc + e_dd, 0, 0, 0, 0, 0], [jerk, 0, 0, 0, 0, 0],
                    Z6, [vel, 0, 0, 0, 0, 0], [acc, 0, 0, 0, 0, 0])
-    s = e_dd + g.c1 * e_d + g.c2 * e  # 0.05 - 0.0108 + 0.00972 = 0.04892, |s| < eps
+    s = e_dd + g.c1 * e_d + g.c2 * e  # 0.03 - 0.0108 + 0.00972 = 0.02892, |s| < eps
     assert abs(s) < g.eps
     v = (jerk + m.a2[0, 0] * vel + m.a3[0, 0] * acc + g.c1 * e_dd + g.c2 * e_d
          + g.gamma * s + g.k0 * s / g.eps)
@@ -169,19 +169,24 @@ def _run(ctl, params, rho, seconds):
 
 def test_ismc_removes_the_steady_error_that_smc_leaves():
     g = SlidingModeGains(**PLAIN)
-    rho = np.array([50.0, 0, -30.0, 0, 0, 0])  # m/s^3, constant, inside the layer
+    rho = np.array([20.0, 0, -15.0, 0, 0, 0])  # m/s^3, constant, small enough for the layer
     e_smc, _ = _run(Smc(DECOUPLED, g), DECOUPLED, rho, 1.0)
     e_ismc, _ = _run(Ismc(DECOUPLED, g), DECOUPLED, rho, 1.0)
     # SMC: s' = rho - (Gamma + K/eps) s in the layer -> s* = rho / (Gamma + K/eps) and
-    # e'' + C1 e' + C2 e = s* -> e* = s* / C2 (2.57e-6 m for rho = 50 m/s^3)
-    e_star = rho / (g.gamma + g.k0 / g.eps) / g.c2
+    # e'' + C1 e' + C2 e = s* -> e* = s* / C2
+    s_star = rho / (g.gamma + g.k0 / g.eps)
+    assert np.all(np.abs(s_star) < g.eps)  # the linear-layer formula applies
+    e_star = s_star / g.c2
     assert_allclose(e_smc[-1], e_star, rtol=1e-6, atol=1e-15)
     # ISMC: the integral term absorbs s*, the error goes to zero (1e-6 of SMC's)
     assert np.all(np.abs(e_ismc[-1]) <= 1e-6 * np.abs(e_star).max())
 
 
 def test_asmc_gain_stays_bounded_under_a_persistent_disturbance():
-    g = SlidingModeGains(**PLAIN, k_max=1e9, adapt_rate=2000.0, leakage=0.1)
+    # a wide layer keeps the in-layer loop gain Gamma + k/eps (~1000 1/s) well inside the
+    # discrete stability limit 2/h = 4000 1/s of the 0.5 ms step
+    g = SlidingModeGains(**PLAIN, gamma=100.0, eps=0.5, k0=50.0, k_floor=1.0, k_max=1e9,
+                         adapt_rate=2000.0, leakage=0.1)
     rho = np.array([500.0, 0, 0, 0, 0, 0])  # m/s^3: K0 = 50 cannot hold s inside eps
     _, k = _run(Asmc(DECOUPLED, g), DECOUPLED, rho, 1.5)
     # the gain rises until the layer holds: rho / (Gamma + k / eps) = eps -> k = rho -
@@ -235,7 +240,7 @@ def test_set_state_rejects_a_wrong_size():
     (dict(c3=1e12), r"'c3'.*below c1\*c2"), (dict(eps=0.0), "'eps'"),
     (dict(gamma=-1.0), "'gamma'"), (dict(adapt_exponent=1.0), r"'adapt_exponent'.*\(0, 1\)"),
     (dict(adapt_exponent=0.0), "'adapt_exponent'"), (dict(leakage=-0.1), "'leakage'"),
-    (dict(k0=0.5, k_floor=1.0), "'k0'"), (dict(k_max=10.0), "'k_max'"),
+    (dict(k0=0.5, k_floor=1.0), "'k0'"), (dict(k_max=4.0), "'k_max'"),
     (dict(lead_frequency=0.0), "'lead_frequency'"), (dict(dead_zone=-1e-5), "'dead_zone'"),
     (dict(current_limit=0.0), "'current_limit'"),
 ], ids=["c1", "c2", "c3", "c3-hurwitz", "eps", "gamma", "exp1", "exp0", "leak", "k0",

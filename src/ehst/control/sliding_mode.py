@@ -49,20 +49,20 @@ class SlidingModeGains:
     ASMC/AISMC; the adaptive fields are used only when adaptive, ``c3`` only when integral.
     """
 
-    c1: float = 540.0  # 1/s
-    c2: float = 97200.0  # 1/s^2
-    c3: float = 5.832e6  # 1/s^3 (c1 c2 > c3 for a stable integral surface)
-    gamma: float = 100.0  # 1/s, Gamma of the exponential reaching term
-    eps: float = 0.5  # m/s^2, boundary-layer half width on s
-    k0: float = 50.0  # m/s^3, switching gain K (initial k_hat)
-    adapt_rate: float = 2000.0  # kbar, (m/s^3)/s per (m/s^2)^gamma
+    c1: float = 540.0  # 1/s      } surface poles: e'' + C1 e' + C2 e -> 312 rad/s, zeta 0.87
+    c2: float = 97200.0  # 1/s^2  }
+    c3: float = 3.0e6  # 1/s^3, integral variants (c1 c2 > c3: Hurwitz surface)
+    gamma: float = 500.0  # 1/s, Gamma of the exponential reaching term
+    eps: float = 0.05  # m/s^2, boundary-layer half width on s
+    k0: float = 5.0  # m/s^3, switching gain K (fixed, or the initial k_hat)
+    adapt_rate: float = 1000.0  # kbar, (m/s^3)/s per (m/s^2)^gamma
     adapt_exponent: float = 0.5  # gamma of Eq. 20, in (0, 1)
     leakage: float = 1.0  # sigma, 1/s
-    k_floor: float = 1.0  # beta, m/s^3
-    k_max: float = 500.0  # m/s^3, cap of k_hat
+    k_floor: float = 0.5  # beta, m/s^3
+    k_max: float = 20.0  # m/s^3, cap: Gamma + k_max/eps = 900 1/s, half the stable limit
     valve_compensation: bool = True
-    lead_frequency: float = 400.0  # Hz, w_f of the valve-lag inverse (above the valve's)
-    lead_damping: float = 0.8  # xi_f
+    lead_frequency: float = 1000.0  # Hz, analog w_f of the valve-lag inverse (> valve's)
+    lead_damping: float = 0.5  # xi_f
     dead_zone_compensation: bool = True
     dead_zone: float | None = None  # A; None: the plant's dead_zone * rated_current
     dead_zone_smoothing: float = 0.1  # w / d of the dead-zone inverse
