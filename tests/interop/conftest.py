@@ -1,0 +1,38 @@
+"""Fixtures for the interop tests: a fresh build cache, the master's test FMUs, paths."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cosim"))
+
+from cosim_testkit import build_test_fmus  # noqa: E402
+
+
+@pytest.fixture(scope="package", autouse=True)
+def fmu_cache(tmp_path_factory):
+    """Built-in FMUs are built into a fresh cache for these tests (not the user's); child
+    processes inherit it."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("EHST_FMU_CACHE", str(tmp_path_factory.mktemp("interop_fmu_cache")))
+        yield
+
+
+@pytest.fixture(scope="session")
+def test_fmus(tmp_path_factory):
+    """Model name -> .fmu of the master's small test FMUs (CosimCounter, CosimGain, ...)."""
+    return build_test_fmus(tmp_path_factory.getbasetemp())
+
+
+@pytest.fixture(scope="session")
+def plain_fmu(tmp_path_factory):
+    """A plain pythonfmu FMU (no units, no dependencies): what ehst validate must flag."""
+    from pythonfmu.builder import FmuBuilder
+
+    script = Path(__file__).resolve().parent / "fmus" / "interop_plain_gain.py"
+    out = tmp_path_factory.mktemp("interop_plain")
+    return Path(FmuBuilder.build_FMU(script, dest=out, needsExecutionTool=False,
+                                     canHandleVariableCommunicationStepSize=False))
