@@ -1,0 +1,135 @@
+"""The exported SSPs in libcosim, a master no one here wrote (libcosimpy's binary, run in a
+child process by ``ehst.ssp.libcosim``).
+
+libcosim's fixed-step algorithm is ehst's ``jacobi`` (every FMU steps, then all outputs are
+transferred), so with the same FMUs and parameters the two give the same trajectories. Under
+that scheme every direct-feedthrough block (mapping, controller, mapping again) adds one
+step of loop delay: 1.5 ms around the paper loop. The paper's gains are tuned for the
+gauss-seidel order and do not tolerate it; the gains below (lower surface poles, no
+valve-lag inverse) are the ones the libcosim run uses (docs/external-tools.md).
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+from interop_helpers import PAPER, make_folder, ssd_text, write_text
+from numpy.testing import assert_allclose, assert_array_equal
+
+from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.fmi.build import fmu_scripts
+from ehst.interop_cli import main
+from ehst.ssp import export_ssp, load_system
+from ehst.ssp.libcosim import run_libcosim
+
+#: gains for the explicit (jacobi / libcosim) scheme's 3 steps of loop delay
+JACOBI_GAINS = ["controller.c1=150", "controller.c2=7500", "controller.c3=3e5",
+                "controller.gamma=200", "controller.valve_compensation=false"]
+STOP = 1.0  # s
+PAPER_SETTINGS = [f"simulation.stop_time={STOP}", f"reference.duration={STOP}", *JACOBI_GAINS]
+AXES = ("X", "Y", "Z")
+
+
+@pytest.fixture(scope="module")
+def paper_runs(tmp_path_factory):
+    """The paper SSP (1 s, jacobi gains) in libcosim, and ehst run on the TOML with
+    --set simulation.algorithm=jacobi: (libcosim result, ehst metrics, ehst CSV rows)."""
+    out = tmp_path_factory.mktemp("paper_libcosim")
+    args = [a for s in PAPER_SETTINGS for a in ("--set", s)]
+    assert main(["export-ssp", str(PAPER), "-o", str(out / "paper.ssp"), *args]) == 0
+    lib = run_libcosim(out / "paper.ssp", ["reference.pose_ref", "mapping.pose"],
+                       out / "libcosim.csv", timeout=900)
+    assert main(["run", str(PAPER), "--out", str(out / "ehst"), *args,
+                 "--set", "simulation.algorithm=jacobi"]) == 0
+    metrics = json.loads((out / "ehst" / "metrics.json").read_text())
+    from ehst.cosim.recorder import read_results_csv
+
+    columns, rows = read_results_csv(out / "ehst" / "results.csv")
+    return lib, metrics, columns, rows
+
+
+def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
+    lib, metrics, columns, rows = paper_runs
+    assert lib.rows.shape[0] == round(STOP / 0.0005) + 1
+    error = lib.vector("reference.pose_ref")[:, :3] - lib.vector("mapping.pose")[:, :3]
+    rms = np.sqrt(np.mean(error ** 2, axis=0))
+    ours = [metrics["pose_error"][axis]["rms"] for axis in AXES]
+    # the brief's criterion: pose-error RMS on X, Y, Z within 1 % of ehst's jacobi run
+    assert_allclose(rms, ours, rtol=0.01)
+    # and, stronger: the same trajectories (same FMUs, same transfer order; the measured
+    # difference is 0; 1e-12 m allows for floating-point reordering only)
+    pose = rows[:, [1 + columns.index(f"mapping.pose[{k}]") for k in range(1, 7)]]
+    assert_allclose(lib.vector("mapping.pose"), pose, rtol=0, atol=1e-12)
+
+
+def test_the_loop_tracks_in_libcosim(paper_runs):
+    lib, _, _, _ = paper_runs
+    reference = lib.vector("reference.pose_ref")[:, :3]
+    error = reference - lib.vector("mapping.pose")[:, :3]
+    ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
+    # tracking: the error is a small fraction of the motion on every excited axis (the
+    # gauss-seidel loop gets about 0.1 %; 3 steps of delay cost accuracy but not stability)
+    assert np.all(ratio < 0.25), ratio
+    assert np.all(np.isfinite(lib.rows))
+
+
+def test_paper_gains_are_unstable_with_the_jacobi_delay():
+    """Why the libcosim run needs other gains: the paper's own diverge under jacobi."""
+    scenario = load_scenario(PAPER, [("simulation.stop_time", 0.2),
+                                     ("simulation.algorithm", "jacobi"),
+                                     ("record.variables", ["mapping.pose"])])
+    result = simulate(resolve_system(scenario))
+    reference = result.vector("reference.pose_ref")[:, :3]
+    error = reference - result.vector("mapping.pose")[:, :3]
+    ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
+    assert np.all(ratio > 1.0), ratio  # the error exceeds the motion itself
+
+
+SINGLE = """
+[simulation]
+stop_time = 0.05
+step_size = 0.0005
+algorithm = "jacobi"
+[components.it]
+fmu = "MODEL"
+[record]
+variables = ["it.*"]
+"""
+
+
+@pytest.mark.parametrize("model", sorted(fmu_scripts()), ids=sorted(fmu_scripts()))
+def test_each_fmu_runs_in_libcosim_with_its_defaults(tmp_path, model):
+    """Only the SSD's connectors (the documented ports) and the FMU's defaults: no other
+    configuration, and libcosim computes what ehst does."""
+    toml = write_text(tmp_path, "single.toml", SINGLE.replace("MODEL", model), {})
+    archive = export_ssp(load_scenario(toml), tmp_path / f"{model}.ssp")
+    ours = simulate(resolve_system(load_system(archive)))
+    assert ours.ok
+    outputs = sorted({c.split("[")[0] for c in ours.columns})
+    lib = run_libcosim(archive, outputs, tmp_path / "lib.csv", timeout=300)
+    assert set(lib.columns) == set(ours.columns)
+    for column in ours.columns:
+        # same FMU, same steps; libcosim derives t and h from integer nanoseconds, so the
+        # stiff plant sees last-bit differences of h (measured: up to 4e-11 relative)
+        assert_allclose(lib.column(column), ours.column(column), rtol=1e-9, atol=1e-15,
+                        err_msg=column)
+    assert np.all(np.isfinite(lib.rows))
+
+
+def test_libcosim_applies_the_first_parameter_set_and_ignores_units(tmp_path, test_fmus):
+    """What libcosim ignores, on a system made for the purpose: the second binding of
+    'src' (scale = 3) and the m/s -> m mismatch of speed -> g.u, which ehst refuses."""
+    folder = tmp_path / "sys"
+    make_folder(folder, test_fmus, ssd_text(start="speed"))
+    lib = run_libcosim(folder, ["src.y", "src.speed", "g.y"], tmp_path / "lib.csv",
+                       timeout=300)
+    k = np.round(lib.rows[:, 0] / 0.001)
+    assert_array_equal(lib.column("src.y"), 2.0 * (k + 1))  # first set only: scale 2
+    speed = lib.column("src.speed")
+    # jacobi transfer: g sees speed of the previous step (and at t0 the initial value)
+    expected = 10.0 * np.concatenate(([speed[0]], speed[:-1]))
+    assert_array_equal(lib.column("g.y"), expected)
+    shutil.rmtree(folder)
