@@ -194,7 +194,23 @@ def _port(name: str, size: int | None, variables) -> PortInfo:
     if size is not None:
         description = re.sub(r"\s*\[1\]$", "", description)
     return PortInfo(name, variables[0].causality or "local", variables[0].type, size, units,
-                    tuple(v.start for v in variables), description)
+                    tuple(_typed(v.start, v.type) for v in variables), description)
+
+
+def _typed(start, kind: str):
+    """A start value as its FMI type (fmpy keeps the attribute text)."""
+    if start is None or not isinstance(start, str):
+        return start
+    try:
+        if kind == "Real":
+            return float(start)
+        if kind in ("Integer", "Enumeration"):
+            return int(start)
+    except ValueError:
+        return start
+    if kind == "Boolean":
+        return start in ("true", "1")
+    return start
 
 
 def _replace(port: PortInfo, **changes) -> PortInfo:
