@@ -42,7 +42,8 @@ class FmuInstance:
     def __init__(self, index: int, name: str, interface, unzip_dir: str, sink: list):
         self.index, self.name, self.interface = index, name, interface
         self.failed = False
-        self.failed_status = 0  # the fmi2Status that failed it, if any
+        self.failed_status = 0  # the fmi2Status that stopped it, if it failed
+        self.pythonfmu = interface.generation_tool.startswith("PythonFMU")
         self.initialized = False
         self.fmu = FMU2Slave(guid=interface.guid, unzipDirectory=unzip_dir,
                              modelIdentifier=interface.model_identifier, instanceName=name)
@@ -70,9 +71,11 @@ class FmuInstance:
     def free(self) -> None:
         """Terminate (if it ran and did not fail), free the instance, unload the library.
 
-        After fmi2Error or fmi2Fatal the library stays loaded: with pythonfmu 0.7 a Python
-        exception in the slave leaves objects that still point into the library, and
-        unloading it then makes a later garbage collection crash the process (measured).
+        Exception: a PythonFMU slave that returned fmi2Fatal is left alone (leaked). In
+        pythonfmu 0.7 the Fatal comes from ``handle_py_exception``, which already released
+        the slave's Python objects without clearing its pointers; fmi2FreeInstance would
+        release them a second time and corrupt the interpreter's heap (a later garbage
+        collection then crashes the process: measured).
         """
         try:
             if self.initialized and not self.failed:
@@ -82,15 +85,15 @@ class FmuInstance:
         finally:
             if getattr(self, "handle", None) is None:
                 self.fmu.freeLibrary()
-            elif self.failed_status >= 3:
-                self.fmu.fmi2FreeInstance(self.handle)
-                _KEPT_LOADED.append(self.fmu.dll)
+            elif self.failed_status == 4 and self.pythonfmu:
+                _LEAKED.append(self)  # with its callbacks: see the docstring
             else:
                 self.fmu.freeInstance()
+            self.handle = None
 
 
-#: Libraries of FMUs that failed with Error/Fatal: never unloaded (see FmuInstance.free).
-_KEPT_LOADED: list = []
+#: PythonFMU instances that returned fmi2Fatal: never freed (see FmuInstance.free).
+_LEAKED: list = []
 
 
 def _text(value) -> str:

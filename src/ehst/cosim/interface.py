@@ -73,6 +73,7 @@ class FmuInterface:
     ports: dict  # name -> Port (vectors by base name, plus every scalar by its own name)
     dependencies: dict  # output vr -> tuple of input vrs, or None (undeclared: every input)
     default_step_size: float | None
+    generation_tool: str = ""
 
     @classmethod
     def read(cls, path) -> FmuInterface:
@@ -102,7 +103,7 @@ class FmuInterface:
         return cls(path, md.modelName, md.coSimulation.modelIdentifier, md.guid,
                    _group_ports(scalars), dependencies,
                    None if experiment is None or experiment.stepSize is None
-                   else float(experiment.stepSize))
+                   else float(experiment.stepSize), md.generationTool or "")
 
     def port(self, name: str) -> Port | None:
         """The port (vector or scalar) or single element called ``name``, or None."""
