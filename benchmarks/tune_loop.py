@@ -9,6 +9,7 @@ overridden with ``--set name=value`` (fields of SlidingModeGains); plant paramet
     /tmp/venv0/bin/python benchmarks/tune_loop.py --seconds 3 --fast --set c1=600 aismc
 
 ``--fast`` uses the plant's small-angle geometry (for quick scans; report full runs).
+``--budget`` reruns the given controllers with each plant nonlinearity switched off in turn.
 """
 
 from __future__ import annotations
@@ -30,6 +31,18 @@ from ehst.physics.parameters import PlantParameters
 from ehst.physics.plant import PlantModel
 
 H = 5e-4  # s
+
+#: error budget: each nonlinearity switched off in turn (plant overrides)
+BUDGET = [
+    ("full plant", {}),
+    ("no friction", {"coulomb_friction": 0.0, "stribeck_friction": 0.0}),
+    ("no dead zone", {"dead_zone": 0.0}),
+    ("no leakage", {"leakage_coefficient": 0.0}),
+    ("no X-Ry/Y-Rx coupling", {"payload_cg_z": 0.0}),
+    ("valve 10x faster", {"valve_frequency": 1200.0}),
+    ("no friction, no dead zone", {"coulomb_friction": 0.0, "stribeck_friction": 0.0,
+                                   "dead_zone": 0.0}),
+]
 
 
 def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, seconds: float,
@@ -108,9 +121,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", action="append", default=[], metavar="GAIN=VALUE")
     parser.add_argument("--plant", action="append", default=[], metavar="PARAM=VALUE")
     parser.add_argument("--json", action="store_true", help="print one JSON line per run")
+    parser.add_argument("--budget", action="store_true",
+                        help="error budget: rerun with each nonlinearity switched off")
     args = parser.parse_args(argv)
     gains = SlidingModeGains(**_parse_pairs(args.set, SlidingModeGains))
     params = PlantParameters().with_values(**_parse_pairs(args.plant, PlantParameters))
+    if args.budget:
+        return _budget(args, gains, params)
     if not args.json:
         print(f"{'controller':12s} {'pose err RMS mm X Y Z':>27s} {'acc err RMS m/s2 X Y Z':>27s}"
               f" {'k_hat X':>8s} {'s RMS X':>8s} {'I max mA':>8s} {'wall s':>6s}")
@@ -126,6 +143,20 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:12s} {pose:>27s} {acc:>27s} {r['k_hat_mean'][0]:8.2f} "
                   f"{r['s_rms'][0]:8.3f} {r['current_max_mA']:8.3f} {wall:6.1f}")
         sys.stdout.flush()
+    return 0
+
+
+def _budget(args, gains: SlidingModeGains, params: PlantParameters) -> int:
+    print(f"{'plant':28s} {'controller':10s} {'pose err RMS mm X Y Z':>27s} "
+          f"{'acc err RMS m/s2 X Y Z':>27s}")
+    for label, changes in BUDGET:
+        for name in args.controllers:
+            r = run_loop(name, gains, params.with_values(**changes), args.seconds, args.fast,
+                         args.stabilizer, args.seed)
+            pose = " ".join(f"{v:8.4f}" for v in r["pose_rms_mm"])
+            acc = " ".join(f"{v:8.4f}" for v in r["acc_rms"])
+            print(f"{label:28s} {name:10s} {pose:>27s} {acc:>27s}")
+            sys.stdout.flush()
     return 0
 
 

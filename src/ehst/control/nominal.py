@@ -9,7 +9,8 @@ currents are i = J u, so +1 mA on a rotation DOF puts +-1 mA on each of its actu
 Per actuator (no-load linearisation, critical-centre valve so K_c = 0 at null):
 
     (V_t / 4 beta) dP_L/dt = K_q i - C_tl P_L - A dx_a/dt,     f = A P_L - B_c dx_a/dt,
-    M_p d2q_p/dt2 = J^T f,      M_p = S^-1 M S^-1   (M: rigid-body mass matrix in SI).
+    M_p d2q_p/dt2 = J^T f,      M_p = S^-1 M S^-1   (M: the plant's rigid-body mass matrix
+                                                      in SI, ``physics.rigid_body.mass_matrix``).
 
 Differentiating the force balance once and eliminating P_L and f gives Eq. 13,
 
@@ -30,36 +31,9 @@ import numpy as np
 
 from ..physics.kinematics import PAPER_DECOMPOSITION
 from ..physics.parameters import PlantParameters
+from ..physics.rigid_body import mass_matrix
 
-
-def skew(c: np.ndarray) -> np.ndarray:
-    """[c]x, the 3x3 matrix with [c]x v = c x v."""
-    return np.array([[0.0, -c[2], c[1]], [c[2], 0.0, -c[0]], [-c[1], c[0], 0.0]])
-
-
-def rigid_body_mass_matrix(mass: float, cog: np.ndarray, inertia_cog: np.ndarray) -> np.ndarray:
-    """6x6 mass matrix (kg, kg m, kg m^2) of one rigid body about the table reference point.
-
-    Coordinates: translation (m) of the reference point and small rotations (rad).
-    ``cog`` (3,) m is the body's centre of gravity from the reference point and
-    ``inertia_cog`` (3, 3) kg m^2 its inertia tensor about its CoG:
-    M = [[m I, -m [c]x], [m [c]x, I_c - m [c]x [c]x]].
-    """
-    c = skew(np.asarray(cog, dtype=float))
-    m = float(mass)
-    return np.block([[m * np.eye(3), -m * c], [m * c, np.asarray(inertia_cog) - m * c @ c]])
-
-
-def mass_matrix(params: PlantParameters) -> np.ndarray:
-    """6x6 SI mass matrix of table (CoG at the reference point) plus payload."""
-    table = rigid_body_mass_matrix(
-        params.mass, np.zeros(3),
-        np.diag([params.inertia_xx, params.inertia_yy, params.inertia_zz]))
-    payload = rigid_body_mass_matrix(
-        params.payload_mass,
-        np.array([params.payload_cg_x, params.payload_cg_y, params.payload_cg_z]),
-        params.payload_inertia * np.eye(3))
-    return table + payload
+__all__ = ["NominalModel", "mass_matrix", "nominal_model", "paper_scaling"]
 
 
 def paper_scaling(lever_arm: float) -> np.ndarray:
