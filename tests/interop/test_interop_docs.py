@@ -1,0 +1,89 @@
+"""Every shell command and Python snippet of docs/external-tools.md, run in order in a
+scratch folder holding a copy of scenarios/ (``ehst`` is the interop entry point until
+ehst.cli carries the interop subcommands)."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from interop_helpers import ROOT
+
+DOC = ROOT / "docs" / "external-tools.md"
+BLOCK = re.compile(r"^( *)```(sh|python)\n(.*?)^\1```", re.MULTILINE | re.DOTALL)
+
+
+def blocks() -> list[tuple[str, str]]:
+    """(language, code) of every fenced sh/python block, in order, dedented."""
+    found = []
+    for indent, language, body in BLOCK.findall(DOC.read_text(encoding="utf-8")):
+        lines = [line[len(indent):] for line in body.splitlines()]
+        found.append((language, "\n".join(lines) + "\n"))
+    return found
+
+
+def ehst_prelude() -> str:
+    from ehst.cli import build_parser
+
+    if "export-ssp" in build_parser().format_help():
+        return ""
+    return f'ehst() {{ "{sys.executable}" -m ehst.interop_cli "$@"; }}\n'
+
+
+@pytest.fixture(scope="module")
+def doc_runs(tmp_path_factory):
+    """Run every block; return [(language, code, CompletedProcess)]."""
+    work = tmp_path_factory.mktemp("docs")
+    shutil.copytree(ROOT / "scenarios", work / "scenarios")
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}"
+               f"{os.environ.get('PATH', '')}")
+    prelude = ehst_prelude()
+    runs = []
+    for language, code in blocks():
+        if language == "sh":
+            command = ["bash", "-e", "-c", prelude + code]
+        else:
+            command = [sys.executable, "-c", code]
+        done = subprocess.run(command, cwd=work, env=env, capture_output=True, text=True,
+                              timeout=600)
+        runs.append((language, code, done))
+        if done.returncode != 0:
+            break
+    return work, runs
+
+
+def test_every_block_runs(doc_runs):
+    _, runs = doc_runs
+    assert len(runs) == len(blocks()) >= 8
+    for _language, code, done in runs:
+        assert done.returncode == 0, f"{code}\n--- stderr:\n{done.stderr[-3000:]}"
+
+
+def output_of(runs, needle: str) -> subprocess.CompletedProcess:
+    return next(done for _, code, done in runs if needle in code)
+
+
+def test_what_the_blocks_show(doc_runs):
+    work, runs = doc_runs
+    shown = output_of(runs, "ehst info").stdout  # ehst info, then ehst validate
+    assert shown.startswith("Aismc: ") and "sample_time" in shown
+    verdicts = shown.splitlines()[-9:]
+    assert [line.split(": ")[0] for line in verdicts] == [
+        f"build/fmus/{m}.fmu" for m in sorted(["Aismc", "Asmc", "DofMapping", "EhstPlant",
+                                                "Ismc", "PressureStabilizer", "Reference",
+                                                "Smc", "ThreeState"])]
+    assert all(line.endswith(": OK") for line in verdicts)
+    wrong = output_of(runs, "simulation.step_size=0.001")
+    assert "exit code 1" in wrong.stdout
+    assert "communication step 0.001 s differs from the controller's sample_time 0.0005 s" \
+        in wrong.stderr
+    snippet = output_of(runs, "CosimExecution.from_ssp_file").stdout.strip().splitlines()
+    assert snippet[-1].startswith("pose X at 0.05 s:") and snippet[-1].endswith(" m")
+    assert (work / "out" / "libcosim.csv").stat().st_size > 0
+    assert (work / "out" / "paper_ssp" / "results.csv").is_file()
+    assert len(list((work / "build" / "cross-check").rglob("*_ref.opt"))) == 9
