@@ -1,0 +1,240 @@
+"""``sweep(...)``: the whole grid (or Monte Carlo table) of a scenario, each run a
+co-simulation in a Dask worker process; an embedded LocalCluster by default, or an existing
+Dask cluster given its scheduler address."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import time as _time
+from collections.abc import Callable
+from pathlib import Path
+
+from ..cosim.errors import CosimError, ScenarioError
+from .runner import finished_row, prepare_system, run_one
+from .spec import (
+    RunSpec,
+    SweepError,
+    parse_param,
+    parse_swap_values,
+    parse_vary,
+    run_table,
+)
+from .table import SweepTable, make_table, write_csv, write_json
+
+Progress = Callable[[int, int, dict], None]
+
+
+def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: int = 0,
+          swaps=(), overrides=(), workers: int = 2, scheduler: str | None = None,
+          connect_timeout: float = 10.0, keep_results: bool = True,
+          progress: Progress | None = None) -> SweepTable:
+    """Run a scenario over a grid of parameter values or Monte Carlo samples.
+
+    Parameters
+    ----------
+    scenario : str or Path
+        Scenario TOML file.
+    out : str or Path
+        Output folder: ``sweep.csv``, ``sweep.json``, ``runs/<key>/`` per run. Runs completed
+        in an earlier sweep into the same folder (same scenario text, overrides and values)
+        are not run again.
+    params : sequence of str or (str, sequence)
+        ``"NAME.PARAM=V1,V2,..."`` or ``(NAME.PARAM, values)``: the full grid is run.
+    vary : sequence of str or (str, Distribution)
+        ``"NAME.PARAM=uniform(a,b)"`` (also ``normal(mu,sigma)``, ``loguniform(a,b)``,
+        ``choice(v1,...)``); ``samples`` draws of each, the same draws at every grid point.
+    samples : int, optional
+        Number of Monte Carlo samples.
+    seed : int
+        Seed of numpy's Generator: the sample table is the same for the same seed.
+    swaps : sequence of str or (str, sequence)
+        ``"COMPONENT=FMU1,FMU2"``: FMU alternatives, a grid dimension (column COMPONENT.fmu).
+    overrides : sequence of str
+        ``--set``-style overrides applied to every run (before the swept values).
+    workers : int
+        Worker processes of the embedded LocalCluster (one thread each: FMUs hold the GIL);
+        0 runs every co-simulation in this process, one after the other.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:8786``); ``workers`` is ignored.
+    connect_timeout : float
+        s to wait for the scheduler.
+    keep_results : bool
+        Keep every run's ``results.csv``.
+    progress : callable, optional
+        ``progress(done, total, row)`` after each run (skipped runs included).
+
+    Returns
+    -------
+    SweepTable
+        One row per run, in the table's order.
+
+    Raises
+    ------
+    SweepError
+        Before any run: malformed option, empty value list, malformed distribution, unknown
+        component or parameter, a value the FMU refuses, unreachable scheduler.
+    """
+    scenario = Path(scenario).resolve()
+    out = Path(out)
+    grid = [parse_param(p) if isinstance(p, str) else (p[0], tuple(p[1])) for p in params]
+    alternatives = [parse_swap_values(s) if isinstance(s, str) else (s[0], tuple(s[1]))
+                    for s in swaps]
+    alternatives = [(c, tuple(_absolute_fmu(f) for f in fmus)) for c, fmus in alternatives]
+    dists = [parse_vary(v) if isinstance(v, str) else tuple(v) for v in vary]
+    if workers < 0 or (scheduler is None and not isinstance(workers, int)):
+        raise SweepError(f"--workers: expected a number of processes >= 0, got {workers}")
+    overrides = tuple(overrides)
+    fingerprint = _fingerprint(scenario, overrides)
+    runs = run_table(grid, alternatives, dists, samples, seed, fingerprint)
+    check_runs(scenario, overrides, runs, grid, alternatives, dists)
+    param_names = [f"{c}.fmu" for c, _ in alternatives] + [n for n, _ in grid] + [
+        n for n, _ in dists]
+    header = {
+        "scenario": str(scenario), "overrides": list(overrides),
+        "grid": {n: list(v) for n, v in grid}, "swaps": {c: list(f) for c, f in alternatives},
+        "vary": {n: str(d) for n, d in dists}, "samples": samples, "seed": seed,
+        "engine": ({"scheduler": scheduler} if scheduler else
+                   {"local_workers": workers} if workers else {"in_process": True}),
+    }
+    client = _connect(scheduler, workers, connect_timeout) if (scheduler or workers) else None
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        rows = _execute(client, scenario, overrides, runs, out, keep_results, progress,
+                        lambda rows: _write(out, header, param_names, rows))
+    finally:
+        if client is not None:
+            _close(client, own_cluster=scheduler is None)
+    return _write(out, header, param_names, rows)
+
+
+def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> None:
+    """Load and check the scenario for every distinct swept value (others at the first run's
+    values) against the FMUs' model descriptions; raise one SweepError with every problem."""
+    first = runs[0]
+    variants = [(first.overrides, first.swaps)]
+    for name, values in grid + [(n, d.args) for n, d in dists if d.kind == "choice"]:
+        for value in values:
+            variants.append((tuple((k, value if k == name else v) for k, v in first.overrides),
+                             first.swaps))
+    for component, fmus in alternatives:
+        for fmu in fmus:
+            variants.append((first.overrides, tuple((c, fmu if c == component else f)
+                                                    for c, f in first.swaps)))
+    problems: dict[str, None] = {}
+    seen = set()
+    for values, swaps in variants:
+        signature = repr((values, swaps))
+        if signature in seen:
+            continue
+        seen.add(signature)
+        try:
+            prepare_system(scenario, list(overrides) + list(values), swaps)
+        except (ScenarioError, CosimError) as error:
+            for line in str(error).splitlines():
+                problems.setdefault(line.replace("--set ", "--param "), None)
+    if problems:
+        raise SweepError("\n".join(problems))
+
+
+def _execute(client, scenario, overrides, runs: list[RunSpec], out: Path, keep_results,
+             progress, checkpoint) -> list[dict]:
+    rows: dict[int, dict] = {}
+    pending = []
+    for run in runs:
+        earlier = finished_row(out / "runs" / run.key)
+        if earlier is not None:
+            rows[run.index] = _row(run, earlier, skipped=True)
+        else:
+            pending.append(run)
+    total, done = len(runs), len(rows)
+    if progress is not None and rows:
+        for row in rows.values():
+            progress(done, total, row)
+    arguments = {run.index: (str(scenario), list(overrides) + list(run.overrides),
+                             list(run.swaps), str((out / "runs" / run.key).resolve()),
+                             keep_results) for run in pending}
+    by_index = {run.index: run for run in pending}
+    last_write = 0.0
+
+    def finish(index: int, result: dict) -> None:
+        nonlocal done, last_write
+        rows[index] = _row(by_index[index], result, skipped=False)
+        done += 1
+        if progress is not None:
+            progress(done, total, rows[index])
+        if _time.monotonic() - last_write > 2.0:
+            checkpoint([rows[i] for i in sorted(rows)])
+            last_write = _time.monotonic()
+
+    if client is None:
+        for index, args in arguments.items():
+            finish(index, run_one(*args))
+    else:
+        from dask.distributed import as_completed
+
+        futures = {client.submit(run_one, *args, pure=False,
+                                 key=f"ehst-run-{by_index[index].key}-{index}"): index
+                   for index, args in arguments.items()}
+        for future in as_completed(futures):
+            index = futures[future]
+            # A worker that dies (or any Dask failure) makes this run's row, never the sweep's.
+            try:
+                result = future.result()
+            except Exception as error:  # noqa: BLE001 - the Dask boundary, see above
+                result = {"status": "failed", "error": f"{type(error).__name__}: {error}",
+                          "wall_time_s": None, "metrics": None}
+            finish(index, result)
+    return [rows[i] for i in sorted(rows)]
+
+
+def _row(run: RunSpec, result: dict, skipped: bool) -> dict:
+    return {"run": run.index, "values": run.values, "key": run.key, "skipped": skipped,
+            "status": result.get("status"), "error": result.get("error"),
+            "wall_time_s": result.get("wall_time_s"), "metrics": result.get("metrics")}
+
+
+def _write(out: Path, header: dict, param_names, rows) -> SweepTable:
+    table = make_table(param_names, rows)
+    write_csv(table, out / "sweep.csv")
+    write_json(out / "sweep.json", {**header, "columns": list(table.columns), "runs": [
+        {**{k: v for k, v in row.items() if k != "values"}, "values": dict(row["values"])}
+        for row in rows]})
+    return table
+
+
+def _connect(scheduler: str | None, workers: int, timeout: float):
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            return Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError, ValueError) as error:
+            raise SweepError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
+                             f"within {timeout:g} s ({error})") from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster)
+
+
+def _close(client, own_cluster: bool) -> None:
+    cluster = client.cluster if own_cluster else None
+    client.close()
+    if cluster is not None:
+        cluster.close()
+
+
+def _absolute_fmu(fmu: str) -> str:
+    from ..cosim.loader import is_fmu_path
+
+    return str(Path(fmu).resolve()) if is_fmu_path(fmu) else fmu
+
+
+def _fingerprint(scenario: Path, overrides) -> str:
+    try:
+        text = scenario.read_text(encoding="utf-8")
+    except OSError as error:
+        raise SweepError(f"{scenario}: cannot read the scenario: "
+                         f"{error.strerror or error}") from None
+    return hashlib.sha256(json.dumps([text, [str(o) for o in overrides]]).encode()).hexdigest()

@@ -1,0 +1,124 @@
+"""``ehst sweep``: a parameter grid or Monte Carlo study of a scenario on Dask.
+
+Wire into ``ehst.cli.build_parser`` with ``sweep_cli.register(sub)``; dispatch
+``args.command == "sweep"`` to ``sweep_cli.handle(args)``. ``python -m ehst.sweep_cli`` runs
+it alone. Exit codes: 0 every run completed; 1 some run failed (its row holds the error);
+2 a usage or input error (reported before any run starts); 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time as _time
+from pathlib import Path
+
+from .cosim.errors import CosimError, ScenarioError
+from .sweep import SweepError, sweep
+
+
+def register(subparsers) -> argparse.ArgumentParser:
+    """Add the ``sweep`` subcommand to an argparse ``subparsers`` object; return its parser."""
+    parser = subparsers.add_parser(
+        "sweep", help="run a scenario over a parameter grid or Monte Carlo samples (Dask)",
+        description="Each run is a co-simulation in a Dask worker process. Writes "
+                    "DIR/sweep.csv, DIR/sweep.json and DIR/runs/<key>/; re-running with the "
+                    "same --out skips completed runs.")
+    parser.add_argument("scenario", type=Path, help="scenario TOML file")
+    parser.add_argument("--param", action="append", default=[], metavar="NAME.PARAM=V1,V2,...",
+                        help="values of a parameter; the full grid of all --param is run")
+    parser.add_argument("--swap", action="append", default=[], metavar="COMPONENT=FMU1,FMU2",
+                        help="FMU alternatives of a component (a grid dimension)")
+    parser.add_argument("--vary", action="append", default=[], metavar="NAME.PARAM=DIST",
+                        help="Monte Carlo: uniform(a,b), normal(mu,sigma), loguniform(a,b), "
+                             "choice(v1,v2,...)")
+    parser.add_argument("--samples", type=int, default=None, help="Monte Carlo sample count")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the samples (default 0)")
+    parser.add_argument("--set", action="append", default=[], dest="overrides",
+                        metavar="NAME.KEY=VALUE", help="override a value for every run")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=2,
+                       help="processes of the embedded Dask LocalCluster (default 2; 0 runs "
+                            "in this process, one run after the other)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="an existing Dask scheduler, e.g. tcp://head:8786")
+    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                        help="how long to wait for --scheduler (default 10 s)")
+    parser.add_argument("--no-results", action="store_true",
+                        help="do not keep each run's results.csv (metrics only)")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    return parser
+
+
+def handle(args) -> int:
+    """Run ``ehst sweep`` with parsed ``args``; return the exit code."""
+    bar = _Bar(sys.stderr)
+    try:
+        table = sweep(args.scenario, args.out, params=args.param, vary=args.vary,
+                      samples=args.samples, seed=args.seed, swaps=args.swap,
+                      overrides=args.overrides, workers=args.workers,
+                      scheduler=args.scheduler, connect_timeout=args.connect_timeout,
+                      keep_results=not args.no_results,
+                      progress=bar)
+    except KeyboardInterrupt:
+        _error(f"interrupted; {args.out / 'runs'} keeps the completed runs (re-run to resume)")
+        return 130
+    except (SweepError, ScenarioError, CosimError) as error:
+        for line in str(error).splitlines() or [type(error).__name__]:
+            _error(line)
+        return 2
+    finally:
+        bar.close()
+    for row in table.failed:
+        _error(f"run {row['run']} failed: {row['error']}")
+    print(args.out / "sweep.csv")
+    print(args.out / "sweep.json")
+    return 1 if table.failed else 0
+
+
+def main(argv=None) -> int:
+    """``python -m ehst.sweep_cli SCENARIO ...`` (the ``sweep`` subcommand alone)."""
+    parser = argparse.ArgumentParser(prog="ehst")
+    subparsers = parser.add_subparsers(dest="command", required=True)
+    register(subparsers)
+    try:
+        args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    except SystemExit as done:
+        return int(done.code or 0)
+    return handle(args)
+
+
+def _error(line: str) -> None:
+    print(f"ehst: error: {line}", file=sys.stderr)
+
+
+class _Bar:
+    """Progress on stderr: a redrawn bar on a terminal, one line per run otherwise."""
+
+    def __init__(self, stream, width: int = 30):
+        self.stream, self.width = stream, width
+        self.started = _time.monotonic()
+        self.failed = 0
+        self.drawn = False
+
+    def __call__(self, done: int, total: int, row: dict) -> None:
+        self.failed += row.get("status") != "completed"
+        elapsed = _time.monotonic() - self.started
+        text = f"sweep {done}/{total} runs, {self.failed} failed, {elapsed:.0f} s"
+        if self.stream.isatty():
+            filled = "#" * int(self.width * done / max(total, 1))
+            self.stream.write(f"\r[{filled:<{self.width}}] {text}")
+            self.drawn = True
+        else:
+            state = "skipped (done before)" if row.get("skipped") else row.get("status")
+            self.stream.write(f"ehst: {text}: run {row['run']} {state}\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.drawn:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
