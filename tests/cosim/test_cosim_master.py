@@ -333,14 +333,17 @@ def test_initialization_propagates_feedthrough_values(scenario_file):
     assert_array_equal(result.column("g.y"), [10.0, 10.0])  # jacobi: one step behind at t_1
 
 
-def test_fatal_at_initialization_is_reported_and_the_process_survives(scenario_file):
+def test_refusal_at_initialization_is_reported_and_the_process_survives(scenario_file):
+    # an EhstSlave refuses a bad parameter by logging at fmi2Error level while initializing
+    # (never by raising: pythonfmu 0.7's fmi2Fatal path corrupts the heap); the master stops
+    # the run at initialization with that message
     text = FAILING.format(algorithm="gauss-seidel").replace(
         'fmu = "{CosimFailer}"', 'fmu = "{CosimFailer}"\nparameters = { margin = -1.0 }')
     for _ in range(2):  # a second run in the same process, then a full garbage collection
         result = run(scenario_file, text)
         failure = result.failure
-        assert (failure.component, failure.status) == ("bad", "fmi2Fatal")
-        assert failure.function == "fmi2EnterInitializationMode"
+        assert (failure.component, failure.status) == ("bad", "fmi2Error")
+        assert failure.function == "fmi2ExitInitializationMode"
         assert failure.time == 0.0 and len(result.rows) == 0
         # the slave's own reason, not pythonfmu's generic wrapper, on one line
         assert "parameter 'margin' = -1.0 is out of range" in failure.describe()

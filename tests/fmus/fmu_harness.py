@@ -16,7 +16,11 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
 )
 
-__all__ = ["FMICallException", "FmuHarness"]
+__all__ = ["FMICallException", "FmuHarness", "InitializationRefused"]
+
+
+class InitializationRefused(Exception):
+    """The FMU logged an fmi2Error-level message while initializing (a refused parameter)."""
 
 
 class FmuHarness:
@@ -76,6 +80,8 @@ class FmuHarness:
             self.set(name, value)
         self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
+        if self.errors():
+            raise InitializationRefused("; ".join(self.errors()))
 
     def step(self, t, h):
         self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fmu_harness import FMICallException
+from fmu_harness import FMICallException, InitializationRefused
 from numpy.testing import assert_allclose
 
 H = 5e-4  # s, the controllers' default sample time
@@ -82,6 +82,6 @@ def test_step_other_than_the_sample_time_is_rejected_with_a_message(harness):
                          ids=["eps-zero", "c1-negative", "gamma-above-one", "xi_h-zero"])
 def test_out_of_range_gain_is_refused_naming_it(harness, model, name, value):
     fmu = harness(model)
-    with pytest.raises(FMICallException):
+    with pytest.raises(InitializationRefused):
         fmu.initialize(**{name: value})
     assert any(f"'{name}'" in m for m in fmu.errors()), fmu.errors()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmu_harness import FMICallException
+from fmu_harness import FMICallException, InitializationRefused
 from numpy.testing import assert_allclose
 
 R = 0.32  # m, lever arm: half the 0.64 m hinge spacing
@@ -58,9 +58,12 @@ def test_nan_input_rejects_the_step_with_a_message(harness):
 
 def test_out_of_range_parameter_is_refused_naming_it(harness):
     fmu = harness("DofMapping")
-    with pytest.raises(FMICallException):
+    with pytest.raises(InitializationRefused, match="hinge_spacing.*out of range"):
         fmu.initialize(hinge_spacing=-1.0)
-    assert any("hinge_spacing" in m and "out of range" in m for m in fmu.errors())
+    # a host that ignores the logged error still cannot run it: every step is rejected
+    with pytest.raises(FMICallException, match="discard"):
+        fmu.step(0.0, 5e-4)
+    assert "hinge_spacing" in fmu.errors()[-1]
 
 
 def test_state_save_step_restore_step_is_identical(harness):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fmu_harness import FMICallException
+from fmu_harness import FMICallException, InitializationRefused
 from numpy.testing import assert_allclose
 
 from ehst.physics.parameters import PlantParameters
@@ -104,7 +104,7 @@ def test_serialized_state_restores_in_a_fresh_instance(harness):
                          ids=["negative-mass", "zero-area", "nan-bulk-modulus"])
 def test_unphysical_parameter_is_refused_naming_it(harness, name, value):
     fmu = harness("EhstPlant")
-    with pytest.raises(FMICallException):
+    with pytest.raises(InitializationRefused):
         fmu.initialize(**{name: value})
     assert any(f"'{name}'" in m and "out of range" in m for m in fmu.errors()), fmu.errors()
 

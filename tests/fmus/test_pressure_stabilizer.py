@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fmu_harness import FMICallException
+from fmu_harness import InitializationRefused
 from numpy.testing import assert_allclose
 
 from ehst.physics.kinematics import PAPER_DECOMPOSITION
@@ -52,6 +52,6 @@ def test_zero_gain_means_the_bandwidth_gain(harness):
 
 def test_negative_gain_is_refused(harness):
     fmu = harness("PressureStabilizer")
-    with pytest.raises(FMICallException):
+    with pytest.raises(InitializationRefused):
         fmu.initialize(gain=-1.0)
     assert any("'gain'" in m for m in fmu.errors())

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
-from fmu_harness import FMICallException
+from fmu_harness import InitializationRefused
 from numpy.testing import assert_allclose
 
 H = 5e-4  # s, the scenario's communication step
@@ -81,6 +81,6 @@ def test_state_save_step_restore_step_is_identical(harness):
     ids=["f_min-above-f_max", "unknown-signal", "missing-record", "negative-scale"])
 def test_bad_parameters_are_refused_naming_them(harness, parameters, words):
     fmu = harness("Reference")
-    with pytest.raises(FMICallException):
+    with pytest.raises(InitializationRefused):
         fmu.initialize(**parameters)
     assert any(words in m for m in fmu.errors()), fmu.errors()

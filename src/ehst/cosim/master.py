@@ -187,7 +187,7 @@ def simulate(system: System, csv_path: Path | None = None,
         recorder = Recorder(plan.columns, n_steps // every + 1, csv_path, flush_seconds)
         now = t0
         try:
-            _initialize(system, instances, plan, t0, sim.stop_time)
+            _initialize(system, instances, plan, t0, sim.stop_time, messages)
             if sim.algorithm == "jacobi":
                 done = _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress)
             else:
@@ -222,8 +222,13 @@ def _failure(inst: FmuInstance, failed: _StepFailed, now: float, messages) -> Ru
 
 
 def _initialize(system: System, instances: list[FmuInstance], plan: Plan, t0: float,
-                t_stop: float) -> None:
-    """Instantiate, set parameters, propagate in initialization mode, exit it."""
+                t_stop: float, messages: list[LogMessage]) -> None:
+    """Instantiate, set parameters, propagate in initialization mode, exit it.
+
+    An FMU that logs an fmi2Error-level message while initializing is refused here even when
+    the call returned fmi2OK: that is how our PythonFMU slaves refuse bad parameters (see
+    ``ehst.fmi.slave``), and it stops the run before its first step.
+    """
     def checked(inst: FmuInstance, function: str, call):
         try:
             call()
@@ -251,6 +256,8 @@ def _initialize(system: System, instances: list[FmuInstance], plan: Plan, t0: fl
     for inst in instances:
         checked(inst, "fmi2ExitInitializationMode", inst.fmu.exitInitializationMode)
         inst.initialized = True
+        if any(m.component == inst.name and m.status >= 3 for m in messages):
+            raise _StepFailed(inst.index, "fmi2ExitInitializationMode", 3)
 
 
 def _run_calls(calls) -> None:

@@ -12,9 +12,9 @@ What this adds to pythonfmu 0.7 (measured facts in DESIGN.md):
   with true ``dependencies``, InitialUnknowns and a DefaultExperiment (:meth:`to_xml`);
 * non-finite inputs reject a step (fmi2Discard) with a log message naming the port, and an FMU
   never returns non-finite outputs silently;
-* an out-of-range parameter is logged with its name and allowed range at initialization.
-  pythonfmu 0.7 turns any Python exception there into fmi2Fatal (not fmi2Error): the host gets
-  the status and the message, never a crash;
+* an out-of-range parameter is logged at fmi2Error level with its name and allowed range at
+  initialization, and every doStep then returns fmi2Discard with that message. No Python
+  exception ever reaches pythonfmu 0.7, whose fmi2Fatal path corrupts the host's heap;
 * get/set FMU state covers the internal state, so save/step/restore/step is exact.
 """
 
@@ -83,6 +83,7 @@ class EhstSlave(Fmi2Slave):
         self._feedthrough_dirty = True
         self._configured = False
         self._params_dirty = True
+        self._refusal = None  # why this instance refuses to step, if it does
         self.default_experiment = DefaultExperiment(
             start_time=0.0, stop_time=self.default_stop_time, step_size=self.default_step_size
         )
@@ -193,9 +194,7 @@ class EhstSlave(Fmi2Slave):
 
         def getter():
             if self._feedthrough_dirty:
-                self._ensure_configured()
-                self.compute_outputs()
-                self._feedthrough_dirty = False
+                self._refresh_feedthrough()
             return values[k]
 
         return getter
@@ -219,18 +218,32 @@ class EhstSlave(Fmi2Slave):
         """Restore what get_internal_state returned."""
 
     # ------------------------------------------------------------------ FMI callbacks
-    def _ensure_configured(self) -> None:
+    # No Python exception may leave a callback: pythonfmu 0.7 turns it into fmi2Fatal after
+    # releasing the slave's Python objects, and the host's mandatory fmi2FreeInstance then
+    # releases them again and corrupts the heap (measured: a later crash of the host). So a
+    # refused configuration is logged at fmi2Error level and every later doStep returns
+    # fmi2Discard with the same message.
+
+    def _refuse(self, reason: str) -> None:
+        self._refusal = reason
+        self.log(f"{self.instance_name}: {reason}", Fmi2Status.error)
+
+    def _ensure_configured(self) -> bool:
+        """Validate parameters and build the models once; False (and logged) if refused."""
         if self._configured and not self._params_dirty:
-            return
+            return True
         try:
             self._check_parameter_ranges()
             self.initialize()
-        except ValueError as error:
-            self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
-            raise
+        except Exception as error:  # must not reach pythonfmu (see above)
+            self._configured = False
+            self._refuse(f"{error}; initialization refused, every step will be rejected")
+            return False
+        self._refusal = None
         self._configured = True
         self._params_dirty = False
         self._feedthrough_dirty = True
+        return True
 
     def _check_parameter_ranges(self) -> None:
         for port in self.ports.values():
@@ -245,6 +258,16 @@ class EhstSlave(Fmi2Slave):
                     f"value in [{low:g}, {high:g}] {port.units[0]}"
                 )
 
+    def _refresh_feedthrough(self) -> None:
+        if not self._ensure_configured():
+            return
+        try:
+            self.compute_outputs()
+        except Exception as error:  # must not reach pythonfmu
+            self._refuse(f"computing outputs failed: {error}")
+            return
+        self._feedthrough_dirty = False
+
     def enter_initialization_mode(self):
         self._ensure_configured()
 
@@ -252,6 +275,10 @@ class EhstSlave(Fmi2Slave):
         self._ensure_configured()
 
     def do_step(self, current_time, step_size):
+        if not self._ensure_configured() or self._refusal:
+            self.log(f"{self.instance_name}: step at t = {current_time:.6g} s rejected: "
+                     f"{self._refusal}", Fmi2Status.error)
+            return False
         for port in self._inputs:
             values = getattr(self, port.name)
             if not np.isfinite(values).all():
@@ -260,10 +287,9 @@ class EhstSlave(Fmi2Slave):
                          f"at t = {current_time:.6g} s: expected a finite value; step rejected",
                          Fmi2Status.error)
                 return False
-        self._ensure_configured()
         try:
             self.advance(current_time, step_size)
-        except ValueError as error:
+        except Exception as error:  # must not reach pythonfmu
             self.log(f"{self.instance_name}: step at t = {current_time:.6g} s failed: {error}",
                      Fmi2Status.error)
             return False
@@ -283,19 +309,21 @@ class EhstSlave(Fmi2Slave):
         for port in self.ports.values():
             value = getattr(self, port.name)
             ports[port.name] = value.tolist() if isinstance(value, np.ndarray) else value
-        return {"ports": ports, "internal": self.get_internal_state(),
-                "configured": self._configured}
+        return {"ports": ports, "internal": self.get_internal_state()}
 
     def _set_fmu_state(self, state):
-        for name, value in state["ports"].items():
-            current = getattr(self, name)
-            if isinstance(current, np.ndarray):
-                current[:] = value
-            else:
-                setattr(self, name, value)
-        self._params_dirty = True
-        self._ensure_configured()
-        self.set_internal_state(state["internal"])
+        try:
+            for name, value in state["ports"].items():
+                current = getattr(self, name)
+                if isinstance(current, np.ndarray):
+                    current[:] = value
+                else:
+                    setattr(self, name, value)
+            self._params_dirty = True
+            if self._ensure_configured():
+                self.set_internal_state(state["internal"])
+        except Exception as error:  # must not reach pythonfmu
+            self._refuse(f"restoring the FMU state failed: {error}")
         self._feedthrough_dirty = True
 
     # ------------------------------------------------------------------ model description
