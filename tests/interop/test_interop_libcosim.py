@@ -23,19 +23,19 @@ from ehst.cosim import load_scenario, resolve_system, simulate
 from ehst.fmi.build import fmu_scripts
 from ehst.interop_cli import main
 from ehst.ssp import export_ssp, load_system
-from ehst.ssp.libcosim import run_libcosim
+from ehst.ssp.libcosim import LibcosimError, run_libcosim
 
 #: gains for the explicit (jacobi / libcosim) scheme's 3 steps of loop delay
 JACOBI_GAINS = ["controller.c1=150", "controller.c2=7500", "controller.c3=3e5",
                 "controller.gamma=200", "controller.valve_compensation=false"]
-STOP = 1.0  # s
-PAPER_SETTINGS = [f"simulation.stop_time={STOP}", f"reference.duration={STOP}", *JACOBI_GAINS]
+STOP = 0.6  # s: long enough to leave the fade-in, short enough for a 2-core CI
+PAPER_SETTINGS = [f"simulation.stop_time={STOP}", "reference.duration=1.0", *JACOBI_GAINS]
 AXES = ("X", "Y", "Z")
 
 
 @pytest.fixture(scope="module")
 def paper_runs(tmp_path_factory):
-    """The paper SSP (1 s, jacobi gains) in libcosim, and ehst run on the TOML with
+    """The paper SSP (0.6 s, jacobi gains) in libcosim, and ehst run on the TOML with
     --set simulation.algorithm=jacobi: (libcosim result, ehst metrics, ehst CSV rows)."""
     out = tmp_path_factory.mktemp("paper_libcosim")
     args = [a for s in PAPER_SETTINGS for a in ("--set", s)]
@@ -133,3 +133,13 @@ def test_libcosim_applies_the_first_parameter_set_and_ignores_units(tmp_path, te
     expected = 10.0 * np.concatenate(([speed[0]], speed[:-1]))
     assert_array_equal(lib.column("g.y"), expected)
     shutil.rmtree(folder)
+
+
+def test_a_controller_refuses_another_step_in_libcosim_and_says_why(tmp_path):
+    archive = export_ssp(load_scenario(PAPER, [("simulation.stop_time", 0.01)]),
+                         tmp_path / "paper.ssp")
+    with pytest.raises(LibcosimError, match=r"controller: step at t = 0 s failed: "
+                       r"communication step 0.001 s differs from the controller's "
+                       r"sample_time 0.0005 s"):
+        run_libcosim(archive, ["mapping.pose"], tmp_path / "lib.csv", step_size=0.001,
+                     timeout=300)

@@ -106,7 +106,11 @@ def run_libcosim(ssp, variables, out_csv, stop_time: float | None = None,
     wall = _time.perf_counter() - started
     if done.returncode != 0:
         lines = [line for line in done.stderr.splitlines() if line.strip()]
-        raise LibcosimError(lines[-1] if lines else f"exit code {done.returncode}")
+        # libcosim logs the FMUs' own messages on stdout: '[FMI status=...] <message>'
+        said = [line.split("] ")[-1] for line in done.stdout.splitlines()
+                if "[FMI status=" in line]
+        last = lines[-1] if lines else f"exit code {done.returncode}"
+        raise LibcosimError("; ".join([last, *said[-2:]]))
     columns, rows = read_csv(out_csv)
     return LibcosimResult(columns, rows, wall)
 
