@@ -1,0 +1,183 @@
+"""Benchmarks 1 and 2: the paper loop (AISMC, random reference) under the ehst master, timed
+per FMU, and the same loop as one in-process Python function with no FMI (the floor).
+
+    /tmp/venv0/bin/python benchmarks/paper_loop.py --seconds 10
+    /tmp/venv0/bin/python benchmarks/paper_loop.py --seconds 1 --profile 25
+
+Benchmark 1 runs ``scenarios/paper_random.toml`` (stop time ``--seconds``, step 0.5 ms) through
+``ehst.cosim.simulate`` with every fmi2GetReal / fmi2SetReal / fmi2DoStep wrapped by a
+perf_counter pair (about 0.2 us per call, 18 calls per step: < 0.1 % of a step here): time
+inside each FMU = the sum over its calls; master overhead = the rest of the run's wall time
+(extraction, instantiation and initialization are reported apart). Benchmark 2 calls the
+same physics/control objects the FMUs wrap (PlantModel.step/outputs, ReferenceSignal.at,
+SlidingModeController.update, synthesis/decomposition matrices, PressureStabilizer.offsets)
+in the master's gauss-seidel order, and checks that both give the same pose error.
+Real-time factor here = wall time / simulated time (below 1 is faster than real time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import platform
+import pstats
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+import ehst.cosim.master as master_module
+from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim.instance import FmuInstance
+from ehst.cosim.metrics import run_metrics
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER = ROOT / "scenarios" / "paper_random.toml"
+H = 5e-4  # s, the scenario's step
+
+
+class _TimedInstance(FmuInstance):
+    """An FmuInstance whose hot-loop entry points add their wall time to ``SPENT[name]``."""
+
+    SPENT: dict = defaultdict(float)
+    CALLS: dict = defaultdict(int)
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        for attr in ("get_real", "set_real", "do_step"):
+            setattr(self, attr, self._timed(getattr(self, attr), self.name))
+
+    @classmethod
+    def _timed(cls, function, name):
+        clock, spent, calls = time.perf_counter, cls.SPENT, cls.CALLS
+
+        def call(*args):
+            start = clock()
+            status = function(*args)
+            spent[name] += clock() - start
+            calls[name] += 1
+            return status
+        return call
+
+
+def benchmark_fmus(seconds: float, profile: int = 0) -> dict:
+    """Benchmark 1: wall time of the ehst run, per FMU and the master's own share."""
+    system = resolve_system(load_scenario(PAPER, [f"simulation.stop_time={seconds}"]))
+    plain = master_module.FmuInstance
+    master_module.FmuInstance = _TimedInstance
+    _TimedInstance.SPENT.clear()
+    _TimedInstance.CALLS.clear()
+    profiler = cProfile.Profile() if profile else None
+    try:
+        if profiler:
+            profiler.enable()
+        result = simulate(system)
+        if profiler:
+            profiler.disable()
+    finally:
+        master_module.FmuInstance = plain
+    result.raise_for_failure()
+    if profiler:
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(profile)
+    inside = dict(_TimedInstance.SPENT)
+    metrics = run_metrics(result, system.scenario.metrics)
+    return {"wall": result.wall_time, "inside": inside, "calls": dict(_TimedInstance.CALLS),
+            "pose_error_x_rms": metrics["pose_error"]["X"]["rms"]}
+
+
+def benchmark_floor(seconds: float) -> dict:
+    """Benchmark 2: the same loop as plain Python calls (no FMI), timed per block."""
+    from ehst.control.pressure_stabilizer import PressureStabilizer
+    from ehst.control.reference import ReferenceParameters, ReferenceSignal
+    from ehst.control.sliding_mode import SlidingModeController, SlidingModeGains
+    from ehst.physics.kinematics import PAPER_DECOMPOSITION, synthesis_matrix
+    from ehst.physics.parameters import PlantParameters
+    from ehst.physics.plant import PlantModel
+
+    params = PlantParameters()
+    started = time.perf_counter()
+    reference = ReferenceSignal(ReferenceParameters(signal="random", dofs=("X", "Y", "Z"),
+                                                    rms=0.000881, f_min=0.1, f_max=10.0,
+                                                    duration=10.0))
+    controller = SlidingModeController(params, SlidingModeGains(), adaptive=True,
+                                       integral=True)
+    stabilizer = PressureStabilizer(params, gain=None, bandwidth=5.0)
+    plant = PlantModel(params)
+    synthesis = synthesis_matrix(0.32)
+    state = plant.initial_state()
+    setup = time.perf_counter() - started
+    n = round(seconds / H)
+    spent = defaultdict(float)
+    clock = time.perf_counter
+    errors = np.empty(n + 1)
+    loop_start = clock()
+    for k in range(n + 1):
+        t = k * H
+        c0 = clock()
+        pose_ref, vel_ref, acc_ref, jerk_ref = reference.at(t)
+        c1 = clock()
+        out = plant.outputs(state)
+        c2 = clock()
+        pose, vel, acc = synthesis @ out.x_act, synthesis @ out.v_act, synthesis @ out.a_act
+        c3 = clock()
+        u_dof = controller.update(H, pose_ref, vel_ref, acc_ref, jerk_ref, pose, vel, acc)
+        c4 = clock()
+        u_act = PAPER_DECOMPOSITION @ u_dof
+        c5 = clock()
+        offsets = stabilizer.offsets(out.f_act)
+        c6 = clock()
+        errors[k] = pose_ref[0] - pose[0]
+        if k == n:
+            break
+        state = plant.step(state, u_act + offsets, H, None)
+        c7 = clock()
+        spent["reference"] += c1 - c0
+        spent["plant"] += (c2 - c1) + (c7 - c6)
+        spent["mapping"] += (c3 - c2) + (c5 - c4)
+        spent["controller"] += c4 - c3
+        spent["stabilizer"] += c6 - c5
+    loop = clock() - loop_start
+    return {"wall": setup + loop, "setup": setup, "loop": loop, "inside": dict(spent),
+            "pose_error_x_rms": float(np.sqrt(np.mean(errors ** 2)))}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=10.0, help="simulated time (s)")
+    parser.add_argument("--profile", type=int, default=0, metavar="N",
+                        help="cProfile the ehst run; print the N top functions by own time")
+    parser.add_argument("--skip-floor", action="store_true")
+    args = parser.parse_args(argv)
+    print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, "
+          f"Python {platform.python_version()}, {__import__('os').cpu_count()} cpus")
+    fmu = benchmark_fmus(args.seconds, args.profile)
+    inside = sum(fmu["inside"].values())
+    print(f"\n[1] ehst master, {args.seconds:g} s simulated at h = {H * 1e3:g} ms "
+          f"({round(args.seconds / H)} steps)")
+    print(f"    wall {fmu['wall']:.2f} s, real-time factor (wall/simulated) "
+          f"{fmu['wall'] / args.seconds:.3f}")
+    for name, spent in sorted(fmu["inside"].items(), key=lambda kv: -kv[1]):
+        print(f"    inside {name:<11} {spent:8.2f} s  {100 * spent / fmu['wall']:5.1f} %  "
+              f"({fmu['calls'][name]} calls, {1e6 * spent / fmu['calls'][name]:.1f} us/call)")
+    print(f"    master + setup {fmu['wall'] - inside:8.2f} s  "
+          f"{100 * (fmu['wall'] - inside) / fmu['wall']:5.1f} %")
+    print(f"    pose error X RMS {fmu['pose_error_x_rms']:.6e} m")
+    if args.skip_floor:
+        return 0
+    floor = benchmark_floor(args.seconds)
+    print(f"\n[2] in-process floor (no FMI), {args.seconds:g} s simulated")
+    print(f"    wall {floor['wall']:.2f} s (setup {floor['setup']:.2f} s), real-time factor "
+          f"{floor['wall'] / args.seconds:.3f}")
+    for name, spent in sorted(floor["inside"].items(), key=lambda kv: -kv[1]):
+        print(f"    {name:<11} {spent:8.2f} s  {100 * spent / floor['wall']:5.1f} %")
+    print(f"    loop glue {floor['loop'] - sum(floor['inside'].values()):8.2f} s")
+    print(f"    pose error X RMS {floor['pose_error_x_rms']:.6e} m "
+          f"(ehst: {fmu['pose_error_x_rms']:.6e} m)")
+    print(f"\n    FMI + master overhead over the floor: "
+          f"{100 * (fmu['wall'] / floor['wall'] - 1):.1f} % (target <= 30 %)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
