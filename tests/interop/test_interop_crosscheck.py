@@ -102,3 +102,13 @@ def test_cross_check_of_given_fmus_only(tmp_path):
 
     folders = cross_check(tmp_path / "xc", [built["PressureStabilizer"]])
     assert folders == [model_dir(tmp_path / "xc", "PressureStabilizer")]
+
+
+def test_a_failing_fmu_is_a_build_error_naming_it(tmp_path, test_fmus):
+    from ehst.fmi.build import BuildError
+    from ehst.fmi.crosscheck import cross_check
+
+    # CosimFailer rejects its steps from fail_time = 0.5 s (tests/cosim/fmus/cosim_test_failer.py)
+    with pytest.raises(BuildError, match=r"cross-check reference of '.*CosimFailer.fmu' "
+                       "failed"):
+        cross_check(tmp_path / "xc", [test_fmus["CosimFailer"]], stop_time=0.6)

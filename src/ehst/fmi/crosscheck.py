@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from .build import builtin_fmu, fmu_scripts
+from .build import BuildError, builtin_fmu, fmu_scripts
 
 START_TIME = 0.0
 STOP_TIME = 0.25  # s
@@ -45,6 +45,10 @@ REL_TOL = 1e-6
 AMPLITUDES = {"m": 1e-3, "rad": 1e-3, "A": 2e-3, "N": 2e4, "Pa": 1e6}
 _DERIVATIVE = re.compile(r"^(.*?)/s(\d?)$")
 _ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
+
+
+class CrossCheckError(BuildError):
+    """An FMU whose reference cannot be computed (the message names it and the FMI call)."""
 
 
 def platform_name() -> str:
@@ -164,7 +168,7 @@ the importing host (its resources/requirements.txt).
 """
 
 
-def cross_check(out_dir, fmus=None) -> list[Path]:
+def cross_check(out_dir, fmus=None, stop_time: float = STOP_TIME) -> list[Path]:
     """Write the cross-check folder of every FMU; return the model folders written.
 
     Parameters
@@ -173,6 +177,13 @@ def cross_check(out_dir, fmus=None) -> list[Path]:
         The vendor-repository root (``fmus/2.0/cs/...`` is created under it).
     fmus : iterable of Path, optional
         The FMUs (default: every built-in FMU, built on demand).
+    stop_time : float
+        s, the experiment's length (default 0.25 s: 501 rows).
+
+    Raises
+    ------
+    CrossCheckError
+        (a :class:`~ehst.fmi.build.BuildError`) if an FMU fails while computing its reference.
     """
     paths = [Path(p) for p in fmus] if fmus is not None else [
         builtin_fmu(model) for model in fmu_scripts()]
@@ -182,15 +193,19 @@ def cross_check(out_dir, fmus=None) -> list[Path]:
         folder = model_dir(out_dir, model)
         folder.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(fmu, folder / f"{model}.fmu")
-        inputs = input_table(fmu)
+        inputs = input_table(fmu, stop_time)
         if inputs is not None:
             write_csv(folder / f"{model}_in.csv", inputs)
-        write_csv(folder / f"{model}_ref.csv", reference_result(fmu, inputs))
-        write_opt(folder / f"{model}_ref.opt")
+        try:
+            reference = reference_result(fmu, inputs, stop_time)
+        except Exception as error:  # fmpy raises FMICallException or a bare Exception
+            raise CrossCheckError(f"cross-check reference of '{fmu}' failed: {error}") from None
+        write_csv(folder / f"{model}_ref.csv", reference)
+        write_opt(folder / f"{model}_ref.opt", stop_time)
         text = ("Inputs: `" + model + "_in.csv`, smooth sines (see ehst.fmi.crosscheck)."
                 if inputs is not None else "No inputs.")
         (folder / "ReadMe.md").write_text(_README.format(
-            model=model, version=__version__, stop=STOP_TIME, step=STEP_SIZE, inputs=text),
+            model=model, version=__version__, stop=stop_time, step=STEP_SIZE, inputs=text),
             encoding="utf-8")
         written.append(folder)
     return written
