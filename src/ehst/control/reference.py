@@ -171,7 +171,9 @@ class _GridMultisine:
         big = np.cumprod(np.full(b, np.exp(1j * self._dw * b * t)))
         big = np.concatenate(([1.0 + 0j], big[:-1]))  # z^0, z^B, z^2B, ...
         powers = (big[:, None] * small[None, :]).ravel()[: self._size]
-        values = (self._rows @ powers) * np.exp(1j * self._w0 * t)
+        # einsum, not @: BLAS threads a matrix-vector product this size, and its spinning
+        # threads made one evaluation 100x slower on a loaded 2-core machine (measured)
+        values = np.einsum("ij,j->i", self._rows, powers) * np.exp(1j * self._w0 * t)
         return values.real.reshape(4, self._n)
 
 
