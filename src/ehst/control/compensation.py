@@ -4,8 +4,9 @@ Valve inverse: the servo valve follows its current command through V(s) =
 s^2/w_v^2 + 2 xi_v s/w_v + 1 (in the denominator). Multiplying the command by the realisable
 lead filter L(s) = V(s) / F(s), F(s) = s^2/w_f^2 + 2 xi_f s/w_f + 1 with w_f > w_v, makes the
 spool follow the wanted current through 1/F(s) instead: the lag moves from w_v to w_f.
-L is discretised by the bilinear transform prewarped at w_v, as a biquad in direct form II
-transposed (two states per channel).
+L is discretised by the bilinear transform prewarped at w_v (or at a quarter of the sample
+rate if the valve is faster than that), as a biquad in direct form II transposed (two
+states per channel).
 
 Dead-zone inverse: the valve passes no flow for |i| < d. Adding d tanh(u / w) to a wanted
 current u cancels the dead band for |u| >> w; w is a small smoothing width that keeps the
@@ -37,11 +38,14 @@ def bilinear_biquad(num: tuple[float, float, float], den: tuple[float, float, fl
 
 
 def valve_inverse_biquad(omega_v: float, xi_v: float, omega_f: float, xi_f: float,
-                         h: float) -> tuple[np.ndarray, np.ndarray]:
-    """(b, a) of L(s) = V(s)/F(s) at sample step ``h`` (s); frequencies in rad/s."""
+                         h: float, prewarp: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(b, a) of L(s) = V(s)/F(s) at sample step ``h`` (s); frequencies in rad/s.
+
+    ``prewarp`` (rad/s) defaults to omega_v (needs omega_v h < pi).
+    """
     num = (1.0 / omega_v**2, 2.0 * xi_v / omega_v, 1.0)
     den = (1.0 / omega_f**2, 2.0 * xi_f / omega_f, 1.0)
-    return bilinear_biquad(num, den, h, omega_v)
+    return bilinear_biquad(num, den, h, omega_v if prewarp is None else prewarp)
 
 
 def biquad_step(b: np.ndarray, a: np.ndarray, x: np.ndarray, z1: np.ndarray,

@@ -174,12 +174,13 @@ class SlidingModeController:
     # --- law ---------------------------------------------------------------------------
     def _coefficients(self, h: float) -> None:
         if self._filter_h != h:
-            check_range("h", h, 0.0, math.pi / self.params.valve_omega, unit="s "
-                        "(below pi / valve omega)")
+            check_range("h", h, 0.0, unit="s")
             g = self.gains
+            # prewarp at the valve frequency, or below Nyquist if the valve is faster
+            prewarp = min(self.params.valve_omega, 0.5 * math.pi / h)
             self._b, self._a = valve_inverse_biquad(
                 self.params.valve_omega, self.params.valve_damping,
-                2.0 * math.pi * g.lead_frequency, g.lead_damping, h)
+                2.0 * math.pi * g.lead_frequency, g.lead_damping, h, prewarp)
             self._filter_h = h
 
     def equivalent_current(self, e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat) -> np.ndarray:
