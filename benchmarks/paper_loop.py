@@ -42,6 +42,7 @@ class _TimedInstance(FmuInstance):
 
     SPENT: dict = defaultdict(float)
     CALLS: dict = defaultdict(int)
+    SPAN: list = [float("inf"), 0.0]  # first call start, last call end (s, perf_counter)
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
@@ -50,13 +51,16 @@ class _TimedInstance(FmuInstance):
 
     @classmethod
     def _timed(cls, function, name):
-        clock, spent, calls = time.perf_counter, cls.SPENT, cls.CALLS
+        clock, spent, calls, span = time.perf_counter, cls.SPENT, cls.CALLS, cls.SPAN
 
         def call(*args):
             start = clock()
             status = function(*args)
-            spent[name] += clock() - start
+            end = clock()
+            spent[name] += end - start
             calls[name] += 1
+            span[0] = min(span[0], start)
+            span[1] = end
             return status
         return call
 
@@ -68,6 +72,7 @@ def benchmark_fmus(seconds: float, profile: int = 0) -> dict:
     master_module.FmuInstance = _TimedInstance
     _TimedInstance.SPENT.clear()
     _TimedInstance.CALLS.clear()
+    _TimedInstance.SPAN[:] = [float("inf"), 0.0]
     profiler = cProfile.Profile() if profile else None
     try:
         if profiler:
@@ -82,7 +87,9 @@ def benchmark_fmus(seconds: float, profile: int = 0) -> dict:
         pstats.Stats(profiler).sort_stats("tottime").print_stats(profile)
     inside = dict(_TimedInstance.SPENT)
     metrics = run_metrics(result, system.scenario.metrics)
-    return {"wall": result.wall_time, "inside": inside, "calls": dict(_TimedInstance.CALLS),
+    loop = _TimedInstance.SPAN[1] - _TimedInstance.SPAN[0]
+    return {"wall": result.wall_time, "loop": loop, "inside": inside,
+            "calls": dict(_TimedInstance.CALLS),
             "pose_error_x_rms": metrics["pose_error"]["X"]["rms"]}
 
 
@@ -160,8 +167,12 @@ def main(argv=None) -> int:
     for name, spent in sorted(fmu["inside"].items(), key=lambda kv: -kv[1]):
         print(f"    inside {name:<11} {spent:8.2f} s  {100 * spent / fmu['wall']:5.1f} %  "
               f"({fmu['calls'][name]} calls, {1e6 * spent / fmu['calls'][name]:.1f} us/call)")
-    print(f"    master + setup {fmu['wall'] - inside:8.2f} s  "
-          f"{100 * (fmu['wall'] - inside) / fmu['wall']:5.1f} %")
+    print(f"    master in loop {fmu['loop'] - inside:8.2f} s  "
+          f"{100 * (fmu['loop'] - inside) / fmu['wall']:5.1f} %  "
+          f"({1e6 * (fmu['loop'] - inside) / round(args.seconds / H):.1f} us/step)")
+    print(f"    setup          {fmu['wall'] - fmu['loop']:8.2f} s  "
+          f"{100 * (fmu['wall'] - fmu['loop']) / fmu['wall']:5.1f} %  (extract, instantiate, "
+          "initialize, first propagation; free)")
     print(f"    pose error X RMS {fmu['pose_error_x_rms']:.6e} m")
     if args.skip_floor:
         return 0
@@ -174,7 +185,8 @@ def main(argv=None) -> int:
     print(f"    loop glue {floor['loop'] - sum(floor['inside'].values()):8.2f} s")
     print(f"    pose error X RMS {floor['pose_error_x_rms']:.6e} m "
           f"(ehst: {fmu['pose_error_x_rms']:.6e} m)")
-    print(f"\n    FMI + master overhead over the floor: "
+    print(f"\n    FMI + master overhead over the floor: stepping loop "
+          f"{100 * (fmu['loop'] / floor['loop'] - 1):.1f} %, whole run "
           f"{100 * (fmu['wall'] / floor['wall'] - 1):.1f} % (target <= 30 %)")
     return 0
 

@@ -67,6 +67,9 @@ def handle(args) -> int:
         for line in str(error).splitlines() or [type(error).__name__]:
             _error(line)
         return 2
+    except OSError as error:
+        _error(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
+        return 2
     finally:
         bar.close()
     for row in table.failed:
