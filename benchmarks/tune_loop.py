@@ -46,11 +46,16 @@ BUDGET = [
 
 
 def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, seconds: float,
-             fast: bool, stabilizer: bool, seed: int = 0, record: bool = False) -> dict:
-    """One closed-loop run; returns error RMS/peaks (mm, m/s^2) per axis X, Y, Z."""
+             fast: bool, stabilizer: bool, seed: int = 0, record: bool = False,
+             hold: bool = True) -> dict:
+    """One closed-loop run; returns error RMS/peaks (mm, m/s^2) per axis X, Y, Z.
+
+    ``hold``: add the plant's holding current at the valves (and tell the controller);
+    without it the controller alone must hold the table from its equilibrium state.
+    """
     plant = PlantModel(params, exact_geometry=not fast)
     x = plant.initial_state()
-    hold = plant.holding_current()
+    hold = plant.holding_current() if hold else np.zeros(8)
     if name == "three_state":
         ctl = ThreeState(params)
     else:
@@ -118,6 +123,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fast", action="store_true")
     parser.add_argument("--stabilizer", action="store_true")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--no-hold", action="store_true",
+                        help="do not add the plant's holding current at the valves")
     parser.add_argument("--set", action="append", default=[], metavar="GAIN=VALUE")
     parser.add_argument("--plant", action="append", default=[], metavar="PARAM=VALUE")
     parser.add_argument("--json", action="store_true", help="print one JSON line per run")
@@ -133,7 +140,8 @@ def main(argv: list[str] | None = None) -> int:
               f" {'k_hat X':>8s} {'s RMS X':>8s} {'I max mA':>8s} {'wall s':>6s}")
     for name in args.controllers:
         start = time.perf_counter()
-        r = run_loop(name, gains, params, args.seconds, args.fast, args.stabilizer, args.seed)
+        r = run_loop(name, gains, params, args.seconds, args.fast, args.stabilizer, args.seed,
+                     hold=not args.no_hold)
         wall = time.perf_counter() - start
         if args.json:
             print(json.dumps(r | {"wall_s": wall}))
