@@ -38,13 +38,16 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of ``ehst`` (subcommands build, run, compare)."""
+    """The argparse parser of ``ehst`` (build, run, compare, export-ssp, info, validate, sweep)."""
     parser = _Parser(prog="ehst", description="FMI 2.0 co-simulation of a 6-DOF "
                      "electro-hydraulic shaking table")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     build = sub.add_parser("build", help="build every FMU of fmus/")
     build.add_argument("--out", default="build/fmus", type=Path,
                        help="output folder (default build/fmus)")
+    build.add_argument("--cross-check", default=None, type=Path, metavar="DIR",
+                       help="also write FMI cross-check references (<Model>_ref.csv, _in.csv, "
+                            "_ref.opt) into DIR")
     run = sub.add_parser("run", help="run one scenario")
     _common(run)
     run.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
@@ -57,11 +60,16 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--controllers", required=True,
                          help="comma-separated built-in controllers (e.g. smc,asmc,ismc,aismc)"
                               " or .fmu paths, swapped into the 'controller' component")
+    from . import interop_cli, sweep_cli
+
+    interop_cli.register(sub)
+    sweep_cli.register(sub)
     return parser
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", type=Path, help="scenario TOML file")
+    parser.add_argument("scenario", type=Path, help="scenario TOML file, or an SSP archive "
+                        "(.ssp) or system description (.ssd)")
     parser.add_argument("--out", default=None, type=Path,
                         help="output folder (default out/<scenario name>)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
@@ -73,6 +81,8 @@ def main(argv=None) -> int:
     """Run the ``ehst`` command with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
     try:
         args = build_parser().parse_args(argv)
+        if getattr(args, "handler", None):
+            return args.handler(args)
         if args.command == "build":
             return _build(args)
         if args.command == "run":
@@ -98,13 +108,15 @@ def _error(line: str) -> None:
 
 def _build(args) -> int:
     from .fmi.build import BuildError, build_all
+    from .interop_cli import cross_check
 
     try:
         paths = build_all(args.out)
+        folders = cross_check(args.cross_check, paths) if args.cross_check else []
     except BuildError as error:
         _error(str(error))
         return 1
-    for path in paths:
+    for path in [*paths, *folders]:
         print(path)
     return 0
 

@@ -57,7 +57,8 @@ def load_scenario(path, overrides=(), swaps=()) -> Scenario:
     Parameters
     ----------
     path : str or Path
-        The TOML file; relative .fmu paths in it are relative to its folder.
+        The TOML file (relative .fmu paths in it are relative to its folder), or an SSP
+        archive ``.ssp`` / system description ``.ssd`` (read by ``ehst.ssp.load_system``).
     overrides : iterable of str or (str, value)
         ``"NAME.KEY=VALUE"`` (as ``--set``): ``simulation.KEY``, ``record.KEY``,
         ``metrics.KEY``, or ``COMPONENT.PARAMETER``.
@@ -71,6 +72,10 @@ def load_scenario(path, overrides=(), swaps=()) -> Scenario:
         With every problem found.
     """
     path = Path(path)
+    if path.suffix.lower() in (".ssp", ".ssd"):
+        from ..ssp import load_system  # lazy: ehst.ssp imports this module
+
+        return load_system(path, overrides, swaps)
     source = str(path)
     try:
         text = path.read_text(encoding="utf-8")
