@@ -66,6 +66,13 @@ def test_dask_sweep_files(dask_sweep):
     assert data["engine"] == {"local_workers": 2}
     assert [r["values"] for r in data["runs"]] == [{"plant.payload_mass": 500},
                                                    {"plant.payload_mass": 1500}]
+    # every run used the FMU files built once before the first run (workers never build)
+    from ehst.fmi.build import builtin_fmu
+
+    assert data["fmus"]["plant=EhstPlant"] == str(builtin_fmu("EhstPlant"))
+    assert set(data["fmus"]) == {"reference=Reference", "controller=Aismc",
+                                 "mapping=DofMapping", "plant=EhstPlant",
+                                 "stabilizer=PressureStabilizer"}
     for row in table.rows:
         assert (out / "runs" / row["key"] / "results.csv").is_file()
         assert (out / "runs" / row["key"] / "metrics.json").is_file()

@@ -99,9 +99,14 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
                    {"local_workers": workers} if workers else {"in_process": True}),
     }
     client = _connect(scheduler, workers, connect_timeout) if (scheduler or workers) else None
+    # on this machine every run uses the FMU files the checks just used, built once here:
+    # workers never build (two builds of one FMU at once race), and a source edit during a
+    # long sweep cannot mix FMU versions; a remote cluster's workers resolve their own
+    pins = {} if scheduler else pinned_fmus(scenario, overrides, alternatives)
+    header["fmus"] = {f"{c}={name}": path for (c, name), path in pins.items()}
     out.mkdir(parents=True, exist_ok=True)
     try:
-        rows = _execute(client, scenario, overrides, runs, out, keep_results, progress,
+        rows = _execute(client, scenario, overrides, runs, out, keep_results, progress, pins,
                         lambda rows: _write(out, header, param_names, rows))
     finally:
         if client is not None:
@@ -138,8 +143,36 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
         raise SweepError("\n".join(problems))
 
 
+def pinned_fmus(scenario: Path, overrides, alternatives) -> dict:
+    """``(component, built-in name) -> .fmu path`` of every built-in FMU a run may use."""
+    from ..cosim.loader import load_scenario
+    from ..cosim.system import builtin_or_file
+    from ..fmi.build import builtin_fmu
+
+    base = load_scenario(scenario, list(overrides))
+    pins = {(c.name, c.builtin): str(builtin_or_file(c)) for c in base.components
+            if c.builtin is not None}
+    from ..cosim.loader import is_fmu_path
+
+    for component, fmus in alternatives:
+        for fmu in fmus:
+            if not is_fmu_path(fmu):
+                pins[(component, fmu)] = str(builtin_fmu(fmu))
+    return pins
+
+
+def _swaps_for(run: RunSpec, pins: dict) -> list:
+    """The run's swaps with every built-in FMU replaced by its pinned file."""
+    chosen = dict(run.swaps)
+    swaps = {component: path for (component, name), path in pins.items()
+             if component not in chosen}
+    for component, fmu in chosen.items():
+        swaps[component] = pins.get((component, fmu), fmu)
+    return list(swaps.items())
+
+
 def _execute(client, scenario, overrides, runs: list[RunSpec], out: Path, keep_results,
-             progress, checkpoint) -> list[dict]:
+             progress, pins, checkpoint) -> list[dict]:
     rows: dict[int, dict] = {}
     pending = []
     for run in runs:
@@ -153,7 +186,7 @@ def _execute(client, scenario, overrides, runs: list[RunSpec], out: Path, keep_r
         for row in rows.values():
             progress(done, total, row)
     arguments = {run.index: (str(scenario), list(overrides) + list(run.overrides),
-                             list(run.swaps), str((out / "runs" / run.key).resolve()),
+                             _swaps_for(run, pins), str((out / "runs" / run.key).resolve()),
                              keep_results) for run in pending}
     by_index = {run.index: run for run in pending}
     last_write = 0.0

@@ -48,8 +48,8 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
     swaps : sequence of (str, str)
         ``--swap``-style FMU replacements.
     run_dir : str
-        The run's folder: ``run.json``, ``metrics.json``, ``results.csv`` (if
-        ``keep_results``), ``row.json``.
+        The run's folder: ``row.json``, ``metrics.json``, ``results.csv`` (if
+        ``keep_results``), ``traceback.txt`` (an unexpected error).
 
     Returns
     -------
