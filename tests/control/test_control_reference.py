@@ -157,3 +157,14 @@ def test_parameter_errors(kwargs, match):
 def test_error_message_gives_the_allowed_range():
     with pytest.raises(ValueError, match=r"'rms' = 0.0 is out of range: expected .*\(0, inf\)"):
         ReferenceParameters(rms=0.0)
+
+
+def test_random_rms_over_the_run_equals_the_parameter_fades_included():
+    # with a duration, each DOF is scaled so the RMS a run of that length measures (sampled
+    # at the 0.5-ms scenario step, 0.5-s fades included) is `rms`; the normalisation samples
+    # every 2 ms, so the two sampled RMS values agree to ~1e-4: allow 1e-3
+    ref = make_reference(duration=10.0, fade=0.5, rms=0.881e-3)
+    times = np.arange(0.0, 10.0 + 2.5e-4, 5e-4)
+    pose = np.array([ref.at(t)[0] for t in times])
+    assert_allclose(np.sqrt(np.mean(pose[:, :3] ** 2, axis=0)), 0.881e-3, rtol=1e-3)
+    assert np.all(pose[:, 3:] == 0.0)

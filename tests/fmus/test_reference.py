@@ -30,12 +30,13 @@ def test_outputs_are_mutual_derivatives(built_fmus):
         assert_allclose(r[lower] - r[lower][0], integral, atol=1e-4 * scale)
 
 
-def test_random_rms_without_fade_matches_the_parameter(built_fmus):
-    # 10 s of a 100-s-period multisine: the RMS over 10 s scatters around the nominal value by
-    # a few per cent (sum of 1000 random-phase cosines); 10 % bounds it at this seed
-    r = _run(built_fmus["Reference"], 10.0, fade=0.0, rms=0.881e-3)
+def test_random_rms_over_the_run_matches_the_parameter(built_fmus):
+    # with duration = the run length the signal is scaled so that the RMS measured over the
+    # run, fades included, is `rms`: the paper's 0.881 mm reference row, to 1e-3 (the
+    # normalisation samples every 2 ms, the run every 0.5 ms: they agree to ~1e-4)
+    r = _run(built_fmus["Reference"], 10.0, fade=0.5, duration=10.0, rms=0.881e-3)
     for axis in (1, 2, 3):
-        assert np.sqrt(np.mean(r[f"pose_ref[{axis}]"] ** 2)) == pytest.approx(0.881e-3, rel=0.1)
+        assert np.sqrt(np.mean(r[f"pose_ref[{axis}]"] ** 2)) == pytest.approx(0.881e-3, rel=1e-3)
     for axis in (4, 5, 6):
         assert np.all(r[f"pose_ref[{axis}]"] == 0.0)
 

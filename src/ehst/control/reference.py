@@ -43,7 +43,8 @@ class ReferenceParameters:
     fade: float = 0.5  # s, C3 fade-in at t=0 and fade-out ending at `duration`
     duration: float | None = None  # s; None: endless (random, sine) or natural end
     # random
-    rms: float = 0.881e-3  # m (rad for rotations), RMS over one period
+    rms: float = 0.881e-3  # m (rad for rotations): RMS over [0, duration] fades included,
+    # or over one period when duration is None
     f_min: float = 0.1  # Hz
     f_max: float = 10.0  # Hz
     period: float = 100.0  # s, repetition period = 1 / frequency spacing
@@ -164,6 +165,20 @@ class _GridMultisine:
         self._block = int(math.ceil(math.sqrt(size)))
         self._w0, self._dw = w0, dw
 
+    def scale(self, factors: np.ndarray) -> None:
+        """Multiply DOF j's signal (and its derivatives) by ``factors[j]``."""
+        self._rows *= np.tile(np.asarray(factors, dtype=float), 4)[:, None]
+
+    def pose_samples(self, times: np.ndarray, chunk: int = 1000) -> np.ndarray:
+        """Pose (n_dof, len(times)) at many times at once (initialisation only)."""
+        k = np.arange(self._size)
+        out = np.empty((self._n, times.size))
+        for start in range(0, times.size, chunk):
+            t = times[start:start + chunk]
+            phasors = np.exp(1j * (self._w0 + k[:, None] * self._dw) * t[None, :])
+            out[:, start:start + chunk] = (self._rows[: self._n] @ phasors).real
+        return out
+
     def derivatives(self, t: float) -> np.ndarray:
         b = self._block
         small = np.cumprod(np.full(b, np.exp(1j * self._dw * t)))
@@ -256,6 +271,17 @@ class ReferenceSignal:
                                        f"{self.duration:.6g} s, fade must be at most half")
         if p.signal == "record":
             self.peak_stroke = self.peak_pose(self.duration, dt=0.25 * sample_dt)
+        if p.signal == "random" and self.duration is not None:
+            self._normalise_rms(p.rms)
+
+    def _normalise_rms(self, target: float, dt: float = 2e-3) -> None:
+        """Scale each moving DOF so that its RMS over [0, duration], fades included, sampled
+        every ``dt`` (s; 50 samples per period of the 10-Hz band edge keep the sampled RMS
+        within 1e-4 of the continuous one), equals ``target``: what a run measures."""
+        times = np.arange(0.0, self.duration + 0.5 * dt, dt)
+        window = np.array([self.window(t)[0] for t in times])
+        rms = np.sqrt(np.mean((self._source.pose_samples(times) * window) ** 2, axis=1))
+        self._source.scale(target / rms)
 
     def window(self, t: float) -> tuple[float, float, float, float]:
         """Fade window and its 1st-3rd time derivatives at ``t`` (s): w, w', w'', w'''."""
