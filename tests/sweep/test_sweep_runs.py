@@ -115,8 +115,11 @@ def test_failed_run_is_a_row_and_the_sweep_goes_on(tmp_path):
     (["--param", "plant.mass=1,2", "--scheduler", "tcp://127.0.0.1:9",
       "--connect-timeout", "1"], "--scheduler tcp://127.0.0.1:9: cannot connect"),
     (["--workers", "2"], "nothing to sweep"),
+    (["--swap", "controller=Smc,NoSuchFmu", "--param", "plant.mass=1,2"],
+     "unknown built-in FMU 'NoSuchFmu'"),
 ], ids=["unknown-parameter", "unknown-component", "empty-list", "bad-value",
-        "bad-bounds", "unknown-distribution", "unreachable-scheduler", "nothing"])
+        "bad-bounds", "unknown-distribution", "unreachable-scheduler", "nothing",
+        "unknown-fmu"])
 def test_bad_input_is_one_clear_error_before_any_run(tmp_path, args, match):
     out = tmp_path / "out"
     done = _cli(*args, "--out", str(out))

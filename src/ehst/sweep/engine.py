@@ -86,7 +86,12 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
     if workers < 0 or (scheduler is None and not isinstance(workers, int)):
         raise SweepError(f"--workers: expected a number of processes >= 0, got {workers}")
     overrides = tuple(overrides)
-    fingerprint = _fingerprint(scenario, overrides)
+    # on this machine every run uses FMU files built once here, before the first run: workers
+    # never build (two builds of one FMU at once race), a source edit during a long sweep
+    # cannot mix FMU versions, and a run is "finished" only for the same FMU files (they are
+    # in the run keys); a remote cluster's workers resolve their own built-in FMUs
+    pins = {} if scheduler else pinned_fmus(scenario, overrides, alternatives)
+    fingerprint = _fingerprint(scenario, overrides, sorted(pins.values()))
     runs = run_table(grid, alternatives, dists, samples, seed, fingerprint)
     check_runs(scenario, overrides, runs, grid, alternatives, dists)
     param_names = [f"{c}.fmu" for c, _ in alternatives] + [n for n, _ in grid] + [
@@ -99,10 +104,6 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
                    {"local_workers": workers} if workers else {"in_process": True}),
     }
     client = _connect(scheduler, workers, connect_timeout) if (scheduler or workers) else None
-    # on this machine every run uses the FMU files the checks just used, built once here:
-    # workers never build (two builds of one FMU at once race), and a source edit during a
-    # long sweep cannot mix FMU versions; a remote cluster's workers resolve their own
-    pins = {} if scheduler else pinned_fmus(scenario, overrides, alternatives)
     header["fmus"] = {f"{c}={name}": path for (c, name), path in pins.items()}
     out.mkdir(parents=True, exist_ok=True)
     try:
@@ -145,19 +146,20 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
 
 def pinned_fmus(scenario: Path, overrides, alternatives) -> dict:
     """``(component, built-in name) -> .fmu path`` of every built-in FMU a run may use."""
-    from ..cosim.loader import load_scenario
+    from ..cosim.loader import is_fmu_path, load_scenario
     from ..cosim.system import builtin_or_file
-    from ..fmi.build import builtin_fmu
+    from ..fmi.build import BuildError, builtin_fmu
 
-    base = load_scenario(scenario, list(overrides))
-    pins = {(c.name, c.builtin): str(builtin_or_file(c)) for c in base.components
-            if c.builtin is not None}
-    from ..cosim.loader import is_fmu_path
-
-    for component, fmus in alternatives:
-        for fmu in fmus:
-            if not is_fmu_path(fmu):
-                pins[(component, fmu)] = str(builtin_fmu(fmu))
+    try:
+        base = load_scenario(scenario, list(overrides))
+        pins = {(c.name, c.builtin): str(builtin_or_file(c)) for c in base.components
+                if c.builtin is not None}
+        for component, fmus in alternatives:
+            for fmu in fmus:
+                if not is_fmu_path(fmu) and component in {c.name for c in base.components}:
+                    pins[(component, fmu)] = str(builtin_fmu(fmu))
+    except (ScenarioError, BuildError) as error:
+        raise SweepError(str(error)) from None
     return pins
 
 
@@ -264,10 +266,11 @@ def _absolute_fmu(fmu: str) -> str:
     return str(Path(fmu).resolve()) if is_fmu_path(fmu) else fmu
 
 
-def _fingerprint(scenario: Path, overrides) -> str:
+def _fingerprint(scenario: Path, overrides, fmus=()) -> str:
     try:
         text = scenario.read_text(encoding="utf-8")
     except OSError as error:
         raise SweepError(f"{scenario}: cannot read the scenario: "
                          f"{error.strerror or error}") from None
-    return hashlib.sha256(json.dumps([text, [str(o) for o in overrides]]).encode()).hexdigest()
+    data = json.dumps([text, [str(o) for o in overrides], list(fmus)])
+    return hashlib.sha256(data.encode()).hexdigest()
