@@ -1,7 +1,11 @@
 """``ehst`` command line: build the FMUs, run a scenario, compare controllers.
 
 Exit codes: 0 success; 1 a run (or build) that failed; 2 a usage or input error (bad option,
-scenario, parameter, FMU missing/corrupt/wrong ports, algebraic loop); 130 interrupted. Every
+scenario, parameter, FMU missing/corrupt/wrong ports, algebraic loop); 128 + the signal number
+when stopped by a signal (130 SIGINT, 143 SIGTERM). A signal during a run stops it cleanly at
+the next communication point: ``results.csv`` keeps every row up to there, ``run.json`` says
+``interrupted``, and ``metrics.json`` (scenarios with ``[metrics]``) holds the statistics of
+the rows so far with ``"complete": false`` and ``"stopped_at"`` (s). Every
 error is reported on stderr as ``ehst: error: ...`` lines naming the file/key/port and what was
 expected, never as a traceback. A scenario is fully checked before anything is written; a run
 that fails midway keeps its partial ``results.csv`` and writes ``run.json`` saying why, and never
@@ -13,14 +17,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import signal
 import sys
+import threading
 import time as _time
 from pathlib import Path
 from types import MappingProxyType
 
 from .cosim.errors import CosimError, ScenarioError
 from .cosim.loader import is_fmu_path, load_scenario
-from .cosim.master import RunResult, plan_order, simulate
+from .cosim.master import RunResult, SignalStop, plan_order, simulate
 from .cosim.report import markdown_tables
 from .cosim.system import builtin_or_file, resolve_system
 
@@ -29,6 +35,22 @@ PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
 
 class UsageError(ValueError):
     """A command-line option that cannot be used (the message says what was expected)."""
+
+
+class _Interrupted(BaseException):
+    """A signal stopped ``ehst`` (a BaseException, like KeyboardInterrupt: never swallowed)."""
+
+    def __init__(self, name: str, detail: str = ""):
+        super().__init__(name, detail)
+        self.name, self.detail = name, detail
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + int(getattr(signal, self.name, signal.SIGINT))
+
+
+def _raise_terminated(number, frame):
+    raise _Interrupted(signal.Signals(number).name)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -79,6 +101,16 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 def main(argv=None) -> int:
     """Run the ``ehst`` command with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    on_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if on_main_thread else None
+    try:
+        return _main(argv)
+    finally:
+        if on_main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv) -> int:
     try:
         args = build_parser().parse_args(argv)
         if getattr(args, "handler", None):
@@ -93,6 +125,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         _error("interrupted; results.csv keeps the rows recorded so far")
         return 130
+    except _Interrupted as stopped:
+        _error(f"stopped by {stopped.name}{stopped.detail}")
+        return stopped.exit_code
     except (UsageError, ScenarioError, CosimError) as error:
         for line in str(error).splitlines() or [type(error).__name__]:
             _error(line)
@@ -166,12 +201,40 @@ def _simulate(system, out: Path, label: str, progress: bool = True) -> RunResult
     progress = (_Progress(label, sim.stop_time - sim.start_time)
                 if progress and sys.stderr.isatty() else None)
     try:
-        result = simulate(system, csv_path=out / "results.csv", progress=progress)
+        with SignalStop() as stop:
+            result = simulate(system, csv_path=out / "results.csv", progress=progress,
+                              stop=stop)
     finally:
         if progress is not None:
             progress.close()
     _write_json(out / "run.json", _outcome(system, result))
+    if result.ok and not result.complete:
+        detail = _write_incomplete_metrics(system, result, out)
+        raise _Interrupted(result.stopped_by, f" at t = {_stopped_at(system, result):.6g} s; "
+                           f"{out / 'results.csv'} keeps {len(result.rows)} rows{detail}")
     return result
+
+
+def _stopped_at(system, result: RunResult) -> float:
+    sim = system.scenario.simulation
+    return sim.start_time + result.steps * sim.step_size
+
+
+def _write_incomplete_metrics(system, result: RunResult, out: Path) -> str:
+    """metrics.json of the rows so far, marked ``"complete": false``; '' or a note on it."""
+    spec = system.scenario.metrics
+    if not spec.enabled:
+        return ""
+    from .cosim.metrics import run_metrics
+
+    marks = {"complete": False, "stopped_at": _stopped_at(system, result),
+             "stopped_by": result.stopped_by, "rows": len(result.rows)}
+    try:
+        metrics = run_metrics(result, spec) if len(result.rows) > 1 else {}
+    except (ValueError, IndexError):  # too few rows for the spectral estimates
+        metrics = {}
+    _write_json(out / "metrics.json", {**marks, **metrics})
+    return f", {out / 'metrics.json'} is marked incomplete"
 
 
 def _outcome(system, result: RunResult) -> dict:
@@ -179,8 +242,11 @@ def _outcome(system, result: RunResult) -> dict:
     simulated = result.steps * sim.step_size
     failure = None if result.ok else {**dataclasses.asdict(result.failure),
                                       "message": result.failure.describe()}
+    status = "failed" if not result.ok else "completed" if result.complete else "interrupted"
     return {
-        "status": "completed" if result.ok else "failed",
+        "status": status,
+        "stopped_by": result.stopped_by,
+        "stopped_at": sim.start_time + simulated,
         "scenario": system.scenario.source,
         "algorithm": sim.algorithm,
         "start_time": sim.start_time, "stop_time": sim.stop_time, "step_size": sim.step_size,

@@ -38,12 +38,18 @@ Failures: every FMI status is checked. fmi2Warning is logged and the run goes on
 Error or Fatal stop the run cleanly: the rows recorded so far are kept (and flushed to the CSV),
 FMUs are terminated and freed, extracted folders removed, and the result carries a
 :class:`RunFailure` saying at which time which FMU failed in which call and what it logged.
+
+Stopping: ``simulate(..., stop=...)`` asks ``stop()`` after each communication point's row;
+a non-empty answer (e.g. ``"SIGTERM"``) ends the run there just as cleanly, with
+``RunResult.stopped_by`` set. :class:`SignalStop` turns SIGINT and SIGTERM into such a request.
 """
 
 from __future__ import annotations
 
 import shutil
+import signal
 import tempfile
+import threading
 import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -59,7 +65,7 @@ from .plan import Plan, plan_order
 from .recorder import Recorder
 from .system import System
 
-__all__ = ["LogMessage", "RunFailure", "RunResult", "plan_order", "simulate"]
+__all__ = ["LogMessage", "RunFailure", "RunResult", "SignalStop", "plan_order", "simulate"]
 
 @dataclass(frozen=True)
 class RunFailure:
@@ -97,10 +103,16 @@ class RunResult:
     wall_time: float  # s
     failure: RunFailure | None = None
     messages: tuple[LogMessage, ...] = field(default=())
+    stopped_by: str | None = None  # why a stop was requested (e.g. "SIGINT"), if it was
 
     @property
     def ok(self) -> bool:
         return self.failure is None
+
+    @property
+    def complete(self) -> bool:
+        """True if the run reached its stop time (no failure, no stop request)."""
+        return self.failure is None and self.stopped_by is None
 
     @property
     def time(self) -> np.ndarray:
@@ -136,9 +148,49 @@ class _StepFailed(Exception):
         self.instance, self.function, self.status, self.step = instance, function, status, step
 
 
+class SignalStop:
+    """Context manager: SIGINT and SIGTERM request a clean stop of :func:`simulate`.
+
+    Pass the manager as ``simulate(..., stop=manager)``: a signal received inside the ``with``
+    block only sets a flag, and the master ends the run at the next communication point (the
+    row there recorded, the CSV flushed, the FMUs terminated and freed). Outside the main
+    thread (where Python cannot handle signals) it does nothing.
+
+    Why not the default handlers: SIGINT raises KeyboardInterrupt wherever the main thread
+    is, which during a run is mostly inside a PythonFMU slave's Python code; pythonfmu 0.7
+    turns that into fmi2Fatal after releasing the slave's objects (see
+    :meth:`FmuInstance.free`): no clean stop. SIGTERM's default ends the process at once,
+    leaving up to ``flush_seconds`` of rows unwritten and possibly a partial last CSV line.
+    """
+
+    def __init__(self, signals=(signal.SIGINT, signal.SIGTERM)):
+        self.signals = tuple(signals)
+        self.received: int | None = None
+        self._previous: dict = {}
+
+    def __enter__(self) -> SignalStop:
+        if threading.current_thread() is threading.main_thread():
+            for number in self.signals:
+                self._previous[number] = signal.signal(number, self._receive)
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        for number, handler in self._previous.items():
+            signal.signal(number, handler)
+        self._previous.clear()
+
+    def _receive(self, number, frame) -> None:
+        self.received = number
+
+    def __call__(self) -> str | None:
+        """The name of the first signal received (e.g. ``'SIGTERM'``), or None."""
+        return None if self.received is None else signal.Signals(self.received).name
+
+
 def simulate(system: System, csv_path: Path | None = None,
              progress: Callable[[int, int], None] | None = None,
-             flush_seconds: float = 1.0) -> RunResult:
+             flush_seconds: float = 1.0,
+             stop: Callable[[], str | None] | None = None) -> RunResult:
     """Run ``system`` to its stop time (or to the first FMU failure).
 
     Parameters
@@ -151,11 +203,15 @@ def simulate(system: System, csv_path: Path | None = None,
         ``progress(steps_done, steps_total)``, called about every 1 % of the run.
     flush_seconds : float
         Longest wall time (s) between CSV flushes.
+    stop : callable, optional
+        ``stop()`` is asked after each communication point's row; a non-empty string (the
+        reason, e.g. a :class:`SignalStop`'s signal name) ends the run cleanly there.
 
     Returns
     -------
     RunResult
-        The rows recorded (also those before a failure) and the failure, if any.
+        The rows recorded (also those before a failure or a stop), the failure if any, and
+        ``stopped_by`` if a stop was requested before the stop time.
 
     Raises
     ------
@@ -188,11 +244,9 @@ def simulate(system: System, csv_path: Path | None = None,
         now = t0
         try:
             _initialize(system, instances, plan, t0, sim.stop_time, messages)
-            if sim.algorithm == "jacobi":
-                done = _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress)
-            else:
-                done = _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every,
-                                         progress)
+            run = _run_jacobi if sim.algorithm == "jacobi" else _run_gauss_seidel
+            done = run(instances, plan, recorder, t0, h, n_steps, every, progress,
+                       stop or _never)
         except _StepFailed as failed:
             done = failed.step
             now = t0 + done * h
@@ -209,8 +263,13 @@ def simulate(system: System, csv_path: Path | None = None,
                 inst.free()
             shutil.rmtree(workdir, ignore_errors=True)
     rows = recorder.rows.copy()
+    stopped_by = (stop() or "stop requested") if failure is None and done < n_steps else None
     return RunResult(plan.columns, rows, done, _time.perf_counter() - started, failure,
-                     tuple(messages))
+                     tuple(messages), stopped_by)
+
+
+def _never() -> None:
+    return None
 
 
 def _failure(inst: FmuInstance, failed: _StepFailed, now: float, messages) -> RunFailure:
@@ -282,7 +341,7 @@ def _progress_every(n_steps: int) -> int:
     return max(1, n_steps // 100)
 
 
-def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress) -> int:
+def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress, stop) -> int:
     steppers = _steppers(instances)
     propagate, extra = plan.propagate, plan.record_extra
     values, index = plan.values, plan.record_index
@@ -298,6 +357,8 @@ def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress
                 recorder.append(t, values, index)
             if k == n_steps:
                 break
+            if stop():
+                return k
             _step_all(steppers, t, h)
             if progress is not None and k % report == 0:
                 progress(k, n_steps)
@@ -309,7 +370,7 @@ def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress
     return n_steps
 
 
-def _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress) -> int:
+def _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress, stop) -> int:
     steppers = _steppers(instances)
     transfer, extra = plan.jacobi_transfer, plan.record_extra
     values, index = plan.values, plan.record_index
@@ -321,6 +382,8 @@ def _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress) -> i
             _run_calls(extra)
         recorder.append(t0, values, index)
         for k in range(n_steps):
+            if stop():
+                return k
             _step_all(steppers, t0 + k * h, h)
             at = k + 1
             _run_calls(transfer)
