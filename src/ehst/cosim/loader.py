@@ -250,7 +250,7 @@ class _Checker:
         for key, value in parameters.items():
             checked = self.parameter_value(value, f"{prefix}.parameters.{key}")
             if checked is not None:
-                values[key] = checked
+                values[key] = _resolve_file(checked, base_dir)
         return ComponentSpec(name, fmu, builtin, path, MappingProxyType(values))
 
     def parameter_value(self, value, key: str):
@@ -364,3 +364,16 @@ def _whole_steps(duration: float, step: float) -> bool:
 def _kind(value) -> str:
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
             list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
+
+
+def _resolve_file(value, base_dir: Path):
+    """A string naming an existing file relative to the scenario's folder -> its absolute path.
+
+    So a scenario can name its data (e.g. a Reference's ``record_x``) next to itself and run
+    from any working directory. Any other value is returned as it is.
+    """
+    if isinstance(value, str) and value and not Path(value).is_absolute():
+        candidate = base_dir / value
+        if candidate.is_file():
+            return str(candidate.resolve())
+    return value

@@ -116,7 +116,7 @@ def build_fmu(script: Path, out_dir: Path) -> Path:
         finally:
             _forget_staged_modules(stage, vendor.name, staged_script.stem)
         final = out_dir / Path(raw).name
-        partial = final.with_suffix(".fmu.part")
+        partial = final.with_name(f"{final.name}.{os.getpid()}.part")  # unique per process
         _make_reproducible(Path(raw), partial)
         os.replace(partial, final)
     return final
