@@ -234,3 +234,20 @@ def test_metrics_variables_must_be_6_vectors(scenario_file):
     with pytest.raises(ScenarioError, match=r"metrics\.reference_pose: the default "
                        r"reference\.pose_ref names no component 'reference'"):
         check(scenario_file(BASE + "[metrics]\n"))
+
+
+def test_string_parameter_naming_a_file_next_to_the_scenario_resolves_to_it(tmp_path):
+    from ehst.cosim.loader import scenario_from_dict
+
+    (tmp_path / "data").mkdir()
+    record = tmp_path / "data" / "quake.AT2"
+    record.write_text("header\n")
+    raw = {"simulation": {"stop_time": 1.0, "step_size": 0.001},
+           "components": {"reference": {"fmu": "Reference", "parameters": {
+               "record_x": "data/quake.AT2", "record_y": "data/absent.AT2",
+               "signal": "record"}}}}
+    scenario = scenario_from_dict(raw, base_dir=tmp_path)
+    parameters = scenario.components[0].parameters
+    assert parameters["record_x"] == str(record.resolve())  # found next to the scenario
+    assert parameters["record_y"] == "data/absent.AT2"  # no such file: left as written
+    assert parameters["signal"] == "record"
