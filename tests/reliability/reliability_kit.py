@@ -29,3 +29,13 @@ def run_ehst(*args: str, hash_seed: str | None = None,
     """Run ``ehst ARGS`` to its end in a child process from the repository root."""
     return subprocess.run(ehst_command(*args), capture_output=True, text=True, cwd=REPO,
                           timeout=timeout, env=child_env(hash_seed))
+
+
+def import_fmu_harness():
+    """``tests/fmus/fmu_harness.FmuHarness``: one FMU driven through fmpy, ports by name."""
+    folder = str(REPO / "tests" / "fmus")
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
+    from fmu_harness import FmuHarness
+
+    return FmuHarness
