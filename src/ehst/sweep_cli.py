@@ -1,7 +1,7 @@
 """``ehst sweep``: a parameter grid or Monte Carlo study of a scenario on Dask.
 
-Wire into ``ehst.cli.build_parser`` with ``sweep_cli.register(sub)``; dispatch
-``args.command == "sweep"`` to ``sweep_cli.handle(args)``. ``python -m ehst.sweep_cli`` runs
+Wire into ``ehst.cli.build_parser`` with ``sweep_cli.register(sub)``: it sets
+``handler=handle`` on the parsed arguments. ``python -m ehst.sweep_cli`` runs
 it alone. Exit codes: 0 every run completed; 1 some run failed (its row holds the error);
 2 a usage or input error (reported before any run starts); 130 interrupted.
 """
@@ -47,6 +47,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--no-results", action="store_true",
                         help="do not keep each run's results.csv (metrics only)")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.set_defaults(handler=handle)  # ehst.cli dispatches on args.handler
     return parser
 
 

@@ -135,3 +135,11 @@ def test_python_api_raises_before_running(tmp_path):
     with pytest.raises(SweepError, match="has no 'nope'"):
         sweep(PAPER, tmp_path, params=[("plant.nope", (1, 2))], workers=0)
     assert not (tmp_path / "runs").exists()
+
+
+def test_wired_into_ehst_cli(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "ehst.cli", "sweep", str(PAPER), "--param",
+                           "plant.nope=1,2", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.startswith("ehst: error: --param plant.nope:"), done.stderr
