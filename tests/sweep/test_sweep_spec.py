@@ -1,5 +1,7 @@
 """The sweep's option grammar, distributions and run table (no co-simulation)."""
 
+import pathlib
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -131,3 +133,12 @@ def test_flatten_metrics():
               "settings": {"band_hz": [0.1, 10.0]}}
     assert flatten(nested) == {"pose_error.X.rms": 1.0, "pose_error.X.max": 2.0,
                                "frf.X": None, "settings.band_hz": "[0.1, 10.0]"}
+
+
+def test_the_package_is_callable_as_ehst_sweep(tmp_path):
+    import ehst.sweep as package
+
+    assert package.sweep is not package  # the function, and the package still a package
+    with pytest.raises(SweepError, match="nothing to sweep"):
+        package(pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "paper_random.toml",
+                tmp_path, workers=0)
