@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import zipfile
 
+import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
@@ -89,3 +90,34 @@ def test_fmus_coexist_and_reload_after_their_folders_are_deleted(built_fmus):
                 fmu.initialize()
             finally:
                 fmu.close()
+
+
+@pytest.mark.parametrize("model", ["EhstPlant", "DofMapping", "Reference", "Aismc",
+                                   "PressureStabilizer"])
+def test_reset_restarts_like_a_fresh_instance(built_fmus, model):
+    # fmi2Reset after some steps, then the same initialization: the first outputs equal a
+    # fresh instance's to the bit (every internal state is rebuilt, nothing carried over)
+    from fmu_harness import FmuHarness
+
+    def outputs(fmu):
+        return np.concatenate([fmu.get(o.variable.name.split("[")[0])
+                               for o in fmu.description.outputs[:1]])
+
+    used, fresh = FmuHarness(built_fmus[model], "used"), FmuHarness(built_fmus[model], "fresh")
+    try:
+        used.initialize()
+        for name in [v.name for v in used.description.modelVariables
+                     if v.causality == "input"][:3]:
+            used.set(name, 1e-3)
+        for k in range(5):
+            used.step(k * 5e-4, 5e-4)
+        used.fmu.reset()
+        used.initialize()
+        fresh.initialize()
+        for k in range(3):
+            used.step(k * 5e-4, 5e-4)
+            fresh.step(k * 5e-4, 5e-4)
+        np.testing.assert_array_equal(outputs(used), outputs(fresh))
+    finally:
+        used.close()
+        fresh.close()
