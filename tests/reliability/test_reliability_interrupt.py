@@ -68,7 +68,7 @@ def test_signal_stops_the_run_cleanly(tmp_path, number):
     times = data[:, 0]
     assert (np.diff(times) > 0).all()
     # The master writes t_k = k h with 15 significant digits: one row per step from t = 0.
-    assert [row.split(",")[0] for row in rows] == ["%.15g" % (k * STEP)
+    assert [row.split(",")[0] for row in rows] == [f"{k * STEP:.15g}"
                                                    for k in range(len(rows))]
 
     run = json.loads((out / "run.json").read_text())
@@ -77,7 +77,10 @@ def test_signal_stops_the_run_cleanly(tmp_path, number):
 
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["complete"] is False and metrics["stopped_by"] == name
-    assert metrics["stopped_at"] == times[-1]  # stopped after the row of its last step
+    # Stopped right after the row of its last step: stopped_at = k h as the master computes
+    # it, the CSV's last time is the same number written with 15 significant digits.
+    assert f"{metrics['stopped_at']:.15g}" == rows[-1].split(",")[0]
+    assert run["stopped_at"] == metrics["stopped_at"]
     assert metrics["rows"] == len(rows)
     # The statistics are those of the rows in the CSV (recomputed here from the file; the CSV
     # keeps 15 significant digits, so rtol 1e-12 covers the rounding of ~1e-15 per value).
