@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import signal
 import sys
 import threading
@@ -97,6 +98,19 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
                         dest="overrides", help="override a value, e.g. plant.mass=3000 or "
                         "simulation.stop_time=20")
+
+
+def entry_point() -> None:
+    """The ``ehst`` console script: run :func:`main`, then leave without native teardown.
+
+    Every file is closed when main returns. Rarely (seen under load), pythonfmu 0.7's native
+    teardown at interpreter exit then aborts with "corrupted double-linked list" and turns a
+    finished run's exit status into 134; skipping that teardown keeps the real status.
+    """
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def main(argv=None) -> int:
@@ -421,4 +435,4 @@ class _Progress:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    entry_point()
