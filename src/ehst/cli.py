@@ -27,8 +27,9 @@ from types import MappingProxyType
 
 from .cosim.errors import CosimError, ScenarioError
 from .cosim.loader import is_fmu_path, load_scenario
-from .cosim.master import RunResult, SignalStop, plan_order, simulate
+from .cosim.master import RunResult, plan_order, simulate
 from .cosim.report import markdown_tables
+from .cosim.stopping import SignalStop
 from .cosim.system import builtin_or_file, resolve_system
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")

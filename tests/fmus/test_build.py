@@ -121,3 +121,27 @@ def test_reset_restarts_like_a_fresh_instance(built_fmus, model):
     finally:
         used.close()
         fresh.close()
+
+
+def test_build_after_an_fmu_put_its_pythonfmu_copy_first(built_fmus, tmp_path):
+    # in a fresh process, instantiating a PythonFMU first imports pythonfmu from the FMU's
+    # resources (a copy without binaries); a build in that process must still take the
+    # installed export library (it silently wrote FMUs without one: measured)
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent(f"""
+        import zipfile
+        from fmpy import simulate_fmu
+        from ehst.fmi.build import build_fmu, fmu_scripts
+        simulate_fmu({str(built_fmus["DofMapping"])!r}, stop_time=1e-3, step_size=5e-4)
+        import pythonfmu as now
+        assert "resources" in now.__file__, now.__file__  # the FMU's copy came first
+        built = build_fmu(fmu_scripts()["Reference"], {str(tmp_path)!r})
+        print(any(n.endswith(".so") for n in zipfile.ZipFile(built).namelist()))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-1] == "True"

@@ -15,8 +15,8 @@ import pytest
 from reliability_kit import PAPER_SCENARIO
 
 from ehst.cosim import load_scenario, resolve_system, simulate
-from ehst.cosim.master import SignalStop
 from ehst.cosim.recorder import read_results_csv
+from ehst.cosim.stopping import SignalStop
 
 H = 0.0005  # s, the scenario's step_size
 ASKED = 20  # the stop request comes at the 20th question, i.e. after 20 steps

@@ -89,9 +89,32 @@ def _stage(script: Path, stage: Path) -> tuple[Path, Path, Path]:
     return staged_script, vendor, requirements
 
 
+def _fmu_builder():
+    """pythonfmu's FmuBuilder, reading the export binaries from the installed pythonfmu.
+
+    Every PythonFMU carries a copy of pythonfmu's Python files (without the binaries) and puts
+    its resources folder first on sys.path when it is instantiated. A process that loaded an
+    FMU before building one may therefore import that copy, whose ``HERE`` has no binaries:
+    the builder then silently wrote FMUs without a shared library (measured). Point it at the
+    installed distribution, and refuse to build if that has no binaries either.
+    """
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    from pythonfmu import builder
+
+    try:
+        installed = Path(str(distribution("pythonfmu").locate_file("pythonfmu")))
+    except PackageNotFoundError as error:
+        raise BuildError("pythonfmu is not installed: pip install pythonfmu") from error
+    if not (installed / "resources" / "binaries").is_dir():
+        raise BuildError(f"pythonfmu at '{installed}' has no export binaries")
+    builder.HERE = installed
+    return builder.FmuBuilder
+
+
 def build_fmu(script: Path, out_dir: Path) -> Path:
     """Build one slave script into ``out_dir/<ModelName>.fmu`` and return its path."""
-    from pythonfmu.builder import FmuBuilder
+    FmuBuilder = _fmu_builder()
 
     script, out_dir = Path(script), Path(out_dir)
     if not script.is_file():
@@ -116,10 +139,20 @@ def build_fmu(script: Path, out_dir: Path) -> Path:
         finally:
             _forget_staged_modules(stage, vendor.name, staged_script.stem)
         final = out_dir / Path(raw).name
+        _check_binaries(Path(raw))
         partial = final.with_name(f"{final.name}.{os.getpid()}.part")  # unique per process
         _make_reproducible(Path(raw), partial)
         os.replace(partial, final)
     return final
+
+
+def _check_binaries(fmu: Path) -> None:
+    """BuildError unless the archive holds the Linux shared library of its model."""
+    with zipfile.ZipFile(fmu) as archive:
+        if not any(n.startswith("binaries/linux64/") and n.endswith(".so")
+                   for n in archive.namelist()):
+            raise BuildError(f"built '{fmu.name}' without binaries/linux64: pythonfmu's "
+                             "export library was not found")
 
 
 def _forget_staged_modules(stage: Path, package: str, module: str) -> None:
