@@ -210,6 +210,11 @@ def builtin_fmu(name: str) -> Path:
     script = scripts[model]
     target_dir = cache_dir() / source_hash(script)
     target = target_dir / f"{model}.fmu"
+    if target.exists():
+        try:
+            _check_binaries(target)
+        except (BuildError, zipfile.BadZipFile):  # a broken earlier build: make it again
+            target.unlink()
     if not target.exists():
         build_fmu(script, target_dir)
     return target
