@@ -139,7 +139,9 @@ def test_build_after_an_fmu_put_its_pythonfmu_copy_first(built_fmus, tmp_path):
         import pythonfmu as now
         assert "resources" in now.__file__, now.__file__  # the FMU's copy came first
         built = build_fmu(fmu_scripts()["Reference"], {str(tmp_path)!r})
-        print(any(n.endswith(".so") for n in zipfile.ZipFile(built).namelist()))
+        print(any(n.endswith(".so") for n in zipfile.ZipFile(built).namelist()), flush=True)
+        import os
+        os._exit(0)  # skip pythonfmu 0.7's native teardown, which can abort here (measured)
     """)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=300)
