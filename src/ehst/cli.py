@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import signal
 import sys
 import threading
@@ -102,16 +101,10 @@ def _common(parser: argparse.ArgumentParser) -> None:
 
 
 def entry_point() -> None:
-    """The ``ehst`` console script: run :func:`main`, then leave without native teardown.
+    """The ``ehst`` console script: :func:`main`, then exit without native teardown."""
+    from .process import exit_without_teardown
 
-    Every file is closed when main returns. Rarely (seen under load), pythonfmu 0.7's native
-    teardown at interpreter exit then aborts with "corrupted double-linked list" and turns a
-    finished run's exit status into 134; skipping that teardown keeps the real status.
-    """
-    code = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
+    exit_without_teardown(main())
 
 
 def main(argv=None) -> int:

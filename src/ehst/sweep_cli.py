@@ -125,4 +125,6 @@ class _Bar:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    from .process import exit_without_teardown
+
+    exit_without_teardown(main())

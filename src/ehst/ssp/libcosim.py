@@ -219,4 +219,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    from ..process import exit_without_teardown
+
+    exit_without_teardown(main())
