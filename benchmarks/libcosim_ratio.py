@@ -1,7 +1,7 @@
 """Benchmark 3: the same FMUs under libcosim (its fixed-step algorithm = ehst's jacobi) and
 under ehst's jacobi master: wall-time ratio ehst / libcosim per communication step.
 
-    /tmp/venv0/bin/python benchmarks/libcosim_ratio.py --seconds 2
+    python benchmarks/libcosim_ratio.py --seconds 2
 
 The paper loop is exported as an SSP (``ehst.ssp.export_ssp``) with the jacobi-tolerant
 gains of tests/interop (the paper's gains diverge with jacobi's loop delay) and run by

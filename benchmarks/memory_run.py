@@ -1,7 +1,7 @@
 """Benchmark 5: peak resident memory of one recorded paper-loop run, streamed to results.csv.
 
-    /tmp/venv0/bin/python benchmarks/memory_run.py --seconds 600
-    /tmp/venv0/bin/python benchmarks/memory_run.py --seconds 1 3 6   # and extrapolate
+    python benchmarks/memory_run.py --seconds 600
+    python benchmarks/memory_run.py --seconds 1 3 6   # and extrapolate
 
 Each duration runs in its own child process (``ehst.cosim.simulate`` with the scenario's
 recording and a CSV path, then the metrics), which reports its peak RSS (``ru_maxrss``).

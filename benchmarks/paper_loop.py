@@ -1,8 +1,8 @@
 """Benchmarks 1 and 2: the paper loop (AISMC, random reference) under the ehst master, timed
 per FMU, and the same loop as one in-process Python function with no FMI (the floor).
 
-    /tmp/venv0/bin/python benchmarks/paper_loop.py --seconds 10
-    /tmp/venv0/bin/python benchmarks/paper_loop.py --seconds 1 --profile 25
+    python benchmarks/paper_loop.py --seconds 10
+    python benchmarks/paper_loop.py --seconds 1 --profile 25
 
 Benchmark 1 runs ``scenarios/paper_random.toml`` (stop time ``--seconds``, step 0.5 ms) through
 ``ehst.cosim.simulate`` with every fmi2GetReal / fmi2SetReal / fmi2DoStep wrapped by a

@@ -1,7 +1,7 @@
 """Benchmark 4: a 16-run sweep of the paper loop in this process (sequential) and on a
 2-process Dask LocalCluster: parallel efficiency = T_sequential / (2 T_dask).
 
-    /tmp/venv0/bin/python benchmarks/sweep_scaling.py --runs 16 --seconds 0.2 --workers 2
+    python benchmarks/sweep_scaling.py --runs 16 --seconds 0.2 --workers 2
 
 The 16 runs differ in ``plant.payload_mass`` (equal cost). T_dask includes starting and
 stopping the LocalCluster (printed apart), as a user pays it.

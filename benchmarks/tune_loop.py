@@ -5,8 +5,8 @@ prints pose-error and acceleration-error RMS per axis for each controller. Gains
 overridden with ``--set name=value`` (fields of SlidingModeGains); plant parameters with
 ``--plant name=value``.
 
-    /tmp/venv0/bin/python benchmarks/tune_loop.py --seconds 10 smc asmc ismc aismc
-    /tmp/venv0/bin/python benchmarks/tune_loop.py --seconds 3 --fast --set c1=600 aismc
+    python benchmarks/tune_loop.py --seconds 10 smc asmc ismc aismc
+    python benchmarks/tune_loop.py --seconds 3 --fast --set c1=600 aismc
 
 ``--fast`` uses the plant's small-angle geometry (for quick scans; report full runs).
 ``--budget`` reruns the given controllers with each plant nonlinearity switched off in turn.

@@ -11,7 +11,7 @@ A chain of trivial test FMUs (counter -> gain -> gain -> delay -> gain) runs 20,
 
 The master overhead per step is (1) - (2); each is the fastest of 3 runs.
 
-    /tmp/venv0/bin/python tests/cosim/bench_master_overhead.py
+    python tests/cosim/bench_master_overhead.py
 """
 
 from __future__ import annotations

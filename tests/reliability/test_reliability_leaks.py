@@ -2,7 +2,7 @@
 
 Resident memory (RSS, from ``/proc/self/statm``) and open file descriptors (``/proc/self/fd``)
 are read before and after; the bounds below were chosen from measurements on this machine
-(``/tmp/venv0/bin/python``, EhstPlant built by ``ehst.fmi.build.builtin_fmu``):
+(the development venv, EhstPlant built by ``ehst.fmi.build.builtin_fmu``):
 
 * one EhstPlant instance alive (extracted, library loaded, initialised, stepped once) costs
   about 0.62 MB of RSS (31 MB for 50);
