@@ -6,8 +6,11 @@ integrated state only: the plant has no direct feedthrough. Every physical param
 """
 
 import numpy as np
+from pythonfmu.enums import Fmi2Status
 
 from ehst.fmi.slave import EhstSlave, pose_units
+from ehst.physics.actuator import beyond_stroke
+from ehst.physics.kinematics import ACTUATORS
 from ehst.physics.plant import PlantModel
 
 
@@ -32,6 +35,8 @@ class EhstPlant(EhstSlave):
         self.add_output("p_load", 8, "Pa", "Load pressure P_L of each actuator")
         self.add_output("f_act", 8, "N", "Actuator force on the table")
         self.add_output("pose_true", 6, pose_units(), "True table pose X Y Z Rx Ry Rz")
+        self.add_output("end_stop", 8, "1", "1 while the actuator is beyond its stroke (in "
+                        "contact with an end stop), else 0")
         self.model = None
         self.state = None
 
@@ -40,8 +45,15 @@ class EhstPlant(EhstSlave):
         self.state = self.model.initial_state()
         self._publish()
 
-    def _publish(self):
+    def _publish(self, t=None):
         out = self.model.outputs(self.state)
+        hit = beyond_stroke(out.x_act, self.model.params.stroke)
+        if t is not None and (hit & (self.end_stop == 0.0)).any():
+            names = ", ".join(a for a, new in zip(ACTUATORS, hit & (self.end_stop == 0.0),
+                                                  strict=True) if new)
+            self.log(f"{self.instance_name}: end stop hit by {names} at t = {t:.6g} s "
+                     f"(stroke beyond +-{self.model.params.stroke:g} m)", Fmi2Status.warning)
+        self.end_stop[:] = hit
         self.x_act[:] = out.x_act
         self.v_act[:] = out.v_act
         self.a_act[:] = out.a_act
@@ -55,7 +67,7 @@ class EhstPlant(EhstSlave):
         if not np.isfinite(new_state).all():
             raise ValueError("the plant state became non-finite (integrator diverged)")
         self.state = new_state
-        self._publish()
+        self._publish(t + h)
 
     def get_internal_state(self):
         return {"state": self.state.tolist()}

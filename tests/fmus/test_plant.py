@@ -118,3 +118,17 @@ def test_nan_current_rejects_the_step_and_outputs_stay_finite(harness):
         fmu.step(0.0, H)
     assert any("i_offset[4]" in m for m in fmu.errors())
     assert_allclose(fmu.get("x_act"), before)
+
+
+def test_end_stop_hit_is_a_flag_output_and_a_warning(harness):
+    fmu = harness("EhstPlant")
+    fmu.initialize()
+    assert np.all(fmu.get("end_stop") == 0.0)
+    current = _hold(fmu)
+    current[0] = current[1] = P.current_limit  # full opening on x1 and x2: +X at ~1 m/s
+    _run(fmu, current, 0.2)  # the 50-mm half stroke is reached within about 0.1 s
+    flags = fmu.get("end_stop")
+    assert flags[0] == 1.0 and flags[1] == 1.0 and np.all(flags[4:] == 0.0)
+    assert np.all(np.abs(fmu.get("x_act")[:2]) > P.stroke)
+    warnings = [m for status, m in fmu.messages if status == 1]
+    assert any("end stop hit by x1, x2" in m for m in warnings), warnings
