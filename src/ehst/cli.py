@@ -30,6 +30,7 @@ from .cosim.master import RunResult, plan_order, simulate
 from .cosim.report import markdown_tables
 from .cosim.stopping import SignalStop
 from .cosim.system import builtin_or_file, resolve_system
+from .process import print_error, report_input_error
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
 
@@ -131,22 +132,13 @@ def _main(argv) -> int:
     except SystemExit as done:  # --help
         return int(done.code or 0)
     except KeyboardInterrupt:
-        _error("interrupted; results.csv keeps the rows recorded so far")
+        print_error("interrupted; results.csv keeps the rows recorded so far")
         return 130
     except _Interrupted as stopped:
-        _error(f"stopped by {stopped.name}{stopped.detail}")
+        print_error(f"stopped by {stopped.name}{stopped.detail}")
         return stopped.exit_code
-    except (UsageError, ScenarioError, CosimError) as error:
-        for line in str(error).splitlines() or [type(error).__name__]:
-            _error(line)
-        return 2
-    except OSError as error:
-        _error(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
-        return 2
-
-
-def _error(line: str) -> None:
-    print(f"ehst: error: {line}", file=sys.stderr)
+    except (UsageError, ScenarioError, CosimError, OSError) as error:
+        return report_input_error(error)
 
 
 def _build(args) -> int:
@@ -157,7 +149,7 @@ def _build(args) -> int:
         paths = build_all(args.out)
         folders = cross_check(args.cross_check, paths) if args.cross_check else []
     except BuildError as error:
-        _error(str(error))
+        print_error(str(error))
         return 1
     for path in [*paths, *folders]:
         print(path)
@@ -180,7 +172,7 @@ def _run(args) -> int:
     out = _out_dir(args)
     result = _simulate(system, out, label=args.scenario.name)
     if not result.ok:
-        _error(f"run failed {result.failure.describe()}; {out / 'results.csv'} keeps "
+        print_error(f"run failed {result.failure.describe()}; {out / 'results.csv'} keeps "
                f"{len(result.rows)} rows up to t = {result.time[-1]:.6g} s"
                if len(result.rows) else f"run failed {result.failure.describe()}")
         return 1
@@ -307,7 +299,7 @@ def _compare(args) -> int:
     for name, (ok, message, metrics, result) in outcomes.items():
         label = variants[name][2]
         if not ok:
-            _error(f"{label}: run failed {message}")
+            print_error(f"{label}: run failed {message}")
             failed.append(name)
             continue
         comparison[name], labels[name], runs[label] = metrics, label, result

@@ -23,12 +23,9 @@ import sys
 from pathlib import Path
 
 from .cosim.errors import CosimError, ScenarioError
+from .process import print_error, report_input_error
 
 COMMANDS = ("export-ssp", "info", "validate")
-
-
-def _error(line: str) -> None:
-    print(f"ehst: error: {line}", file=sys.stderr)
 
 
 def register(subparsers) -> None:
@@ -64,13 +61,8 @@ def export_ssp_command(args) -> int:
         scenario = load_any(args.scenario, args.overrides, args.swap)
         out = args.output if args.output is not None else Path(args.scenario.stem + ".ssp")
         print(export_ssp(scenario, out))
-    except (ScenarioError, CosimError) as error:
-        for line in str(error).splitlines():
-            _error(line)
-        return 2
-    except OSError as error:
-        _error(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
-        return 2
+    except (ScenarioError, CosimError, OSError) as error:
+        return report_input_error(error)
     return 0
 
 
@@ -81,7 +73,7 @@ def info_command(args) -> int:
     try:
         info = read_info(args.fmu)
     except NotAnFmuError as error:
-        _error(str(error))
+        print_error(str(error))
         return 2
     print(json.dumps(info_dict(info), indent=2) if args.json else format_info(info))
     return 0
@@ -95,14 +87,14 @@ def validate_command(args) -> int:
     try:
         paths = list(args.fmus) or [builtin_fmu(model) for model in fmu_scripts()]
     except BuildError as error:
-        _error(str(error))
+        print_error(str(error))
         return 1
     failed = False
     for path in paths:
         try:
             problems = validation_problems(path, getattr(args, "role", None))
         except NotAnFmuError as error:
-            _error(str(error))
+            print_error(str(error))
             return 2
         if problems:
             failed = True
@@ -156,7 +148,7 @@ def _build_with_cross_check(argv: list[str]) -> int:
     try:
         paths = build_all(args.out)
     except BuildError as error:
-        _error(str(error))
+        print_error(str(error))
         return 1
     for path in paths:
         print(path)
@@ -178,7 +170,7 @@ def main(argv=None) -> int:
         if argv and argv[0] == "build" and any(a.startswith("--cross-check") for a in argv):
             return _build_with_cross_check(argv[1:])
     except _UsageError as error:
-        _error(f"{error} (see 'ehst {argv[0]} --help')")
+        print_error(f"{error} (see 'ehst {argv[0]} --help')")
         return 2
     except SystemExit as done:  # --help
         return int(done.code or 0)

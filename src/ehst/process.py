@@ -1,4 +1,4 @@
-"""Ending an ehst process."""
+"""Ending an ehst process, and its one-line error messages."""
 
 from __future__ import annotations
 
@@ -18,3 +18,18 @@ def exit_without_teardown(code: int) -> None:
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(int(code))
+
+
+def print_error(line: str) -> None:
+    """One ``ehst: error: ...`` line on stderr."""
+    print(f"ehst: error: {line}", file=sys.stderr)
+
+
+def report_input_error(error: Exception) -> int:
+    """Print a user-input error (one line per problem, no traceback); return exit code 2."""
+    if isinstance(error, OSError):
+        print_error(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
+    else:
+        for line in str(error).splitlines() or [type(error).__name__]:
+            print_error(line)
+    return 2

@@ -14,6 +14,7 @@ import time as _time
 from pathlib import Path
 
 from .cosim.errors import CosimError, ScenarioError
+from .process import print_error, report_input_error
 from .sweep import SweepError, sweep
 
 
@@ -62,19 +63,14 @@ def handle(args) -> int:
                       keep_results=not args.no_results,
                       progress=bar)
     except KeyboardInterrupt:
-        _error(f"interrupted; {args.out / 'runs'} keeps the completed runs (re-run to resume)")
+        print_error(f"interrupted; {args.out / 'runs'} keeps the completed runs (re-run to resume)")
         return 130
-    except (SweepError, ScenarioError, CosimError) as error:
-        for line in str(error).splitlines() or [type(error).__name__]:
-            _error(line)
-        return 2
-    except OSError as error:
-        _error(f"{error.filename or ''}: {error.strerror or error}".lstrip(": "))
-        return 2
+    except (SweepError, ScenarioError, CosimError, OSError) as error:
+        return report_input_error(error)
     finally:
         bar.close()
     for row in table.failed:
-        _error(f"run {row['run']} failed: {row['error']}")
+        print_error(f"run {row['run']} failed: {row['error']}")
     print(args.out / "sweep.csv")
     print(args.out / "sweep.json")
     return 1 if table.failed else 0
@@ -90,10 +86,6 @@ def main(argv=None) -> int:
     except SystemExit as done:
         return int(done.code or 0)
     return handle(args)
-
-
-def _error(line: str) -> None:
-    print(f"ehst: error: {line}", file=sys.stderr)
 
 
 class _Bar:
