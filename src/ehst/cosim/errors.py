@@ -14,7 +14,19 @@ class Problem:
     message: str
 
     def __str__(self) -> str:
-        return f"{self.source}: {self.key}: {self.message}"
+        return one_line(f"{self.source}: {one_line(self.key, _KEY_CHARS)}: {self.message}")
+
+
+_KEY_CHARS = 200  # a key longer than this is shown cut (keys come from untrusted files)
+_LINE_CHARS = 2000  # a problem line longer than this is shown cut
+_SHOWN_PROBLEMS = 50  # str(ScenarioError) shows this many problems, then how many more
+
+
+def one_line(text: str, limit: int = _LINE_CHARS) -> str:
+    """``text`` with control characters escaped (so it stays one line) and cut to ``limit``
+    characters with ``...`` (names and values in messages may come from a hostile file)."""
+    text = "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in str(text))
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 class ScenarioError(ValueError):
@@ -25,7 +37,11 @@ class ScenarioError(ValueError):
 
     def __init__(self, problems):
         self.problems = tuple(problems)
-        super().__init__("\n".join(str(p) for p in self.problems))
+        lines = [str(p) for p in self.problems[:_SHOWN_PROBLEMS]]
+        if len(self.problems) > _SHOWN_PROBLEMS:
+            lines.append(f"{self.problems[0].source}: ({len(self.problems) - _SHOWN_PROBLEMS} "
+                         "more problems not shown)")
+        super().__init__("\n".join(lines))
 
 
 class CosimError(ValueError):

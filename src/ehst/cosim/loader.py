@@ -31,6 +31,7 @@ from .model import (
     VariableRef,
 )
 from .overrides import apply_overrides, is_fmu_path, no_component, parse_override, parse_swap
+from .scenario_limits import raw_problems, read_scenario_text, steps_problem
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -77,15 +78,14 @@ def load_scenario(path, overrides=(), swaps=()) -> Scenario:
 
         return load_system(path, overrides, swaps)
     source = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError([Problem(source, "(file)", f"cannot read the scenario: "
-                                     f"{error.strerror or error}")]) from None
+    text = read_scenario_text(path, source)  # bounded size, UTF-8
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise ScenarioError([Problem(source, "(file)", f"not valid TOML: {error}")]) from None
+    except RecursionError:
+        raise ScenarioError([Problem(source, "(file)", "arrays or inline tables nested too "
+                                     "deeply")]) from None
     return scenario_from_dict(raw, source=source, base_dir=path.resolve().parent,
                               overrides=overrides, swaps=swaps, path=path)
 
@@ -94,6 +94,9 @@ def scenario_from_dict(raw: dict, source: str = "<scenario>", base_dir: Path | N
                        overrides=(), swaps=(), path: Path | None = None) -> Scenario:
     """Check a parsed scenario (as from ``tomllib``) and build the :class:`Scenario`."""
     checker = _Checker(source)
+    too_big = raw_problems(raw)  # before anything walks the dict recursively
+    if too_big:
+        raise ScenarioError([Problem(source, key, message) for key, message in too_big])
     raw = copy.deepcopy(raw)
     apply_overrides(raw, overrides, swaps, checker.problems, checker.provenance)
     scenario = checker.scenario(raw, base_dir or Path.cwd(), path)
@@ -202,6 +205,10 @@ class _Checker:
         if stop <= start:
             self.problem("simulation.stop_time",
                          f"expected a time after start_time = {start!r} s, got {stop!r}")
+            ok = False
+        too_many = steps_problem(start, stop, step) if ok else None
+        if too_many:
+            self.problem("simulation.step_size", too_many)
             ok = False
         if ok and not _whole_steps(stop - start, step):
             self.problem("simulation.stop_time", f"expected stop_time - start_time to be a whole "
@@ -358,6 +365,8 @@ class _Checker:
 
 def _whole_steps(duration: float, step: float) -> bool:
     ratio = duration / step
+    if not math.isfinite(ratio):  # e.g. 1e300 / 1e-300
+        return False
     return abs(ratio - round(ratio)) <= _GRID_TOLERANCE * max(1.0, abs(ratio))
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 from .errors import Problem, ScenarioError
 from .interface import FmuInterface, FmuLoadError, Port
 from .model import ComponentSpec, Scenario, VariableRef
+from .scenario_limits import record_size_problem
 
 
 @dataclass(frozen=True)
@@ -120,6 +121,9 @@ def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) 
     by_name = {c.name: i for i, c in enumerate(components)}
     links = _links(scenario, components, by_name, problems, scenario.source)
     recorded = _recorded(scenario, components, by_name, problems, scenario.source)
+    too_big = record_size_problem(scenario, recorded)
+    if too_big:
+        problems.append(Problem(scenario.source, "record", too_big))
     if scenario.metrics.enabled:
         _check_metrics(scenario, components, by_name, problems, scenario.source)
     if problems:
