@@ -13,6 +13,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
+from ..archive import ArchiveError, check_fmu
 from .errors import CosimError
 
 _ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
@@ -82,9 +83,14 @@ class FmuInterface:
         if not path.is_file():
             raise FmuLoadError(f"no FMU file at '{path}'")
         try:
+            check_fmu(path)  # safe member names, bounded sizes, before fmpy reads it
             md = read_model_description(str(path), validate=False)
+        except ArchiveError as error:
+            raise FmuLoadError(str(error)) from None
         except Exception as error:  # fmpy raises bare Exception, zipfile/lxml their own
-            raise FmuLoadError(f"'{path}' is not a readable FMU: {error}") from None
+            first = str(error).strip().splitlines()[0] if str(error).strip() else type(
+                error).__name__
+            raise FmuLoadError(f"'{path}' is not a readable FMU: {first}") from None
         if not str(md.fmiVersion).startswith("2.") or md.coSimulation is None:
             raise FmuLoadError(f"'{path}' is not an FMI 2.0 co-simulation FMU "
                                f"(fmiVersion {md.fmiVersion!r})")

@@ -29,11 +29,13 @@ import math
 import platform
 import re
 import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .. import __version__
+from ..archive import safe_extract
 from .build import BuildError, builtin_fmu, fmu_scripts
 
 START_TIME = 0.0
@@ -90,7 +92,7 @@ def _structured(time: np.ndarray, columns: dict[str, np.ndarray]) -> np.ndarray:
 def reference_result(fmu, inputs: np.ndarray | None, stop_time: float = STOP_TIME,
                      step_size: float = STEP_SIZE) -> np.ndarray:
     """Outputs of ``fmu`` at every step from START_TIME to ``stop_time`` (see module doc)."""
-    from fmpy import extract, read_model_description
+    from fmpy import read_model_description
     from fmpy.fmi2 import FMU2Slave
 
     md = read_model_description(str(fmu), validate=False)
@@ -101,7 +103,7 @@ def reference_result(fmu, inputs: np.ndarray | None, stop_time: float = STOP_TIM
     out_vrs = [v.valueReference for v in outputs]
     n_steps = round((stop_time - START_TIME) / step_size)
     rows = np.empty((n_steps + 1, len(outputs)))
-    unzipped = extract(str(fmu))
+    unzipped = str(safe_extract(fmu, tempfile.mkdtemp(prefix="ehst_crosscheck_")))
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
                       modelIdentifier=md.coSimulation.modelIdentifier,
                       instanceName="crosscheck")

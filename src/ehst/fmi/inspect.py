@@ -24,6 +24,7 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..archive import ArchiveError, check_fmu
 from ..ssp.units import fmu_unit_definitions, unit_definition
 
 _ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
@@ -128,10 +129,10 @@ def read_model(path):
         raise NotAnFmuError(f"'{path}': no such file")
     if path.is_dir() or not zipfile.is_zipfile(path):
         raise NotAnFmuError(f"'{path}' is not an FMU: not a zip archive")
-    with zipfile.ZipFile(path) as archive:
-        if "modelDescription.xml" not in archive.namelist():
-            raise NotAnFmuError(f"'{path}' is not an FMU: no modelDescription.xml in the "
-                                "archive")
+    try:
+        check_fmu(path)  # safe member names, bounded sizes, a modelDescription.xml
+    except ArchiveError as error:
+        raise NotAnFmuError(str(error)) from None
     try:
         return read_model_description(str(path), validate=False)
     except Exception as error:  # fmpy raises bare Exception, lxml its own

@@ -37,6 +37,7 @@ from urllib.parse import unquote, urlparse
 
 from fmpy import read_model_description
 
+from ..archive import ArchiveError, check_archive, safe_extract
 from ..cosim.errors import Problem, ScenarioError
 from ..cosim.interface import FmuInterface, FmuLoadError
 from ..cosim.loader import scenario_from_dict
@@ -97,7 +98,8 @@ def load_system(path, overrides=(), swaps=(), extract_dir=None) -> Scenario:
         raise ScenarioError([Problem(source, "(file)", "expected an .ssp archive or an .ssd "
                                      "file")])
     problems: list[Problem] = []
-    system = read_ssd(ssd_path, source, problems)
+    system = read_ssd(ssd_path, source, problems,
+                      root=ssd_path.parent if suffix == ".ssp" else None)
     if system is None:
         raise ScenarioError(problems)
     raw = _Translator(system, ssd_path.parent, source, problems, suffix == ".ssp").raw()
@@ -121,22 +123,23 @@ def _extract(path: Path, source: str, extract_dir) -> Path:
     target = Path(extract_dir)
     if (target / SSD_NAME).is_file():
         return target / SSD_NAME
-    try:
-        with zipfile.ZipFile(path) as archive:
-            names = archive.namelist()
-            unsafe = [n for n in names if n.startswith(("/", "\\")) or ".." in Path(n).parts]
-            if unsafe:
-                raise ScenarioError([Problem(source, unsafe[0], "an archive member outside "
-                                             "the archive's folder: refused")])
-            if SSD_NAME not in names:
-                raise ScenarioError([Problem(source, SSD_NAME, "missing: an SSP archive "
-                                             f"holds its system in {SSD_NAME} at its root")])
-            target.parent.mkdir(parents=True, exist_ok=True)
-            staging = Path(tempfile.mkdtemp(prefix=".ssp_", dir=target.parent))
-            archive.extractall(staging)
-    except zipfile.BadZipFile:
+    if not zipfile.is_zipfile(path):
         raise ScenarioError([Problem(source, "(file)", "not an SSP archive (not a zip "
-                                     "file)")]) from None
+                                     "file)")])
+    try:
+        names = [info.filename for info in check_archive(path)]
+        if SSD_NAME not in names:
+            raise ScenarioError([Problem(source, SSD_NAME, "missing: an SSP archive "
+                                         f"holds its system in {SSD_NAME} at its root")])
+        target.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=".ssp_", dir=target.parent))
+        try:
+            safe_extract(path, staging)
+        except ArchiveError:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
+    except ArchiveError as error:
+        raise ScenarioError([Problem(source, "(file)", error.detail)]) from None
     try:
         os.replace(staging, target)
     except OSError:  # another process unpacked the same archive meanwhile
@@ -150,6 +153,7 @@ class _Translator:
     def __init__(self, system: SsdSystem, base: Path, source: str, problems: list,
                  archive: bool):
         self.system, self.base, self.source, self.problems = system, base, source, problems
+        self.archive = archive
         self.where = "in the archive" if archive else f"in '{base}'"
         self.interfaces: dict[str, FmuInterface] = {}
         self.units: dict[str, dict[str, UnitDefinition]] = {}
@@ -188,6 +192,10 @@ class _Translator:
                          "URIs are supported")
             return None
         path = (self.base / unquote(uri.path)).resolve()
+        if self.archive and not path.is_relative_to(self.base.resolve()):
+            self.problem(comp.label, f"source '{comp.source}': outside the archive: refused "
+                         "(an .ssp runs only the FMUs it holds)")
+            return None
         if not path.is_file():
             self.problem(comp.label, f"source '{comp.source}': no FMU there {self.where}")
             return None

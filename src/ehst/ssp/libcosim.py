@@ -36,6 +36,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 
+from ..archive import ArchiveError, read_member
 from .xmlns import q
 
 NANOSECONDS = 1_000_000_000
@@ -130,8 +131,7 @@ def default_experiment(ssp) -> tuple[float | None, float | None]:
     if ssp.is_dir():
         root = ElementTree.parse(ssp / "SystemStructure.ssd").getroot()
     else:
-        with zipfile.ZipFile(ssp) as archive:
-            root = ElementTree.fromstring(archive.read("SystemStructure.ssd"))
+        root = ElementTree.fromstring(read_member(ssp, "SystemStructure.ssd"))
     experiment = root.find(q("ssd", "DefaultExperiment"))
     stop = None if experiment is None or experiment.get("stopTime") is None else float(
         experiment.get("stopTime"))
@@ -207,7 +207,7 @@ def main(argv=None) -> int:
             raise LibcosimError("no stop time: give --stop-time or a DefaultExperiment stopTime")
         variables = [v.strip() for v in args.variables.split(",") if v.strip()]
         columns, rows = _simulate(args.ssp, variables, stop, args.step_size)
-    except (LibcosimError, OSError, zipfile.BadZipFile) as error:
+    except (LibcosimError, OSError, ArchiveError, zipfile.BadZipFile) as error:
         print(f"libcosim: error: {error}", file=sys.stderr)
         return 1
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from xml.etree import ElementTree
 
+from .. import limits
 from ..cosim.errors import Problem
 from .units import UnitDefinition
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, local, q
@@ -88,25 +89,38 @@ class SsdSystem:
     ehst: ElementTree.Element | None = None  # the ehst:Scenario element, if any
 
 
-def read_ssd(path: Path, source: str, problems: list[Problem]) -> SsdSystem | None:
+def read_ssd(path: Path, source: str, problems: list[Problem],
+             root: Path | None = None) -> SsdSystem | None:
     """Parse ``path``; append a :class:`Problem` (``source``, element, message) for each
-    problem found; return None if the file cannot be read as an SSD at all."""
+    problem found; return None if the file cannot be read as an SSD at all. With ``root``
+    (an extracted archive), parameter files outside ``root`` are refused."""
     try:
-        root = ElementTree.parse(path).getroot()
-    except (OSError, ElementTree.ParseError) as error:
+        element = parse_xml(path)
+    except (OSError, ValueError, ElementTree.ParseError) as error:
         problems.append(Problem(source, path.name, f"not a readable XML file: {error}"))
         return None
-    if root.tag != q("ssd", "SystemStructureDescription"):
+    if element.tag != q("ssd", "SystemStructureDescription"):
         problems.append(Problem(source, path.name, "expected an ssd:SystemStructureDescription "
-                                f"(SSP 1.0) root element, found <{local(root.tag)}>"))
+                                f"(SSP 1.0) root element, found <{local(element.tag)}>"))
         return None
-    reader = _Reader(path, source, problems)
-    return reader.system(root)
+    reader = _Reader(path, source, problems, root)
+    return reader.system(element)
+
+
+def parse_xml(path: Path) -> ElementTree.Element:
+    """The root element of the XML file ``path``; ValueError naming the limit if it holds
+    more than ``EHST_MAX_XML_BYTES`` bytes (expat refuses entity-expansion bombs itself)."""
+    too_big = limits.XML_BYTES.exceeded(path.stat().st_size, "it holds")
+    if too_big:
+        raise ValueError(too_big)
+    return ElementTree.parse(path).getroot()
 
 
 class _Reader:
-    def __init__(self, path: Path, source: str, problems: list[Problem]):
+    def __init__(self, path: Path, source: str, problems: list[Problem],
+                 root: Path | None = None):
         self.path, self.source, self.problems = path, source, problems
+        self.root = None if root is None else root.resolve()
 
     def problem(self, key: str, message: str) -> None:
         self.problems.append(Problem(self.source, key, message))
@@ -202,9 +216,12 @@ class _Reader:
         href = element.get("source")
         if href is not None:
             path = (self.path.parent / href).resolve()
+            if self.root is not None and not path.is_relative_to(self.root):
+                self.problem(key, f"source '{href}': outside the archive: refused")
+                return []
             try:
-                parameter_set = ElementTree.parse(path).getroot()
-            except (OSError, ElementTree.ParseError) as error:
+                parameter_set = parse_xml(path)
+            except (OSError, ValueError, ElementTree.ParseError) as error:
                 self.problem(key, f"source '{href}': cannot read the parameter values "
                              f"file: {error}")
                 return []
