@@ -30,6 +30,43 @@ STANDARD_GRAVITY = 9.80665  # m/s^2, converts AT2 values in g
 
 _NPTS_DT = re.compile(r"NPTS\s*=\s*(\d+)\s*,?\s*DT\s*=\s*([-+0-9.EeDd]+)", re.IGNORECASE)
 
+# Bounds on a record file from an untrusted source (a real PEER record: ~100 kB, 5000 samples
+# at 0.005-0.02 s). Constants, not options: this module is vendored into the FMUs.
+MAX_RECORD_BYTES = 32 << 20  # bytes of one record file
+MAX_SAMPLES = 1_000_000  # samples of one record
+MIN_DT = 1e-4  # s, shortest sample interval (10 kHz)
+MAX_DT = 1.0  # s, longest sample interval
+_SHOWN = 80  # characters of a malformed token or line quoted in a message
+
+
+def _read_lines(path: Path) -> list[str]:
+    """The lines of the text file ``path`` (at most MAX_RECORD_BYTES, UTF-8)."""
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_RECORD_BYTES + 1)
+        if len(data) > MAX_RECORD_BYTES:
+            raise RecordError(f"{path}: more than {MAX_RECORD_BYTES} bytes: not a ground-motion "
+                              "record")
+        return data.decode("utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise RecordError(f"{path}: cannot read record: {detail}") from None
+
+
+def _shown(text: str) -> str:
+    """``repr(text)``, cut to _SHOWN characters (tokens and lines come from the file)."""
+    text = repr(text)
+    return text if len(text) <= _SHOWN else text[:_SHOWN - 3] + "..."
+
+
+def _check_sampling(path: Path, where: str, npts: int, dt: float) -> None:
+    if npts > MAX_SAMPLES:
+        raise RecordError(f"{path}: {where}: {npts} samples: more than the limit of "
+                          f"{MAX_SAMPLES}")
+    if not MIN_DT <= dt <= MAX_DT:
+        raise RecordError(f"{path}: {where}: sample interval {dt!r} s: expected "
+                          f"{MIN_DT:g} s <= dt <= {MAX_DT:g} s")
+
 
 def read_at2(path: str | Path) -> tuple[np.ndarray, float]:
     """Read a PEER NGA ``.AT2`` file.
@@ -44,29 +81,31 @@ def read_at2(path: str | Path) -> tuple[np.ndarray, float]:
     RecordError : naming the file and the line (1-based) that is malformed.
     """
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RecordError(f"{path}: cannot read record: {exc}") from None
+    lines = _read_lines(path)
     if len(lines) < 4:
         raise RecordError(f"{path}: line {len(lines) + 1}: file ends inside the 4-line header")
     match = _NPTS_DT.search(lines[3])
     if match is None:
         raise RecordError(f"{path}: line 4: expected 'NPTS= <n>, DT= <s>' in the header, "
-                          f"got {lines[3].strip()!r}")
-    npts = int(match.group(1))
-    dt = float(match.group(2).replace("D", "E").replace("d", "e"))
+                          f"got {_shown(lines[3].strip())}")
+    try:
+        npts = int(match.group(1)) if len(match.group(1)) <= 12 else MAX_SAMPLES + 1
+        dt = float(match.group(2).replace("D", "E").replace("d", "e"))
+    except ValueError:
+        raise RecordError(f"{path}: line 4: DT {_shown(match.group(2))} is not a number") from None
     if npts < 2 or not (math.isfinite(dt) and dt > 0.0):
         raise RecordError(f"{path}: line 4: need NPTS >= 2 and DT > 0, got NPTS={npts}, DT={dt}")
+    _check_sampling(path, "line 4", npts, dt)
     values: list[float] = []
     for number, line in enumerate(lines[4:], start=5):
         for token in line.split():
             try:
                 value = float(token)
             except ValueError:
-                raise RecordError(f"{path}: line {number}: {token!r} is not a number") from None
+                raise RecordError(f"{path}: line {number}: {_shown(token)} is not a "
+                                  "number") from None
             if not math.isfinite(value):
-                raise RecordError(f"{path}: line {number}: non-finite value {token!r}")
+                raise RecordError(f"{path}: line {number}: non-finite value {_shown(token)}")
             values.append(value)
         if len(values) > npts:
             raise RecordError(f"{path}: line {number}: more values than NPTS={npts}")
@@ -83,10 +122,7 @@ def read_csv_record(path: str | Path) -> tuple[np.ndarray, float]:
     text header. Returns ``(accel, dt)``; raises RecordError naming the file and line.
     """
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RecordError(f"{path}: cannot read record: {exc}") from None
+    lines = _read_lines(path)
     times: list[float] = []
     accel: list[float] = []
     first_data = True
@@ -102,11 +138,11 @@ def read_csv_record(path: str | Path) -> tuple[np.ndarray, float]:
                 first_data = False
                 continue
             raise RecordError(f"{path}: line {number}: expected two numbers 'time, "
-                              f"acceleration', got {text!r}") from None
+                              f"acceleration', got {_shown(text)}") from None
         first_data = False
         if len(row) != 2 or not all(math.isfinite(v) for v in row):
             raise RecordError(f"{path}: line {number}: expected two finite numbers "
-                              f"'time, acceleration', got {text!r}")
+                              f"'time, acceleration', got {_shown(text)}")
         if times:
             step = row[0] - times[-1]
             if step <= 0.0:
@@ -116,9 +152,13 @@ def read_csv_record(path: str | Path) -> tuple[np.ndarray, float]:
                                   f"(expected {times[1] - times[0]!r} s)")
         times.append(row[0])
         accel.append(row[1])
+        if len(times) > MAX_SAMPLES:
+            raise RecordError(f"{path}: line {number}: more than the limit of {MAX_SAMPLES} "
+                              "samples")
     if len(times) < 2:
         raise RecordError(f"{path}: line {len(lines) + 1}: need at least two samples")
     dt = (times[-1] - times[0]) / (len(times) - 1)
+    _check_sampling(path, f"lines 1-{len(lines)}", len(times), dt)
     return np.asarray(accel), dt
 
 

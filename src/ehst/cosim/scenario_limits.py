@@ -35,8 +35,8 @@ def read_scenario_text(path: Path, source: str) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as error:
-        raise ScenarioError([Problem(source, "(file)", "not UTF-8 text: byte "
-                                     f"{error.start} is {data[error.start]:#04x}")]) from None
+        detail = f"not UTF-8 text: byte {data[error.start]:#04x} at offset {error.start}"
+        raise ScenarioError([Problem(source, "(file)", detail)]) from None
 
 
 def raw_problems(raw) -> list[tuple[str, str]]:

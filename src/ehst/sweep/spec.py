@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cosim.overrides import parse_override
+from ..limits import SWEEP_RUNS
 
 
 class SweepError(ValueError):
@@ -198,6 +199,10 @@ def run_table(grid=(), swaps=(), vary=(), samples: int | None = None, seed: int 
         raise SweepError(f"--samples: expected a positive number, got {samples}")
     if samples and not vary:
         raise SweepError("--samples needs at least one --vary NAME.PARAM=DIST")
+    count = math.prod(len(values) for _, values in (*grid, *swaps)) * (samples or 1)
+    too_many = SWEEP_RUNS.exceeded(count, "the sweep asks for")
+    if too_many:
+        raise SweepError(too_many)
     rng = np.random.default_rng(seed)
     draws = [dist.sample(rng, samples) for _, dist in vary] if vary else []
     mc_rows = list(zip(*draws, strict=True)) if vary else [()]
