@@ -14,7 +14,8 @@ class Problem:
     message: str
 
     def __str__(self) -> str:
-        return one_line(f"{self.source}: {one_line(self.key, _KEY_CHARS)}: {self.message}")
+        key = one_line(self.key, _KEY_CHARS) if self.key else '""'  # TOML's empty key
+        return one_line(f"{self.source}: {key}: {self.message}")
 
 
 _KEY_CHARS = 200  # a key longer than this is shown cut (keys come from untrusted files)
