@@ -148,7 +148,8 @@ def test_fmu_interface_refuses_a_hostile_fmu(tmp_path, test_fmus):
     members = {i.filename: original.read(i) for i in original.infolist()}
     members["../../evil.py"] = b"import os"
     evil = make_zip(tmp_path / "Evil.fmu", members)
-    with pytest.raises(FmuLoadError, match=r"Evil.fmu': member '../../evil.py': a name that "
+    with pytest.raises(FmuLoadError, match=r"Evil.fmu' is not a readable FMU: member "
+                       r"'../../evil.py': a name that "
                        r"leaves the archive's folder \('..'\): refused"):
         FmuInterface.read(evil)
 
@@ -162,8 +163,8 @@ def test_ehst_run_refuses_a_hostile_fmu_in_one_line(tmp_path, test_fmus, scenari
                          '[components.g]\nfmu = "Evil.fmu"\n')
     code, err = run_cli("run", path, "--out", tmp_path / "out")
     assert code == 2
-    assert err == [f"ehst: error: {path}: components.g.fmu: '{tmp_path / 'Evil.fmu'}': member "
-                   "'/etc/evil': an absolute name: refused"]
+    assert err == [f"ehst: error: {path}: components.g.fmu: '{tmp_path / 'Evil.fmu'}' is not a "
+                   "readable FMU: member '/etc/evil': an absolute name: refused"]
     assert not (tmp_path / "out").exists()  # refused before anything is written
 
 

@@ -86,7 +86,7 @@ class FmuInterface:
             check_fmu(path)  # safe member names, bounded sizes, before fmpy reads it
             md = read_model_description(str(path), validate=False)
         except ArchiveError as error:
-            raise FmuLoadError(str(error)) from None
+            raise FmuLoadError(f"'{path}' is not a readable FMU: {error.detail}") from None
         except Exception as error:  # fmpy raises bare Exception, zipfile/lxml their own
             first = str(error).strip().splitlines()[0] if str(error).strip() else type(
                 error).__name__
