@@ -7,7 +7,7 @@ Each FMU carries, in its ``resources/``:
 * the parts of ehst it needs (``physics``, ``control``, ``fmi.slave``, ``fmi.units``) vendored
   as the package ``ehst_<hash>_<script>`` (one per FMU); the script's ``from ehst.`` imports
   are rewritten to it;
-* ``requirements.txt`` (numpy, scipy) for ``pythonfmu deploy``.
+* ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``.
 
 ``<hash>`` is derived from the sources, and the GUID from the whole FMU content, so rebuilding
 the same source gives the same GUID. The archive itself is written with fixed timestamps.
@@ -29,7 +29,7 @@ SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
 FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
 VENDORED = ("physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/units.py",
             "fmi/controller_slave.py")
-REQUIREMENTS = "numpy\nscipy\n"
+REQUIREMENTS = "numpy\nscipy\nnumba\n"
 GUID_NAMESPACE = uuid.UUID("6f1c1d2e-5b0a-4c39-9a53-0e55b1a1e457")
 _IMPORT = re.compile(r"^(\s*from\s+)ehst(\.)", re.MULTILINE)
 _CLASS = re.compile(r"^class\s+(\w+)\s*\(\s*\w*Slave\s*\)", re.MULTILINE)

@@ -8,17 +8,25 @@ from __future__ import annotations
 
 import numpy as np
 
-#: penetration (m) over which the end-stop damping ramps up to its full value, so that the
-#: contact force starts from zero instead of jumping by c*v at first contact
-END_STOP_DAMPING_DEPTH = 1e-4
+from ._plant_kernel import END_STOP_DAMPING_DEPTH, FRICTION_EXP_FLOOR, end_stop, friction
+
+__all__ = ["END_STOP_DAMPING_DEPTH", "friction_force", "end_stop_force", "beyond_stroke"]
+
+# elementwise over arrays: the plant kernel's scalar functions (one implementation)
+_friction = np.vectorize(friction, otypes=[float])
+_end_stop = np.vectorize(end_stop, otypes=[float])
 
 
 def friction_force(velocity, viscous: float, coulomb: float, stribeck: float,
                    stribeck_velocity: float, friction_velocity: float):
-    """B v + (F_c + F_s exp(-(v/v_s)^2)) tanh(v/v_f) (N): opposes the motion."""
-    v = np.asarray(velocity, dtype=float)
-    level = coulomb + stribeck * np.exp(v * v * (-1.0 / (stribeck_velocity * stribeck_velocity)))
-    return viscous * v + level * np.tanh(v * (1.0 / friction_velocity))
+    """B v + (F_c + F_s exp(-(v/v_s)^2)) tanh(v/v_f) (N): opposes the motion.
+
+    (The exponent is floored at FRICTION_EXP_FLOOR = -50: a Stribeck term below 2e-22 F_s.)
+    """
+    result = _friction(np.asarray(velocity, dtype=float), float(viscous), float(coulomb),
+                       float(stribeck), -1.0 / (stribeck_velocity * stribeck_velocity),
+                       1.0 / friction_velocity, FRICTION_EXP_FLOOR)
+    return result[()] if result.ndim == 0 else result
 
 
 def end_stop_force(stroke, velocity, half_stroke: float, stiffness: float, damping: float):
@@ -28,12 +36,8 @@ def end_stop_force(stroke, velocity, half_stroke: float, stiffness: float, dampi
     f = k d + c min(|d|/d0, 1) v, limited to the sign of d (a stop only pushes the rod back,
     it never pulls it in); zero inside the stroke. Positive beyond +S.
     """
-    x = np.asarray(stroke, dtype=float)
-    pen = x - np.minimum(np.maximum(x, -half_stroke), half_stroke)
-    ramp = np.minimum(np.abs(pen) * (1.0 / END_STOP_DAMPING_DEPTH), 1.0)
-    raw = stiffness * pen + damping * ramp * np.asarray(velocity, dtype=float)
-    return np.where(pen > 0.0, np.maximum(raw, 0.0), np.where(pen < 0.0, np.minimum(raw, 0.0),
-                                                               0.0))
+    return _end_stop(np.asarray(stroke, dtype=float), np.asarray(velocity, dtype=float),
+                     float(half_stroke), float(stiffness), float(damping))
 
 
 def beyond_stroke(stroke, half_stroke: float):

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _plant_kernel
 from .parameters import PlantParameters
 
 
@@ -121,18 +122,9 @@ def rotation_rate_matrices(angles, rates) -> tuple[np.ndarray, np.ndarray]:
     a = rate_y (rate_z a_z x a_y) + rate_x ((rate_z a_z + rate_y a_y) x a_x).
     """
     _, ry, rz = (float(a) for a in angles)
-    wx, wy, wz = (float(w) for w in rates)
-    cy, sy, cz, sz = math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
-    ax = (cz * cy, sz * cy, -sy)  # Rz Ry e_x
-    ay = (-sz, cz, 0.0)  # Rz e_y
-    om = (wx * ax[0] + wy * ay[0], wx * ax[1] + wy * ay[1], wx * ax[2] + wz)
-    # rate_z a_z x a_y = rate_z (-cz, -sz, 0); (rate_z a_z + rate_y a_y) = u, u x a_x
-    u = (wy * ay[0], wy * ay[1], wz)
-    al = (wy * -wz * cz + wx * (u[1] * ax[2] - u[2] * ax[1]),
-          wy * -wz * sz + wx * (u[2] * ax[0] - u[0] * ax[2]),
-          wx * (u[0] * ax[1] - u[1] * ax[0]))
-    w_cross = skew_matrix(om)
-    return w_cross, skew_matrix(al) + w_cross @ w_cross
+    w_cross, second = np.empty((3, 3)), np.empty((3, 3))
+    _plant_kernel.rotation_rates(ry, rz, *(float(w) for w in rates), w_cross, second)
+    return w_cross, second
 
 
 def skew_matrix(vector) -> np.ndarray:

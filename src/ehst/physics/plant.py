@@ -24,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import _plant_kernel as _kernel
 from ._plant_constants import (
     POSE,
     POSE_RATE,
@@ -31,11 +32,12 @@ from ._plant_constants import (
     SPOOL,
     SPOOL_RATE,
     STATE_SIZE,
+    Constants,
     constants,
     linear_part,
 )
-from .actuator import beyond_stroke, end_stop_force
-from .geometry import actuator_geometry, rotation_rate_matrices
+from .actuator import beyond_stroke
+from .geometry import actuator_geometry
 from .kinematics import decomposition_matrix
 from .orifice import LAMINAR_SLOPE_FACTOR, orifice_area_coefficient, spool_for_flow
 from .parameters import ParameterError, PlantParameters, validate
@@ -100,20 +102,19 @@ class PlantModel:
                                                          p.oil_density)
         self._flow_coeff = self.area_coefficient * math.sqrt(2.0 / p.oil_density)
         self._const = constants(p, self.pressure_gain, self._flow_coeff)
+        self._linked_const = self._table = None
+        self._const_table()
         self._linear = linear_part(p, self.pressure_gain)
-        self._stroke2 = p.stroke**2
-        # geometry: the rows [R | p] and [dR/dR{x,y,z} | 0] act on the hinges [b_i; 1]
-        self._hinges = np.ones((4, 8))
-        self._hinges[:3] = self.geometry.platform
+        # geometry: platform hinges b_i (3, 8), base hinges a_i (3, 8), small-angle J^T (6, 8)
+        self._platform = np.array(self.geometry.platform)
         self._base = np.array(self.geometry.base)
-        self._length0 = self.geometry.length
-        self._offset = tuple(float(v) for v in payload_offset(p))
-        self._offset_z0 = (self._offset[1], -self._offset[0], 0.0)
         self._jt0 = np.ascontiguousarray(self.jacobian0.T)
-        self._weight = p.total_mass * p.gravity
-        self._payload_weight = p.payload_mass * p.gravity
+        offset = payload_offset(p)
+        self._scalars = (float(self.geometry.length), float(offset[0]), float(offset[1]),
+                         float(offset[2]), float(p.total_mass * p.gravity),
+                         float(p.payload_mass * p.gravity), float(p.stroke),
+                         float(p.end_stop_stiffness), float(p.end_stop_damping))
         self._static_gravity = static_gravity_force(p)
-        self._no_forcing = np.zeros(STATE_SIZE)
         self._pressure_pole, self._other_poles = self._pole_bounds()
         self._omega2 = p.valve_omega**2
         self._inv_omega = 1.0 / p.valve_omega
@@ -155,103 +156,45 @@ class PlantModel:
         """Total valve current (8,), A, that holds initial_state() (includes the dead band)."""
         return self._holding_current.copy()
 
-    # ----------------------------------------------------------------- kinematics
-    def _kinematics(self, x):
-        """Strokes (8,), stroke rates (8,), J^T (6, 8), z of dR/dR{x,y,z} c (3,), and the
-        hinge products [R b + p; dR/dR_k b] (12, 8) (None for small-angle geometry)."""
-        qd = x[30:36]
-        if not self.exact_geometry:
-            jt = self._jt0
-            return jt.T @ x[24:30], qd @ jt, jt, self._offset_z0, None
-        px, py, pz, rx, ry, rz = x[24:30].tolist()
-        cx, sx = math.cos(rx), math.sin(rx)
-        cy, sy = math.cos(ry), math.sin(ry)
-        cz, sz = math.cos(rz), math.sin(rz)
-        r00, r10, r20 = cz * cy, sz * cy, -sy
-        r01 = cz * sy * sx - sz * cx
-        r11 = sz * sy * sx + cz * cx
-        r21 = cy * sx
-        r02 = cz * sy * cx + sz * sx
-        r12 = sz * sy * cx - cz * sx
-        r22 = cy * cx
-        mats = np.array([
-            r00, r01, r02, px,
-            r10, r11, r12, py,
-            r20, r21, r22, pz,
-            0.0, r02, -r01, 0.0,  # dR/dRx = R [e_x]x
-            0.0, r12, -r11, 0.0,
-            0.0, r22, -r21, 0.0,
-            -cz * sy, r21 * cz, r22 * cz, 0.0,  # dR/dRy
-            -sz * sy, r21 * sz, r22 * sz, 0.0,
-            -cy, -sy * sx, -sy * cx, 0.0,
-            -r10, -r11, -r12, 0.0,  # dR/dRz = [e_z]x R
-            r00, r01, r02, 0.0,
-            0.0, 0.0, 0.0, 0.0,
-        ]).reshape(12, 4)
-        prod = mats @ self._hinges
-        d = prod[0:3] - self._base
-        d2 = d * d
-        length = np.sqrt(d2[0] + d2[1] + d2[2])
-        n = d / length
-        jt = np.empty((6, 8))
-        jt[0:3] = n
-        np.einsum("kci,ci->ki", prod[3:12].reshape(3, 3, 8), n, out=jt[3:6])
-        ox, oy, oz = self._offset
-        offset_z = (r22 * oy - r21 * oz, -cy * ox - sy * sx * oy - sy * cx * oz, 0.0)
-        return length - self._length0, qd @ jt, jt, offset_z, prod
-
     # ----------------------------------------------------------------- right-hand side
-    def _rates(self, x, forcing, detail=False):
-        """(dx/dt (36,), actuator forces (8,)) for state x; forcing (36,) holds omega^2 u.
+    # The equations live in _plant_kernel (compiled); these methods pass the model's arrays,
+    # read at every call (a fault may change the constant arrays or the linear part).
+    def _const_table(self):
+        """The constants (18, 8) whose rows are the arrays of ``self._const``.
 
-        ``detail=True`` appends the _kinematics tuple."""
-        c = self._const
-        dx = self._linear @ x
-        dx += forcing
-        kinematics = self._kinematics(x)
-        stroke, velocity, jt, offset_z, _ = kinematics
-        spool = x[0:8]
-        pressure = x[16:24]
-        # orifice flow Q = k_q xv g(Ps - sgn(xv) P_L) with the C1 laminar band, then dP/dt
-        opening = np.minimum(np.maximum(spool, c.minus_one), c.one)
-        dp = c.supply - np.sign(opening) * pressure
-        dp2 = dp * dp
-        root = dp / np.sqrt(np.sqrt(np.maximum(dp2, c.laminar2)))
-        gain = c.gain_full - np.minimum(dp2 * c.gain_slope, c.gain_cap)
-        dx[16:24] += opening * root * gain - c.ch_area * velocity
-        # actuator force: hydraulic, viscous, Coulomb + Stribeck (tanh-smoothed), end stops
-        # the exponent is floored at -50 (the Stribeck term < 1e-20 N): exp of very negative
-        # numbers returns denormals, which are ~5x slower to compute and to multiply
-        decay = np.exp(np.maximum(velocity * velocity * c.inv_vs2, c.exp_floor))
-        friction = ((c.coulomb + c.stribeck * decay) * np.tanh(velocity * c.inv_vf)
-                    + c.viscous * velocity)
-        force = c.area * pressure - friction
-        if stroke @ stroke > self._stroke2 and np.abs(stroke).max() > self.params.stroke:
-            p = self.params
-            force -= end_stop_force(stroke, velocity, p.stroke, p.end_stop_stiffness,
-                                    p.end_stop_damping)
-        # rigid table: M q'' = J^T f + Q_g
-        gen = jt @ force
-        gen[2] -= self._weight
-        gen[3] -= self._payload_weight * offset_z[0]
-        gen[4] -= self._payload_weight * offset_z[1]
-        dx[30:36] = self.mass_matrix_inverse @ gen
-        if detail:
-            return dx, force, kinematics
+        In-place changes of those arrays are seen at once; if ``self._const`` is replaced by
+        another Constants, its values are copied into a new table and ``self._const`` is
+        rebound to that table's rows (so later in-place changes are seen as well)."""
+        const = self._const
+        if const is not self._linked_const:
+            table = np.array(const, dtype=float)
+            self._const = self._linked_const = Constants(*table)
+            self._table = table
+        return self._table
+
+    def _mats(self):
+        return (self._linear, self.mass_matrix_inverse, self._platform, self._base, self._jt0)
+
+    def _rates(self, x, forcing):
+        """(dx/dt (36,), actuator forces (8,)) for state x; forcing (36,) holds omega^2 u."""
+        dx, force = np.empty(STATE_SIZE), np.empty(8)
+        _kernel.rates(x, forcing, self._const_table(), self._mats(), self._scalars,
+                      self.exact_geometry, dx, force, np.empty(8), np.empty(8),
+                      np.empty((6, 8)), np.empty((12, 8)))
         return dx, force
 
     def _forcing(self, current):
         """(36,) constant part of dx/dt: omega^2 u in the spool-rate rows, u from the current."""
-        c = self._const
         current = np.asarray(current, dtype=float)
-        magnitude = np.minimum(np.maximum(np.abs(current) - c.dead_band, 0.0), c.command_cap)
-        forcing = np.zeros(STATE_SIZE)
-        forcing[8:16] = np.copysign(magnitude, current) * c.omega2_per_amp
+        if current.shape != (8,) or not current.flags.c_contiguous:
+            current = np.ascontiguousarray(np.broadcast_to(current, 8))
+        forcing = np.empty(STATE_SIZE)
+        _kernel.fill_forcing(current, self._const_table(), forcing)
         return forcing
 
     def derivatives(self, x, current) -> np.ndarray:
         """dx/dt (36,) for state x (36,) and total valve current (8,) in A."""
-        return self._rates(np.asarray(x, dtype=float), self._forcing(current))[0]
+        return self._rates(np.ascontiguousarray(x, dtype=float), self._forcing(current))[0]
 
     # ----------------------------------------------------------------- integration
     def _pole_bounds(self) -> tuple[float, float]:
@@ -291,14 +234,12 @@ class PlantModel:
         |xv(t)| <= |u| + sqrt(e^2 + (e'/w)^2) over the whole step. This bounds the orifice
         pressure pole, and (h/n) stiffest_rate(bound) <= 2.5 fixes n.
         """
-        x = np.asarray(x, dtype=float)
+        x = np.ascontiguousarray(x, dtype=float)
         command = self._forcing(current)[8:16] / self._omega2
         return self._stable_substeps(x, command, h)
 
     def _stable_substeps(self, x, command, h):
-        error = x[0:8] - command
-        swing = x[8:16] * self._inv_omega
-        bound = float(np.max(np.abs(command) + np.sqrt(error * error + swing * swing)))
+        bound = _kernel.spool_bound(x, command, self._inv_omega)
         return max(1, math.ceil(h * self.stiffest_rate(bound) / RK4_STABLE_STEP - 1e-9))
 
     @staticmethod
@@ -318,7 +259,7 @@ class PlantModel:
         requested = DEFAULT_SUBSTEPS if not substeps else int(substeps)
         if requested < 0:
             raise IntegrationError(f"substeps must be positive, got {substeps!r}")
-        y = np.array(x, dtype=float)
+        y = np.ascontiguousarray(x, dtype=float)
         forcing = self._forcing(current)
         n = max(requested, self._stable_substeps(y, forcing[8:16] / self._omega2, h))
         self.last_substeps = n
@@ -326,17 +267,8 @@ class PlantModel:
 
     def _integrate(self, y, forcing, h, n):
         """n RK4 substeps of h/n without the stability check (y is not modified)."""
-        rates = self._rates
-        dt = h / n
-        half = 0.5 * dt
-        sixth = dt / 6.0
-        for _ in range(n):
-            k1 = rates(y, forcing)[0]
-            k2 = rates(y + half * k1, forcing)[0]
-            k3 = rates(y + half * k2, forcing)[0]
-            k4 = rates(y + dt * k3, forcing)[0]
-            y = y + sixth * (k1 + 2.0 * (k2 + k3) + k4)
-        return y
+        return _kernel.integrate(y, forcing, h, n, self._const_table(), self._mats(),
+                                 self._scalars, self.exact_geometry)
 
     # ----------------------------------------------------------------- outputs
     def outputs(self, x) -> PlantOutputs:
@@ -345,24 +277,15 @@ class PlantModel:
         a_act = J(q) q'' + (velocity-product terms of the exact geometry), with q'' from the
         state's forces through the mass matrix.
         """
-        x = np.asarray(x, dtype=float)
-        # the input does not enter the forces or q'': zero forcing
-        dx, force, (stroke, velocity, jt, _, prod) = self._rates(x, self._no_forcing, True)
-        acceleration = dx[30:36] @ jt
-        if prod is not None:
-            qd = x[30:36]
-            length = stroke + self._length0
-            hinge_rate = (qd[3:6] @ prod[3:12].reshape(3, 24)).reshape(3, 8) + qd[0:3, None]
-            rotated = prod[0:3] - x[24:27, None]  # R b
-            second = rotation_rate_matrices(x[27:30], qd[3:6])[1] @ rotated  # R'' b
-            acceleration += (np.einsum("ci,ci->i", jt[0:3], second)
-                             + (np.einsum("ci,ci->i", hinge_rate, hinge_rate)
-                                - velocity * velocity) / length)
+        x = np.ascontiguousarray(x, dtype=float)
+        stroke, velocity, acceleration, force = (np.empty(8), np.empty(8), np.empty(8),
+                                                 np.empty(8))
+        _kernel.outputs(x, self._const_table(), self._mats(), self._scalars, self.exact_geometry,
+                        stroke, velocity, acceleration, force)
         return PlantOutputs(x_act=stroke, v_act=velocity, a_act=acceleration,
                             p_load=x[16:24].copy(), f_act=force, pose_true=x[24:30].copy())
 
     def end_stop_hit(self, x) -> np.ndarray:
         """Bool (8,): actuator beyond its stroke (in contact with an end stop)."""
-        stroke = self._kinematics(np.asarray(x, dtype=float))[0]
-        return beyond_stroke(stroke, self.params.stroke)
+        return beyond_stroke(self.outputs(x).x_act, self.params.stroke)
 
