@@ -2,6 +2,7 @@
 per FMU, and the same loop as one in-process Python function with no FMI (the floor).
 
     python benchmarks/paper_loop.py --seconds 10
+    python benchmarks/paper_loop.py --seconds 10 --clock wall
     python benchmarks/paper_loop.py --seconds 1 --profile 25
 
 Benchmark 1 runs ``scenarios/paper_random.toml`` (stop time ``--seconds``, step 0.5 ms) through
@@ -12,13 +13,18 @@ inside each FMU = the sum over its calls; master overhead = the rest of the run'
 same physics/control objects the FMUs wrap (PlantModel.step/outputs, ReferenceSignal.at,
 SlidingModeController.update, synthesis/decomposition matrices, PressureStabilizer.offsets)
 in the master's gauss-seidel order, and checks that both give the same pose error.
-Real-time factor here = wall time / simulated time (below 1 is faster than real time).
+Real-time factor here = wall time / simulated time (below 1 is faster than real time); the
+CPU real-time factor (process CPU time / simulated time) is printed beside it, because on a
+shared machine it is what a quiet machine's wall figure would be. ``--clock cpu`` (the default)
+times the per-FMU calls and the floor's blocks with the process CPU clock, ``--clock wall``
+with perf_counter. The load average is printed before and after.
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import os
 import platform
 import pstats
 import time
@@ -35,6 +41,7 @@ from ehst.cosim.metrics import run_metrics
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_random.toml"
 H = 5e-4  # s, the scenario's step
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
 
 
 class _TimedInstance(FmuInstance):
@@ -42,7 +49,8 @@ class _TimedInstance(FmuInstance):
 
     SPENT: dict = defaultdict(float)
     CALLS: dict = defaultdict(int)
-    SPAN: list = [float("inf"), 0.0]  # first call start, last call end (s, perf_counter)
+    SPAN: list = [float("inf"), 0.0]  # first call start, last call end (s, CLOCK)
+    CLOCK = time.perf_counter
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
@@ -51,7 +59,7 @@ class _TimedInstance(FmuInstance):
 
     @classmethod
     def _timed(cls, function, name):
-        clock, spent, calls, span = time.perf_counter, cls.SPENT, cls.CALLS, cls.SPAN
+        clock, spent, calls, span = cls.CLOCK, cls.SPENT, cls.CALLS, cls.SPAN
 
         def call(*args):
             start = clock()
@@ -65,19 +73,22 @@ class _TimedInstance(FmuInstance):
         return call
 
 
-def benchmark_fmus(seconds: float, profile: int = 0) -> dict:
-    """Benchmark 1: wall time of the ehst run, per FMU and the master's own share."""
+def benchmark_fmus(seconds: float, profile: int = 0, clock: str = "cpu") -> dict:
+    """Benchmark 1: time of the ehst run, per FMU and the master's own share (``clock``)."""
     system = resolve_system(load_scenario(PAPER, [f"simulation.stop_time={seconds}"]))
     plain = master_module.FmuInstance
     master_module.FmuInstance = _TimedInstance
     _TimedInstance.SPENT.clear()
     _TimedInstance.CALLS.clear()
     _TimedInstance.SPAN[:] = [float("inf"), 0.0]
+    _TimedInstance.CLOCK = CLOCKS[clock]
     profiler = cProfile.Profile() if profile else None
     try:
         if profiler:
             profiler.enable()
+        cpu_start = time.process_time()
         result = simulate(system)
+        cpu = time.process_time() - cpu_start
         if profiler:
             profiler.disable()
     finally:
@@ -88,12 +99,14 @@ def benchmark_fmus(seconds: float, profile: int = 0) -> dict:
     inside = dict(_TimedInstance.SPENT)
     metrics = run_metrics(result, system.scenario.metrics)
     loop = _TimedInstance.SPAN[1] - _TimedInstance.SPAN[0]
-    return {"wall": result.wall_time, "loop": loop, "inside": inside,
+    total = result.wall_time if clock == "wall" else cpu
+    return {"wall": result.wall_time, "cpu": cpu, "total": total, "loop": loop,
+            "inside": inside,
             "calls": dict(_TimedInstance.CALLS),
             "pose_error_x_rms": metrics["pose_error"]["X"]["rms"]}
 
 
-def benchmark_floor(seconds: float) -> dict:
+def benchmark_floor(seconds: float, clock: str = "cpu") -> dict:
     """Benchmark 2: the same loop as plain Python calls (no FMI), timed per block."""
     from ehst.control.pressure_stabilizer import PressureStabilizer
     from ehst.control.reference import ReferenceParameters, ReferenceSignal
@@ -103,7 +116,9 @@ def benchmark_floor(seconds: float) -> dict:
     from ehst.physics.plant import PlantModel
 
     params = PlantParameters()
-    started = time.perf_counter()
+    clock = CLOCKS[clock]
+    wall_start, cpu_start = time.perf_counter(), time.process_time()
+    started = clock()
     reference = ReferenceSignal(ReferenceParameters(signal="random", dofs=("X", "Y", "Z"),
                                                     rms=0.000881, f_min=0.1, f_max=10.0,
                                                     duration=10.0))
@@ -113,10 +128,9 @@ def benchmark_floor(seconds: float) -> dict:
     plant = PlantModel(params)
     synthesis = synthesis_matrix(0.32)
     state = plant.initial_state()
-    setup = time.perf_counter() - started
+    setup = clock() - started
     n = round(seconds / H)
     spent = defaultdict(float)
-    clock = time.perf_counter
     errors = np.empty(n + 1)
     loop_start = clock()
     for k in range(n + 1):
@@ -145,7 +159,8 @@ def benchmark_floor(seconds: float) -> dict:
         spent["controller"] += c4 - c3
         spent["stabilizer"] += c6 - c5
     loop = clock() - loop_start
-    return {"wall": setup + loop, "setup": setup, "loop": loop, "inside": dict(spent),
+    return {"wall": time.perf_counter() - wall_start, "cpu": time.process_time() - cpu_start,
+            "total": setup + loop, "setup": setup, "loop": loop, "inside": dict(spent),
             "pose_error_x_rms": float(np.sqrt(np.mean(errors ** 2)))}
 
 
@@ -154,40 +169,47 @@ def main(argv=None) -> int:
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated time (s)")
     parser.add_argument("--profile", type=int, default=0, metavar="N",
                         help="cProfile the ehst run; print the N top functions by own time")
+    parser.add_argument("--clock", choices=tuple(CLOCKS), default="cpu",
+                        help="clock of the per-FMU and per-block split (default: cpu)")
     parser.add_argument("--skip-floor", action="store_true")
     args = parser.parse_args(argv)
+    n = round(args.seconds / H)
     print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, "
-          f"Python {platform.python_version()}, {__import__('os').cpu_count()} cpus")
-    fmu = benchmark_fmus(args.seconds, args.profile)
+          f"Python {platform.python_version()}, {os.cpu_count()} cpus; load average "
+          f"{' '.join(f'{v:.2f}' for v in os.getloadavg())}; split by {args.clock} time")
+    fmu = benchmark_fmus(args.seconds, args.profile, args.clock)
     inside = sum(fmu["inside"].values())
-    print(f"\n[1] ehst master, {args.seconds:g} s simulated at h = {H * 1e3:g} ms "
-          f"({round(args.seconds / H)} steps)")
+    total = fmu["total"]
+    print(f"\n[1] ehst master, {args.seconds:g} s simulated at h = {H * 1e3:g} ms ({n} steps)")
     print(f"    wall {fmu['wall']:.2f} s, real-time factor (wall/simulated) "
-          f"{fmu['wall'] / args.seconds:.3f}")
+          f"{fmu['wall'] / args.seconds:.3f}; CPU {fmu['cpu']:.2f} s, CPU real-time factor "
+          f"{fmu['cpu'] / args.seconds:.3f}")
     for name, spent in sorted(fmu["inside"].items(), key=lambda kv: -kv[1]):
-        print(f"    inside {name:<11} {spent:8.2f} s  {100 * spent / fmu['wall']:5.1f} %  "
+        print(f"    inside {name:<11} {spent:8.2f} s  {100 * spent / total:5.1f} %  "
               f"({fmu['calls'][name]} calls, {1e6 * spent / fmu['calls'][name]:.1f} us/call)")
     print(f"    master in loop {fmu['loop'] - inside:8.2f} s  "
-          f"{100 * (fmu['loop'] - inside) / fmu['wall']:5.1f} %  "
-          f"({1e6 * (fmu['loop'] - inside) / round(args.seconds / H):.1f} us/step)")
-    print(f"    setup          {fmu['wall'] - fmu['loop']:8.2f} s  "
-          f"{100 * (fmu['wall'] - fmu['loop']) / fmu['wall']:5.1f} %  (extract, instantiate, "
+          f"{100 * (fmu['loop'] - inside) / total:5.1f} %  "
+          f"({1e6 * (fmu['loop'] - inside) / n:.1f} us/step)")
+    print(f"    setup          {total - fmu['loop']:8.2f} s  "
+          f"{100 * (total - fmu['loop']) / total:5.1f} %  (extract, instantiate, "
           "initialize, first propagation; free)")
     print(f"    pose error X RMS {fmu['pose_error_x_rms']:.6e} m")
     if args.skip_floor:
         return 0
-    floor = benchmark_floor(args.seconds)
+    floor = benchmark_floor(args.seconds, args.clock)
     print(f"\n[2] in-process floor (no FMI), {args.seconds:g} s simulated")
-    print(f"    wall {floor['wall']:.2f} s (setup {floor['setup']:.2f} s), real-time factor "
-          f"{floor['wall'] / args.seconds:.3f}")
+    print(f"    wall {floor['wall']:.2f} s, real-time factor {floor['wall'] / args.seconds:.3f}; "
+          f"CPU {floor['cpu']:.2f} s, CPU real-time factor {floor['cpu'] / args.seconds:.3f} "
+          f"(setup {floor['setup']:.2f} s)")
     for name, spent in sorted(floor["inside"].items(), key=lambda kv: -kv[1]):
-        print(f"    {name:<11} {spent:8.2f} s  {100 * spent / floor['wall']:5.1f} %")
+        print(f"    {name:<11} {spent:8.2f} s  {100 * spent / floor['total']:5.1f} %")
     print(f"    loop glue {floor['loop'] - sum(floor['inside'].values()):8.2f} s")
     print(f"    pose error X RMS {floor['pose_error_x_rms']:.6e} m "
           f"(ehst: {fmu['pose_error_x_rms']:.6e} m)")
-    print(f"\n    FMI + master overhead over the floor: stepping loop "
+    print(f"\n    FMI + master overhead over the floor ({args.clock} time): stepping loop "
           f"{100 * (fmu['loop'] / floor['loop'] - 1):.1f} %, whole run "
-          f"{100 * (fmu['wall'] / floor['wall'] - 1):.1f} % (target <= 30 %)")
+          f"{100 * (total / floor['total'] - 1):.1f} % (target <= 30 %)")
+    print(f"    load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     return 0
 
 

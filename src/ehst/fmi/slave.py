@@ -84,6 +84,10 @@ class EhstSlave(Fmi2Slave):
         self._configured = False
         self._params_dirty = True
         self._refusal = None  # why this instance refuses to step, if it does
+        # value reference -> (port values, index, is an input, is a feedthrough output)
+        self._real_slots: dict[int, tuple] = {}
+        self._get_plans: dict[tuple, tuple | None] = {}
+        self._set_plans: dict[tuple, tuple | None] = {}
         self.default_experiment = DefaultExperiment(
             start_time=0.0, stop_time=self.default_stop_time, step_size=self.default_step_size
         )
@@ -167,10 +171,14 @@ class EhstSlave(Fmi2Slave):
             else:
                 getter = self._output_getter(values, k, bool(depends_on))
                 setter = None
-            self.register_variable(
-                Real(scalar, causality=fmi_causality, variability=Fmi2Variability.continuous,
-                     description=text, getter=getter, setter=setter)
-            )
+            variable = Real(scalar, causality=fmi_causality,
+                            variability=Fmi2Variability.continuous, description=text,
+                            getter=getter, setter=setter)
+            self.register_variable(variable)
+            self._real_slots[variable.value_reference] = (
+                values, k, causality == "input", causality == "output" and bool(depends_on))
+        self._get_plans.clear()
+        self._set_plans.clear()
         return port
 
     def _check_new_name(self, name):
@@ -216,6 +224,58 @@ class EhstSlave(Fmi2Slave):
 
     def set_internal_state(self, state: dict) -> None:
         """Restore what get_internal_state returned."""
+
+    # ------------------------------------------------------------------ fmi2Get/SetReal
+    # pythonfmu 0.7 calls one Python getter/setter per scalar. For requests that touch only
+    # declared ports, a plan made once per distinct list of value references copies whole
+    # slices of the port arrays instead (same values, same feedthrough refresh).
+
+    def _plan(self, vrs, plans, inputs_only):
+        key = tuple(vrs)
+        try:
+            return plans[key]
+        except KeyError:
+            pass
+        segments, feedthrough = [], False
+        for vr in key:
+            slot = self._real_slots.get(vr)
+            if slot is None or (inputs_only and not slot[2]):
+                plans[key] = None  # not all ports (or a write to a non-input): pythonfmu's
+                return None
+            values, k, _, through = slot
+            feedthrough = feedthrough or through
+            if segments and segments[-1][0] is values and segments[-1][2] == k:
+                segments[-1][2] = k + 1
+            else:
+                segments.append([values, k, k + 1])
+        plans[key] = plan = (feedthrough, tuple((v, a, b) for v, a, b in segments))
+        return plan
+
+    def get_real(self, vrs):
+        plan = self._plan(vrs, self._get_plans, False)
+        if plan is None:
+            return super().get_real(vrs)
+        feedthrough, segments = plan
+        if feedthrough and self._feedthrough_dirty:
+            self._refresh_feedthrough()
+        if len(segments) == 1:
+            values, a, b = segments[0]
+            return values[a:b].tolist()
+        out = []
+        for values, a, b in segments:
+            out += values[a:b].tolist()
+        return out
+
+    def set_real(self, vrs, values):
+        plan = self._plan(vrs, self._set_plans, True)
+        if plan is None:
+            return super().set_real(vrs, values)
+        offset = 0
+        for target, a, b in plan[1]:
+            target[a:b] = values[offset:offset + b - a]
+            offset += b - a
+        self._feedthrough_dirty = True
+        return None
 
     # ------------------------------------------------------------------ FMI callbacks
     # No Python exception may leave a callback: pythonfmu 0.7 turns it into fmi2Fatal after
