@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics._jit import kernel
 from ..physics.kinematics import DOFS
 from .records import quintic_pieces, read_record, shaped_displacement
 from .validation import RecordError, ReferenceSignalError, check_range
@@ -150,8 +151,9 @@ class _GridMultisine:
     """Re sum_k A_jk exp(i w_k t) per DOF j on the grid w_k = w_0 + k dw, exact derivatives.
 
     exp(i w_k t) = exp(i w_0 t) z^k with z = exp(i dw t); the powers z^k are formed as
-    (z^B)^q z^r (two short cumulative products, relative error ~ 2 sqrt(N) machine epsilon),
-    so one evaluation costs two complex exponentials and one small complex matrix product.
+    (z^B)^q z^r (two short running products, relative error ~ 2 sqrt(N) machine epsilon),
+    so one evaluation costs three complex exponentials and one product with the (4 n_dof, N)
+    coefficient rows, in the compiled kernel _multisine.
     """
 
     def __init__(self, coeffs: np.ndarray, w0: float, dw: float) -> None:
@@ -163,33 +165,62 @@ class _GridMultisine:
         self._n = n_dof
         self._size = size
         self._block = int(math.ceil(math.sqrt(size)))
-        self._w0, self._dw = w0, dw
+        self._w0, self._dw = float(w0), float(dw)
+        self._split()
 
     def scale(self, factors: np.ndarray) -> None:
         """Multiply DOF j's signal (and its derivatives) by ``factors[j]``."""
         self._rows *= np.tile(np.asarray(factors, dtype=float), 4)[:, None]
+        self._split()
 
-    def pose_samples(self, times: np.ndarray, chunk: int = 1000) -> np.ndarray:
-        """Pose (n_dof, len(times)) at many times at once (initialisation only)."""
-        k = np.arange(self._size)
+    def _split(self) -> None:
+        self._rows_re = np.ascontiguousarray(self._rows.real)
+        self._rows_im = np.ascontiguousarray(self._rows.imag)
+
+    def pose_samples(self, times: np.ndarray) -> np.ndarray:
+        """Pose (n_dof, len(times)) at many times (initialisation only)."""
         out = np.empty((self._n, times.size))
-        for start in range(0, times.size, chunk):
-            t = times[start:start + chunk]
-            phasors = np.exp(1j * (self._w0 + k[:, None] * self._dw) * t[None, :])
-            out[:, start:start + chunk] = (self._rows[: self._n] @ phasors).real
+        sample = np.empty(self._n)
+        rows_re, rows_im = self._rows_re[: self._n], self._rows_im[: self._n]
+        for j, t in enumerate(times.tolist()):
+            _multisine(rows_re, rows_im, self._w0, self._dw, self._block, t, sample)
+            out[:, j] = sample
         return out
 
     def derivatives(self, t: float) -> np.ndarray:
-        b = self._block
-        small = np.cumprod(np.full(b, np.exp(1j * self._dw * t)))
-        small = np.concatenate(([1.0 + 0j], small[:-1]))  # z^0 .. z^(B-1)
-        big = np.cumprod(np.full(b, np.exp(1j * self._dw * b * t)))
-        big = np.concatenate(([1.0 + 0j], big[:-1]))  # z^0, z^B, z^2B, ...
-        powers = (big[:, None] * small[None, :]).ravel()[: self._size]
-        # einsum, not @: BLAS threads a matrix-vector product this size, and its spinning
-        # threads made one evaluation 100x slower on a loaded 2-core machine (measured)
-        values = np.einsum("ij,j->i", self._rows, powers) * np.exp(1j * self._w0 * t)
-        return values.real.reshape(4, self._n)
+        out = np.empty(self._rows.shape[0])
+        _multisine(self._rows_re, self._rows_im, self._w0, self._dw, self._block, t, out)
+        return out.reshape(4, self._n)
+
+
+@kernel
+def _multisine(rows_re, rows_im, w0, dw, block, t, out):
+    """out[j] = Re sum_k rows[j, k] exp(i (w0 + k dw) t), the powers z^k (z = exp(i dw t))
+    formed as (z^B)^q z^r from two short running products (rows given as re/im parts)."""
+    n_rows, size = rows_re.shape
+    small_re, small_im = np.empty(block), np.empty(block)
+    small_re[0], small_im[0] = 1.0, 0.0
+    step_re, step_im = math.cos(dw * t), math.sin(dw * t)
+    for r in range(1, block):
+        small_re[r] = small_re[r - 1] * step_re - small_im[r - 1] * step_im
+        small_im[r] = small_re[r - 1] * step_im + small_im[r - 1] * step_re
+    big_step_re, big_step_im = math.cos(dw * block * t), math.sin(dw * block * t)
+    # the carrier exp(i w0 t) is folded into the big powers
+    big_re, big_im = math.cos(w0 * t), math.sin(w0 * t)
+    powers_re, powers_im = np.empty(size), np.empty(size)
+    k = 0
+    while k < size:
+        for r in range(min(block, size - k)):
+            powers_re[k + r] = big_re * small_re[r] - big_im * small_im[r]
+            powers_im[k + r] = big_re * small_im[r] + big_im * small_re[r]
+        k += block
+        big_re, big_im = (big_re * big_step_re - big_im * big_step_im,
+                          big_re * big_step_im + big_im * big_step_re)
+    for j in range(n_rows):
+        acc = 0.0
+        for k in range(size):
+            acc += rows_re[j, k] * powers_re[k] - rows_im[j, k] * powers_im[k]
+        out[j] = acc
 
 
 class _Sweep:
