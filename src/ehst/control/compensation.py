@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from ..physics._jit import kernel
+
 
 def bilinear_biquad(num: tuple[float, float, float], den: tuple[float, float, float],
                     h: float, prewarp: float) -> tuple[np.ndarray, np.ndarray]:
@@ -48,6 +50,7 @@ def valve_inverse_biquad(omega_v: float, xi_v: float, omega_f: float, xi_f: floa
     return bilinear_biquad(num, den, h, omega_v if prewarp is None else prewarp)
 
 
+@kernel
 def biquad_step(b: np.ndarray, a: np.ndarray, x: np.ndarray, z1: np.ndarray,
                 z2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One step of y = H(z) x per channel (direct form II transposed): (y, z1', z2')."""
@@ -55,6 +58,7 @@ def biquad_step(b: np.ndarray, a: np.ndarray, x: np.ndarray, z1: np.ndarray,
     return y, b[1] * x - a[1] * y + z2, b[2] * x - a[2] * y
 
 
+@kernel
 def biquad_rest_state(b: np.ndarray, a: np.ndarray, x: np.ndarray) -> tuple[np.ndarray,
                                                                                 np.ndarray]:
     """States (z1, z2) at which a constant input x gives the steady output y = H(1) x."""
@@ -67,4 +71,10 @@ def dead_zone_inverse(u: np.ndarray, dead_zone: float, width: float) -> np.ndarr
     """u + d tanh(u / w) (A): the current that a dead band of half-width d (A) turns into u."""
     if dead_zone == 0.0:
         return np.asarray(u, dtype=float)
+    return dead_zone_added(np.asarray(u, dtype=float), dead_zone, width)
+
+
+@kernel
+def dead_zone_added(u, dead_zone, width):
+    """u + d tanh(u / w) for an array u (A), d > 0 (the compiled part of dead_zone_inverse)."""
     return u + dead_zone * np.tanh(u / width)

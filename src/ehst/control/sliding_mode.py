@@ -26,19 +26,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics._jit import kernel
 from ..physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS
 from ..physics.parameters import PlantParameters
 from .compensation import (
     biquad_rest_state,
     biquad_step,
-    dead_zone_inverse,
+    dead_zone_added,
     valve_inverse_biquad,
 )
 from .nominal import nominal_model
 from .validation import ControlParameterError, check_range
-
-#: actuators driven by each DOF (nonzero entries of the paper's J, per column)
-_DOF_ACTUATORS = PAPER_DECOMPOSITION.T != 0.0
 
 
 @dataclass(frozen=True)
@@ -189,54 +187,106 @@ class SlidingModeController:
         All arguments (6,) in paper units (m and derivatives); ``k_hat`` in m/s^3.
         """
         g, m = self.gains, self.model
-        sat = np.clip(s / g.eps, -1.0, 1.0)
-        v = (ref_jerk + m.a2 @ vel + m.a3 @ acc + g.c1 * e_dd + g.c2 * e_d + self._c3 * e
-             + g.gamma * s + k_hat * sat)
-        return self._g0_inv @ v
+        return _equivalent_current(*(np.ascontiguousarray(v, dtype=float) for v in (
+            e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat)), m.a2, m.a3, self._g0_inv, g.c1, g.c2,
+            self._c3, g.gamma, g.eps)
 
     def update(self, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc) -> np.ndarray:
         """Advance one control step of ``h`` (s); return u_dof (6,) A.
 
         References and measurements are SI (m, rad and their derivatives), (6,) each.
         """
-        st, sl, g = self._state, self._SLICES, self.gains
-        sc = self._scale
-        e = sc * (np.asarray(ref_pose) - pose)
-        e_d = sc * (np.asarray(ref_vel) - vel)
-        e_dd = sc * (np.asarray(ref_acc) - acc)
-        saturated = st[sl["saturated"]] > 0.5
-        if self.integral:
-            st[sl["integral"]] += np.where(saturated, 0.0, h * e)
-        s = e_dd + g.c1 * e_d + g.c2 * e + self._c3 * st[sl["integral"]]
-        k_hat = st[sl["k_hat"]].copy()
-        u = self.equivalent_current(e, e_d, e_dd, sc * np.asarray(ref_jerk), sc * vel,
-                                    sc * acc, s, k_hat)
-        if g.valve_compensation:
+        g, m = self.gains, self.model
+        valve = bool(g.valve_compensation)
+        if valve:
             self._coefficients(h)
-            z1, z2 = st[sl["z1"]], st[sl["z2"]]
-            if st[42] < 0.5:  # first step: start the filter at rest on its input
-                z1[:], z2[:] = biquad_rest_state(self._b, self._a, u)
-                st[42] = 1.0
-            u, z1[:], z2[:] = biquad_step(self._b, self._a, u, z1.copy(), z2.copy())
-        u_act = PAPER_DECOMPOSITION @ u
-        if g.dead_zone_compensation and self._dead_zone > 0.0:
-            # the plant's dead band acts on the total current bias + J u: invert it there
-            wanted = self._effective_bias + u_act
-            total = dead_zone_inverse(wanted, self._dead_zone,
-                                      g.dead_zone_smoothing * self._dead_zone)
-            u_act = total - self._bias
-            u = PAPER_SYNTHESIS @ u_act
-        act_saturated = np.abs(self._bias + u_act) >= self._limit
-        st[sl["saturated"]] = np.any(_DOF_ACTUATORS & act_saturated[None, :], axis=1)
-        if self.adaptive:
-            abs_s = np.abs(s)
-            rise = g.adapt_rate * abs_s**g.adapt_exponent * np.sign(abs_s - g.eps)
-            rise = np.where(saturated & (rise > 0.0), 0.0, rise)
-            k_next = k_hat + h * (rise - g.leakage * (k_hat - g.k_floor))
-            st[sl["k_hat"]] = np.clip(k_next, g.k_floor, g.k_max)
-        st[sl["s"]] = s
-        st[sl["u"]] = u
-        return u.copy()
+        dead_zone = self._dead_zone if g.dead_zone_compensation else 0.0
+        inputs = [np.ascontiguousarray(v, dtype=float)
+                  for v in (ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)]
+        return _update(self._state, float(h), *inputs, self._scale, m.a2, m.a3, self._g0_inv,
+                       self._b if valve else _NO_FILTER, self._a if valve else _NO_FILTER,
+                       self._bias, self._effective_bias, PAPER_DECOMPOSITION, PAPER_SYNTHESIS,
+                       tuple(float(v) for v in (
+                           g.c1, g.c2, self._c3, g.gamma, g.eps, g.adapt_rate, g.adapt_exponent,
+                           g.leakage, g.k_floor, g.k_max, dead_zone,
+                           g.dead_zone_smoothing * dead_zone, self._limit)),
+                       self.integral, self.adaptive, valve)
+
+
+_NO_FILTER = np.zeros(3)
+
+
+@kernel
+def _matvec(matrix, vector):
+    out = np.zeros(matrix.shape[0])
+    for i in range(matrix.shape[0]):
+        acc = 0.0
+        for j in range(matrix.shape[1]):
+            acc += matrix[i, j] * vector[j]
+        out[i] = acc
+    return out
+
+
+@kernel
+def _equivalent_current(e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat, a2, a3, g0_inv, c1, c2, c3,
+                        gamma, eps):
+    sat = np.minimum(np.maximum(s / eps, -1.0), 1.0)
+    v = (ref_jerk + _matvec(a2, vel) + _matvec(a3, acc) + c1 * e_dd + c2 * e_d + c3 * e
+         + gamma * s + k_hat * sat)
+    return _matvec(g0_inv, v)
+
+
+@kernel
+def _update(st, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc, sc, a2, a3, g0_inv,
+            fb, fa, bias, effective_bias, decomposition, synthesis, gains, integral, adaptive,
+            valve):
+    """One step of the law on the state st (43,) in place (layout: _SLICES); returns u_dof.
+
+    gains = (c1, c2, c3 (0 unless integral), Gamma, eps, kbar, gamma, sigma, beta, k_max,
+    dead zone d (0: no dead-zone inverse), smoothing width w (A), current limit (A)).
+    """
+    (c1, c2, c3, gamma, eps, adapt_rate, adapt_exponent, leakage, k_floor, k_max, dead_zone,
+     width, limit) = gains
+    e = sc * (ref_pose - pose)
+    e_d = sc * (ref_vel - vel)
+    e_dd = sc * (ref_acc - acc)
+    saturated = st[24:30] > 0.5
+    if integral:
+        st[0:6] += np.where(saturated, 0.0, h * e)
+    s = e_dd + c1 * e_d + c2 * e + c3 * st[0:6]
+    k_hat = st[6:12].copy()
+    u = _equivalent_current(e, e_d, e_dd, sc * ref_jerk, sc * vel, sc * acc, s, k_hat, a2, a3,
+                            g0_inv, c1, c2, c3, gamma, eps)
+    if valve:
+        if st[42] < 0.5:  # first step: start the filter at rest on its input
+            z1, z2 = biquad_rest_state(fb, fa, u)
+            st[12:18] = z1
+            st[18:24] = z2
+            st[42] = 1.0
+        u, z1, z2 = biquad_step(fb, fa, u, st[12:18].copy(), st[18:24].copy())
+        st[12:18] = z1
+        st[18:24] = z2
+    u_act = _matvec(decomposition, u)
+    if dead_zone > 0.0:
+        # the plant's dead band acts on the total current bias + J u: invert it there
+        u_act = dead_zone_added(effective_bias + u_act, dead_zone, width) - bias
+        u = _matvec(synthesis, u_act)
+    act_saturated = np.abs(bias + u_act) >= limit
+    for dof in range(6):  # a DOF saturates when any actuator it drives does
+        hit = 0.0
+        for i in range(8):
+            if decomposition[i, dof] != 0.0 and act_saturated[i]:
+                hit = 1.0
+        st[24 + dof] = hit
+    if adaptive:
+        abs_s = np.abs(s)
+        rise = adapt_rate * abs_s**adapt_exponent * np.sign(abs_s - eps)
+        rise = np.where(saturated & (rise > 0.0), 0.0, rise)
+        k_next = k_hat + h * (rise - leakage * (k_hat - k_floor))
+        st[6:12] = np.minimum(np.maximum(k_next, k_floor), k_max)
+    st[30:36] = s
+    st[36:42] = u
+    return u.copy()
 
 
 class Smc(SlidingModeController):
