@@ -339,7 +339,7 @@ class EhstSlave(Fmi2Slave):
             self.log(f"{self.instance_name}: step at t = {current_time:.6g} s rejected: "
                      f"{self._refusal}", Fmi2Status.error)
             return False
-        for port in self._inputs:
+        for port in self._inputs if not _all_finite(self, self._inputs) else ():
             values = getattr(self, port.name)
             if not np.isfinite(values).all():
                 k = int(np.flatnonzero(~np.isfinite(values))[0])
@@ -354,6 +354,8 @@ class EhstSlave(Fmi2Slave):
                      Fmi2Status.error)
             return False
         self._feedthrough_dirty = True
+        if _all_finite(self, self._outputs):
+            return True
         for port in self._outputs:
             if port.depends_on:
                 continue
@@ -427,6 +429,15 @@ class EhstSlave(Fmi2Slave):
             structure.remove(outputs)
             structure.remove(initial)
         return root
+
+
+def _all_finite(slave: EhstSlave, ports: list[Port]) -> bool:
+    """True if every value of the ports (outputs: those without feedthrough) is finite: one
+    check on their concatenation (the per-port search runs only when this fails)."""
+    arrays = [getattr(slave, port.name) for port in ports if not port.depends_on]
+    if not arrays:
+        return True
+    return bool(np.isfinite(np.concatenate(arrays) if len(arrays) > 1 else arrays[0]).all())
 
 
 def _insert_unit_definitions(root: Element, units: list[str]) -> None:
