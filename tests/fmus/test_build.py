@@ -50,7 +50,8 @@ def test_resources_are_self_contained_and_module_names_unique(built_fmus):
     for path in built_fmus.values():
         with zipfile.ZipFile(path) as archive:
             names = archive.namelist()
-            assert archive.read("resources/requirements.txt").split() == [b"numpy", b"scipy", b"numba"]
+            requirements = archive.read("resources/requirements.txt").split()
+            assert requirements == [b"numpy", b"scipy", b"numba"]
             module = archive.read("resources/slavemodule.txt").decode().strip()
             assert f"resources/{module}.py" in names
             # the script imports the vendored copy, never the host's ehst
