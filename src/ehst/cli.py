@@ -1,11 +1,14 @@
 """``ehst`` command line: build the FMUs, run a scenario, compare controllers.
 
 Exit codes: 0 success; 1 a run (or build) that failed; 2 a usage or input error (bad option,
-scenario, parameter, FMU missing/corrupt/wrong ports, algebraic loop); 128 + the signal number
+scenario, parameter, FMU missing/corrupt/wrong ports, algebraic loop); 3 a run stopped by an
+interlock (``compare``: no run failed and at least one tripped); 128 + the signal number
 when stopped by a signal (130 SIGINT, 143 SIGTERM). A signal during a run stops it cleanly at
 the next communication point: ``results.csv`` keeps every row up to there, ``run.json`` says
 ``interrupted``, and ``metrics.json`` (scenarios with ``[metrics]``) holds the statistics of
-the rows so far with ``"complete": false`` and ``"stopped_at"`` (s). Every
+the rows so far with ``"complete": false`` and ``"stopped_at"`` (s). An interlock trip
+(``[interlocks]``, or a non-finite value on a connection) ends a run the same way, with
+``run.json`` status ``interlock`` and the trip in both files. Every
 error is reported on stderr as ``ehst: error: ...`` lines naming the file/key/port and what was
 expected, never as a traceback. A scenario is fully checked before anything is written; a run
 that fails midway keeps its partial ``results.csv`` and writes ``run.json`` saying why, and never
@@ -33,6 +36,7 @@ from .cosim.system import builtin_or_file, resolve_system
 from .process import print_error, report_input_error
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
+EXIT_INTERLOCK = 3  # a run stopped by an interlock
 
 
 class UsageError(ValueError):
@@ -49,6 +53,14 @@ class _Interrupted(BaseException):
     @property
     def exit_code(self) -> int:
         return 128 + int(getattr(signal, self.name, signal.SIGINT))
+
+
+class _InterlockTripped(Exception):
+    """A run stopped by an interlock (run.json and metrics.json already written)."""
+
+    def __init__(self, message: str):
+        super().__init__(message)
+        self.message = message
 
 
 def _raise_terminated(number, frame):
@@ -137,6 +149,9 @@ def _main(argv) -> int:
     except _Interrupted as stopped:
         print_error(f"stopped by {stopped.name}{stopped.detail}")
         return stopped.exit_code
+    except _InterlockTripped as tripped:
+        print_error(tripped.message)
+        return EXIT_INTERLOCK
     except (UsageError, ScenarioError, CosimError, OSError) as error:
         return report_input_error(error)
 
@@ -196,6 +211,8 @@ def _run(args) -> int:
 
 
 def _simulate(system, out: Path, label: str, progress: bool = True) -> RunResult:
+    """Run into ``out``; raise _Interrupted or _InterlockTripped (after writing run.json and
+    metrics.json) if a signal or an interlock stopped the run."""
     out.mkdir(parents=True, exist_ok=True)
     sim = system.scenario.simulation
     progress = (_Progress(label, sim.stop_time - sim.start_time)
@@ -208,6 +225,10 @@ def _simulate(system, out: Path, label: str, progress: bool = True) -> RunResult
         if progress is not None:
             progress.close()
     _write_json(out / "run.json", _outcome(system, result))
+    if result.interlock is not None:
+        detail = _write_incomplete_metrics(system, result, out)
+        raise _InterlockTripped(f"{result.interlock.describe()}; {out / 'results.csv'} keeps "
+                                f"{len(result.rows)} rows{detail}")
     if result.ok and not result.complete:
         detail = _write_incomplete_metrics(system, result, out)
         raise _Interrupted(result.stopped_by, f" at t = {_stopped_at(system, result):.6g} s; "
@@ -228,7 +249,8 @@ def _write_incomplete_metrics(system, result: RunResult, out: Path) -> str:
     from .cosim.metrics import run_metrics
 
     marks = {"complete": False, "stopped_at": _stopped_at(system, result),
-             "stopped_by": result.stopped_by, "rows": len(result.rows)}
+             "stopped_by": result.stopped_by, "rows": len(result.rows),
+             "interlock": _trip_json(result)}
     try:
         metrics = run_metrics(result, spec) if len(result.rows) > 1 else {}
     except (ValueError, IndexError):  # too few rows for the spectral estimates
@@ -240,12 +262,14 @@ def _write_incomplete_metrics(system, result: RunResult, out: Path) -> str:
 def _outcome(system, result: RunResult) -> dict:
     sim = system.scenario.simulation
     simulated = result.steps * sim.step_size
-    failure = None if result.ok else {**dataclasses.asdict(result.failure),
-                                      "message": result.failure.describe()}
-    status = "failed" if not result.ok else "completed" if result.complete else "interrupted"
+    failure = None if result.failure is None else {**dataclasses.asdict(result.failure),
+                                                   "message": result.failure.describe()}
+    status = ("failed" if result.failure is not None else "interlock" if result.interlock
+              else "completed" if result.complete else "interrupted")
     return {
         "status": status,
         "stopped_by": result.stopped_by,
+        "interlock": _trip_json(result),
         "stopped_at": sim.start_time + simulated,
         "scenario": system.scenario.source,
         "algorithm": sim.algorithm,
@@ -259,6 +283,11 @@ def _outcome(system, result: RunResult) -> dict:
         "failure": failure,
         "warnings": [str(m) for m in result.messages if m.status == 1][:100],
     }
+
+
+def _trip_json(result: RunResult) -> dict | None:
+    trip = result.interlock
+    return None if trip is None else {**dataclasses.asdict(trip), "message": trip.describe()}
 
 
 def _write_json(path: Path, data) -> None:
@@ -295,12 +324,13 @@ def _compare(args) -> int:
         variants[name] = (given, system, label)
     out = _out_dir(args)
     outcomes = _run_variants(args, variants, out)
-    comparison, runs, labels, failed = {}, {}, {}, []
-    for name, (ok, message, metrics, result) in outcomes.items():
+    comparison, runs, labels, failed, tripped = {}, {}, {}, [], []
+    for name, (status, message, metrics, result) in outcomes.items():
         label = variants[name][2]
-        if not ok:
-            print_error(f"{label}: run failed {message}")
-            failed.append(name)
+        if status != "completed":  # failed, interlock, or a worker stopped by its own signal
+            print_error(f"{label}: run failed {message}" if status == "failed"
+                        else f"{label}: {message}")
+            (tripped if status == "interlock" else failed).append(name)
             continue
         comparison[name], labels[name], runs[label] = metrics, label, result
     if comparison:
@@ -312,7 +342,7 @@ def _compare(args) -> int:
         for path in save_run_plots(out, runs, spec):
             print(path, file=sys.stderr)
         print(out / "comparison.json", file=sys.stderr)
-    return 1 if failed else 0
+    return 1 if failed else EXIT_INTERLOCK if tripped else 0
 
 
 def _variant_system(scenario_path: Path, overrides, given: str):
@@ -325,50 +355,72 @@ def _variant_system(scenario_path: Path, overrides, given: str):
 
 
 def _run_variants(args, variants: dict, out: Path) -> dict:
-    """name -> (ok, failure text, metrics, RunResult); in --jobs processes if more than 1."""
+    """name -> (status, message, metrics, RunResult); in --jobs processes if more than 1.
+
+    status is "completed", "failed" or "interlock" (message: why). A signal stops every run at
+    its next communication point (each keeps its files) and raises _Interrupted once all ended.
+    """
     jobs = min(args.jobs, len(variants))
     if jobs == 1:
         outcomes = {}
         for name, (_given, system, label) in variants.items():
-            result = _simulate(system, out / name, label=f"{args.scenario.name} [{label}]")
+            try:
+                result = _simulate(system, out / name, label=f"{args.scenario.name} [{label}]")
+            except _InterlockTripped as trip:
+                outcomes[name] = ("interlock", trip.message, None, None)
+                continue
             outcomes[name] = _score(system, result, out / name) + (result,)
         return outcomes
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
 
     from .cosim.master import RunResult
     from .cosim.recorder import read_results_csv
 
+    outcomes = {}
     with ProcessPoolExecutor(max_workers=jobs,
                              mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {name: pool.submit(_variant_worker, str(args.scenario), list(args.overrides),
-                                     given, str(out / name))
+        futures = {name: pool.submit(_variant_worker, str(args.scenario),
+                                     list(args.overrides), given, str(out / name))
                    for name, (given, _system, _label) in variants.items()}
-        outcomes = {}
         for name, future in futures.items():
-            ok, message, metrics = future.result()
-            columns, rows = read_results_csv(out / name / "results.csv")
-            outcomes[name] = (ok, message, metrics, RunResult(columns, rows, 0, 0.0))
-            print(f"ehst: {variants[name][2]}: {'done' if ok else 'failed'}", file=sys.stderr)
-        return outcomes
+            try:
+                status, message, metrics = future.result()
+            except BrokenProcessPool as error:
+                status, message, metrics = "failed", f"(its worker process died: {error})", None
+            result = None
+            if status == "completed":
+                columns, rows = read_results_csv(out / name / "results.csv")
+                result = RunResult(columns, rows, 0, 0.0)
+            outcomes[name] = (status, message, metrics, result)
+            print(f"ehst: {variants[name][2]}: "
+                  f"{'done' if status == 'completed' else status}", file=sys.stderr)
+    return outcomes
 
 
 def _variant_worker(scenario_path: str, overrides: list, given: str, out_dir: str):
-    """One compare run in a worker process: (ok, failure text, metrics or None)."""
+    """One compare run in a worker process: (status, message, metrics or None), status
+    "completed", "failed", "interlock" or "interrupted" (by a signal its parent relayed)."""
     system, _ = _variant_system(Path(scenario_path), overrides, given)
-    result = _simulate(system, Path(out_dir), label=given, progress=False)
+    try:
+        result = _simulate(system, Path(out_dir), label=given, progress=False)
+    except _InterlockTripped as trip:
+        return "interlock", trip.message, None
+    except _Interrupted as stopped:
+        return "interrupted", f"stopped by {stopped.name}{stopped.detail}", None
     return _score(system, result, Path(out_dir))
 
 
 def _score(system, result: RunResult, out: Path):
-    """(ok, failure text, metrics) of a run; metrics.json written for a completed run."""
+    """(status, failure text, metrics) of a run; metrics.json written for a completed run."""
     if not result.ok:
-        return False, result.failure.describe(), None
+        return "failed", result.failure.describe(), None
     from .cosim.metrics import run_metrics
 
     metrics = run_metrics(result, system.scenario.metrics)
     _write_json(out / "metrics.json", metrics)
-    return True, "", metrics
+    return "completed", "", metrics
 
 
 def _problem(scenario, key: str, message: str):

@@ -8,7 +8,8 @@ from pathlib import Path
 from ehst.fmi.build import build_fmu
 
 SCRIPTS = Path(__file__).resolve().parent / "fmus"
-MODELS = ("CosimCounter", "CosimGain", "CosimDelay", "CosimIntegrator", "CosimFailer")
+MODELS = ("CosimCounter", "CosimGain", "CosimDelay", "CosimIntegrator", "CosimFailer",
+          "CosimSpike")
 
 
 def build_test_fmus(base_temp: Path) -> dict[str, Path]:

@@ -49,3 +49,11 @@ class SimulationError(CosimError):
     def __init__(self, failure):
         self.failure = failure
         super().__init__(failure.describe())
+
+
+class InterlockError(CosimError):
+    """A run that an interlock stopped; ``trip`` says which, on which variable, when."""
+
+    def __init__(self, trip):
+        self.trip = trip
+        super().__init__(trip.describe())

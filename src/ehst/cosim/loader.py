@@ -21,9 +21,12 @@ from types import MappingProxyType
 from .errors import Problem, ScenarioError
 from .model import (
     ALGORITHMS,
+    AXES,
     RESERVED_NAMES,
     ComponentSpec,
     ConnectionSpec,
+    InterlockSpec,
+    LimitSpec,
     MetricsSpec,
     RecordSpec,
     Scenario,
@@ -41,13 +44,15 @@ __all__ = ["is_fmu_path", "load_scenario", "parse_override", "parse_swap",
            "scenario_from_dict"]
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_TOP_KEYS = ("simulation", "components", "connections", "record", "metrics")
+_TOP_KEYS = ("simulation", "components", "connections", "record", "metrics", "interlocks")
 _SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm")
 _COMPONENT_KEYS = ("fmu", "parameters")
 _CONNECTION_KEYS = ("from", "to", "check_units")
 _RECORD_KEYS = ("variables", "interval")
 _METRICS_KEYS = ("enabled", "reference_pose", "pose", "reference_acc", "acc", "band_hz",
                  "start_time")
+_INTERLOCK_KEYS = ("enabled", "pose_error_max", "hold_time", "limit")
+_LIMIT_KEYS = ("variable", "max_abs", "min", "max", "hold_time")
 _GRID_TOLERANCE = 1e-9  # relative: a time that is a whole number of steps up to rounding
 
 
@@ -173,13 +178,14 @@ class _Checker:
         connections = self.connections(raw.get("connections", []), names)
         record = self.record(self.table(raw, "record", required=False) or {}, names, simulation)
         metrics = self.metrics(raw.get("metrics"), names, simulation)
+        interlocks = self.interlocks(raw.get("interlocks"), names, metrics)
         if self.problems or simulation is None:
             return None
         if metrics.enabled:  # the metric signals are always recorded
             extra = tuple(v for v in metrics.variables() if v not in record.variables)
             record = RecordSpec(record.variables + extra, record.interval)
         return Scenario(simulation, tuple(components), tuple(connections), record, metrics,
-                        path, MappingProxyType(dict(self.provenance)))
+                        path, MappingProxyType(dict(self.provenance)), interlocks)
 
     def simulation(self, table: dict | None) -> SimulationSettings | None:
         if table is None:
@@ -354,6 +360,92 @@ class _Checker:
             return MetricsSpec(enabled=False)
         return MetricsSpec(enabled, band_hz=(float(band[0]), float(band[1])),
                            start_time=start if start is not None else 0.0, **refs)
+
+
+    def interlocks(self, table, components: dict, metrics: MetricsSpec) -> InterlockSpec:
+        if table is None:
+            return InterlockSpec()
+        if not isinstance(table, dict):
+            self.problem("interlocks", f"expected a table, got {_kind(table)}")
+            return InterlockSpec()
+        self.unknown_keys(table, "interlocks.", _INTERLOCK_KEYS)
+        enabled = table.get("enabled", True)
+        if not isinstance(enabled, bool):
+            self.problem("interlocks.enabled", f"expected true or false, got {_kind(enabled)}")
+            enabled = True
+        bound = None
+        if "pose_error_max" in table:
+            bound = self.pose_error_bound(table["pose_error_max"])
+            if bound is not None and not metrics.enabled:
+                self.problem("interlocks.pose_error_max", "bounds |reference_pose - pose| of "
+                             "the [metrics] signals: expected a [metrics] table naming them")
+        hold = self.hold_time(table, "interlocks")
+        items = table.get("limit", [])
+        if not isinstance(items, list):
+            self.problem("interlocks.limit", "expected an array of tables [[interlocks.limit]] "
+                         f"with 'variable' and 'max_abs' (or 'min'/'max'), got {_kind(items)}")
+            items = []
+        limits = []
+        for index, item in enumerate(items):
+            limit = self.limit(item, f"interlocks.limit[{index}]", components)
+            if limit is not None:
+                limits.append(limit)
+        return InterlockSpec(enabled, bound, hold, tuple(limits))
+
+    def pose_error_bound(self, value) -> tuple[float, ...] | None:
+        key = "interlocks.pose_error_max"
+        values = value if isinstance(value, list) else [value]
+        if isinstance(value, list) and len(values) != len(AXES):
+            values = []
+        if not values or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                             or not math.isfinite(v) or v <= 0 for v in values):
+            self.problem(key, "expected a positive number (m for X Y Z, rad for Rx Ry Rz) or "
+                         f"an array of {len(AXES)} ({' '.join(AXES)}), got {_kind(value)} "
+                         f"{value!r}")
+            return None
+        return tuple(float(v) for v in values) * (len(AXES) if len(values) == 1 else 1)
+
+    def hold_time(self, table: dict, prefix: str) -> float:
+        hold = self.number(table, prefix, "hold_time", default=0.0)
+        if hold is not None and hold < 0:
+            self.problem(f"{prefix}.hold_time", f"expected a time >= 0 (s), got {hold!r}")
+            hold = None
+        return 0.0 if hold is None else hold
+
+    def limit(self, item, prefix: str, components: dict) -> LimitSpec | None:
+        if not isinstance(item, dict):
+            self.problem(prefix, "expected a table with 'variable' and 'max_abs' (or 'min'/"
+                         f"'max'), got {_kind(item)}")
+            return None
+        self.unknown_keys(item, prefix + ".", _LIMIT_KEYS)
+        if "variable" not in item:
+            self.problem(f"{prefix}.variable", "missing: expected 'component.variable'")
+            ref = None
+        else:
+            ref = self.ref(item["variable"], f"{prefix}.variable", components)
+        hold = self.hold_time(item, prefix)
+        bounds = {}
+        for key in ("max_abs", "min", "max"):
+            if key in item:
+                bounds[key] = self.number(item, prefix, key)
+        if None in bounds.values() or ref is None:
+            return None
+        if not bounds or ("max_abs" in bounds and len(bounds) > 1):
+            self.problem(prefix, "expected either 'max_abs' or one or both of 'min' and 'max', "
+                         f"got {', '.join(bounds) or 'none of them'}")
+            return None
+        if "max_abs" in bounds:
+            if bounds["max_abs"] <= 0:
+                self.problem(f"{prefix}.max_abs", "expected a positive number, got "
+                             f"{bounds['max_abs']!r}")
+                return None
+            low, high = -bounds["max_abs"], bounds["max_abs"]
+        else:
+            low, high = bounds.get("min", -math.inf), bounds.get("max", math.inf)
+            if not low < high:
+                self.problem(f"{prefix}.max", f"expected max > min = {low!r}, got {high!r}")
+                return None
+        return LimitSpec(ref, low, high, hold, prefix)
 
 
 def _whole_steps(duration: float, step: float) -> bool:

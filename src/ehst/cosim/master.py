@@ -42,6 +42,10 @@ FMUs are terminated and freed, extracted folders removed, and the result carries
 Stopping: ``simulate(..., stop=...)`` asks ``stop()`` after each communication point's row;
 a non-empty answer (e.g. ``"SIGTERM"``) ends the run there just as cleanly, with
 ``RunResult.stopped_by`` set. :class:`SignalStop` turns SIGINT and SIGTERM into such a request.
+
+Interlocks (:mod:`ehst.cosim.interlocks`): at the same place, and at the last point, the values
+of ``t_k`` are checked against the scenario's ``[interlocks]`` and for non-finite values on
+connections; a trip ends the run there just as cleanly, with ``RunResult.interlock`` set.
 """
 
 from __future__ import annotations
@@ -57,14 +61,16 @@ import numpy as np
 from fmpy import extract
 from fmpy.fmi1 import FMICallException
 
-from .errors import SimulationError
+from .errors import InterlockError, SimulationError
 from .instance import STATUS_NAMES, FmuInstance, LogMessage
+from .interlocks import Interlocks, InterlockTrip
 from .plan import Plan, plan_order
 from .recorder import Recorder
 from .stopping import SignalStop
 from .system import System
 
-__all__ = ["LogMessage", "RunFailure", "RunResult", "SignalStop", "plan_order", "simulate"]
+__all__ = ["InterlockTrip", "LogMessage", "RunFailure", "RunResult", "SignalStop", "plan_order",
+           "simulate"]
 
 
 @dataclass(frozen=True)
@@ -104,15 +110,17 @@ class RunResult:
     failure: RunFailure | None = None
     messages: tuple[LogMessage, ...] = field(default=())
     stopped_by: str | None = None  # why a stop was requested (e.g. "SIGINT"), if it was
+    interlock: InterlockTrip | None = None  # the interlock that stopped the run, if one did
 
     @property
     def ok(self) -> bool:
-        return self.failure is None
+        """True if no FMU failed and no interlock tripped (a stop request is ok)."""
+        return self.failure is None and self.interlock is None
 
     @property
     def complete(self) -> bool:
-        """True if the run reached its stop time (no failure, no stop request)."""
-        return self.failure is None and self.stopped_by is None
+        """True if the run reached its stop time (no failure, no trip, no stop request)."""
+        return self.ok and self.stopped_by is None
 
     @property
     def time(self) -> np.ndarray:
@@ -135,9 +143,12 @@ class RunResult:
         return self.rows[:, index]
 
     def raise_for_failure(self) -> None:
-        """Raise :class:`SimulationError` if the run failed."""
+        """Raise :class:`SimulationError` if the run failed, :class:`InterlockError` (one)
+        if an interlock tripped."""
         if self.failure is not None:
             raise SimulationError(self.failure)
+        if self.interlock is not None:
+            raise InterlockError(self.interlock)
 
 
 class _StepFailed(Exception):
@@ -191,6 +202,7 @@ def simulate(system: System, csv_path: Path | None = None,
     done = 0
     failure = None
     plan = Plan(system)  # an algebraic loop is refused before any FMU is loaded
+    interlocks = Interlocks(system, plan)
     workdir = tempfile.mkdtemp(prefix="ehst_cosim_")
     try:
         unzipped: dict[Path, str] = {}
@@ -207,7 +219,9 @@ def simulate(system: System, csv_path: Path | None = None,
             _initialize(system, instances, plan, t0, sim.stop_time, messages)
             run = _run_jacobi if sim.algorithm == "jacobi" else _run_gauss_seidel
             done = run(instances, plan, recorder, t0, h, n_steps, every, progress,
-                       stop or _never)
+                       interlocks.asking(stop or _never))
+            if done == n_steps:
+                interlocks.check(n_steps)  # the last point, where no stop is asked
         except _StepFailed as failed:
             done = failed.step
             now = t0 + done * h
@@ -224,9 +238,11 @@ def simulate(system: System, csv_path: Path | None = None,
                 inst.free()
             shutil.rmtree(workdir, ignore_errors=True)
     rows = recorder.rows.copy()
-    stopped_by = (stop() or "stop requested") if failure is None and done < n_steps else None
+    trip = interlocks.trip if failure is None else None
+    stopped_by = ((stop() or "stop requested") if failure is None and trip is None
+                  and done < n_steps else None)
     return RunResult(plan.columns, rows, done, _time.perf_counter() - started, failure,
-                     tuple(messages), stopped_by)
+                     tuple(messages), stopped_by, trip)
 
 
 def _never() -> None:
@@ -318,7 +334,7 @@ def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress
                 recorder.append(t, values, index)
             if k == n_steps:
                 break
-            if stop():
+            if stop(k):
                 return k
             _step_all(steppers, t, h)
             if progress is not None and k % report == 0:
@@ -343,7 +359,7 @@ def _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress, stop
             _run_calls(extra)
         recorder.append(t0, values, index)
         for k in range(n_steps):
-            if stop():
+            if stop(k):
                 return k
             _step_all(steppers, t0 + k * h, h)
             at = k + 1

@@ -18,7 +18,7 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 #: The six DOFs, in port order (translations in m, rotations in rad).
 AXES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
 #: Top-level names that ``--set NAME.KEY=VALUE`` reads as scenario sections, not components.
-RESERVED_NAMES = ("simulation", "record", "metrics", "components", "connections")
+RESERVED_NAMES = ("simulation", "record", "metrics", "interlocks", "components", "connections")
 
 
 @dataclass(frozen=True)
@@ -104,6 +104,43 @@ class MetricsSpec:
 
 
 @dataclass(frozen=True)
+class LimitSpec:
+    """``[[interlocks.limit]]``: trip when a variable leaves ``[low, high]`` (its SI unit).
+
+    ``max_abs = m`` is ``low = -m, high = m``; a one-sided limit has an infinite other bound.
+    The limit applies to every element of a vector port. ``key`` (e.g.
+    ``interlocks.limit[0]``) names it in messages.
+    """
+
+    variable: VariableRef
+    low: float
+    high: float
+    hold_time: float = 0.0  # s: beyond the limit at every point over this long before a trip
+    key: str = "interlocks.limit"
+
+
+@dataclass(frozen=True)
+class InterlockSpec:
+    """What stops a run like a lab's interlocks (see ``docs/scenarios.md``).
+
+    ``pose_error_max`` (6 values in m, m, m, rad, rad, rad, or None: off) bounds
+    ``|reference_pose - pose|`` per axis of the ``[metrics]`` signals, tripping after
+    ``hold_time`` (s) beyond it; ``limits`` bound other variables. A non-finite value on a
+    connection always trips, whatever this says.
+    """
+
+    enabled: bool = True
+    pose_error_max: tuple[float, ...] | None = None
+    hold_time: float = 0.0  # s, for pose_error_max
+    limits: tuple[LimitSpec, ...] = ()
+
+    @property
+    def active(self) -> bool:
+        """True if a pose-error bound or a limit is configured and enabled."""
+        return self.enabled and (self.pose_error_max is not None or bool(self.limits))
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A whole scenario: components, connections, what to record and how to score it."""
 
@@ -114,6 +151,7 @@ class Scenario:
     metrics: MetricsSpec = MetricsSpec()
     path: Path | None = None  # the file it came from, for messages
     origins: Mapping[str, str] = field(default_factory=lambda: MappingProxyType({}))
+    interlocks: InterlockSpec = InterlockSpec()
 
     def component(self, name: str) -> ComponentSpec:
         """The component called ``name``; KeyError if there is none."""

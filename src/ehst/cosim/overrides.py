@@ -53,7 +53,7 @@ def apply_overrides(raw: dict, overrides, swaps, problems: list, provenance: dic
         key, value = parse_override(item) if isinstance(item, str) else item
         head, _, rest = key.partition(".")
         option = f"--set {key}"
-        if head in ("simulation", "record", "metrics"):
+        if head in ("simulation", "record", "metrics", "interlocks"):
             table = raw.setdefault(head, {})
             if not isinstance(table, dict):
                 continue  # the file's own problem is reported by the checks

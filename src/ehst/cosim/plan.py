@@ -31,6 +31,8 @@ class Plan:
         needed = {(link.source, vr) for link in system.links for vr in link.source_vrs}
         needed |= {(r.component, vr) for r in system.recorded if r.causality == "output"
                    for vr in r.vrs}
+        needed |= {(w.component, vr) for w in system.watched if w.causality == "output"
+                   for vr in w.vrs}  # read at every point for the interlocks
         self.outputs = sorted(needed)
         self.inputs = sorted(self.sources)
         self.jacobi = system.scenario.simulation.algorithm == "jacobi"

@@ -62,13 +62,31 @@ class Recorded:
 
 
 @dataclass(frozen=True)
+class Watched:
+    """A variable an interlock reads at every communication point: an output, or an input
+    driven by a connection (read as its source output)."""
+
+    component: int
+    ref: str  # "component.variable" as the scenario wrote it
+    names: tuple[str, ...]  # "component.scalar" of each element
+    vrs: tuple[int, ...]
+    units: tuple[str | None, ...]
+    causality: str  # "output" or "input"
+
+
+@dataclass(frozen=True)
 class System:
-    """A scenario resolved to components, scalar links and recorded scalars."""
+    """A scenario resolved to components, scalar links, recorded and watched scalars."""
 
     scenario: Scenario
     components: tuple[Component, ...]
     links: tuple[Link, ...]
     recorded: tuple[Recorded, ...]
+    watched: tuple[Watched, ...] = ()
+
+    def watched_of(self, ref) -> Watched:
+        """The resolved :class:`Watched` of ``ref`` (a VariableRef or its string)."""
+        return next(w for w in self.watched if w.ref == str(ref))
 
     def index(self, name: str) -> int:
         """Index of the component called ``name``."""
@@ -122,9 +140,10 @@ def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) 
     recorded = _recorded(scenario, components, by_name, problems, scenario.source)
     if scenario.metrics.enabled:
         _check_metrics(scenario, components, by_name, problems, scenario.source)
+    watched = _watched(scenario, components, by_name, links, problems)
     if problems:
         raise ScenarioError(problems)
-    return System(scenario, tuple(components), tuple(links), tuple(recorded))
+    return System(scenario, tuple(components), tuple(links), tuple(recorded), tuple(watched))
 
 
 def _interface(spec, resolver, cache, problems, scenario) -> FmuInterface | None:
@@ -296,3 +315,44 @@ def _check_metrics(scenario, components, by_name, problems, source) -> None:
             got = "nothing" if port is None else f"{port.describe()}"
             problems.append(Problem(source, f"metrics.{key}", f"'{ref}': expected a Real "
                                     f"vector of 6 (X Y Z Rx Ry Rz), found {got}"))
+
+
+def _watched(scenario, components, by_name, links, problems) -> list[Watched]:
+    """The variables of ``[interlocks]``, each an output or an input driven by a connection."""
+    spec = scenario.interlocks
+    if not spec.enabled:
+        return []
+    wanted = []
+    if spec.pose_error_max is not None and scenario.metrics.enabled:
+        wanted += [(ref, "interlocks.pose_error_max") for ref in
+                   (scenario.metrics.reference_pose, scenario.metrics.pose)]
+    wanted += [(limit.variable, f"{limit.key}.variable") for limit in spec.limits]
+    driven = {(link.target, vr) for link in links for vr in link.target_vrs}
+    result: dict[str, Watched] = {}
+    for ref, key in wanted:
+        source = scenario.source_of(key)
+        ci = by_name[ref.component]
+        interface = components[ci].interface
+        port = interface.port(ref.variable)
+        outputs = ", ".join(p.name for p in interface.ports_of("output")) or "(none)"
+        if port is None:
+            problems.append(Problem(source, key, f"'{ref}': {_what(interface)} has no variable "
+                                    f"'{ref.variable}'; its outputs: {outputs}"))
+            continue
+        if port.type != "Real":
+            problems.append(Problem(source, key, f"'{ref}' is {port.type}: an interlock "
+                                    "watches Real variables only"))
+            continue
+        if port.causality != "output" and not (port.causality == "input" and all(
+                (ci, vr) in driven for vr in port.vrs)):
+            what = "an input no connection drives" if port.causality == "input" else (
+                f"a {port.causality}")
+            problems.append(Problem(source, key, f"'{ref}' is {what}: an interlock reads an "
+                                    "output, or an input driven by a connection, at every "
+                                    f"communication point; {_what(interface)} outputs: "
+                                    f"{outputs}"))
+            continue
+        result.setdefault(str(ref), Watched(
+            ci, str(ref), _columns(components[ci].name, port), port.vrs, port.units,
+            port.causality))
+    return list(result.values())

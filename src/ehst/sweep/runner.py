@@ -74,7 +74,8 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
         row["steps_done"] = result.steps
         row["sim_wall_time_s"] = result.wall_time
         if not result.ok:
-            row["error"] = f"run failed {result.failure.describe()}"
+            row["error"] = (f"run failed {result.failure.describe()}" if result.failure
+                            else result.interlock.describe())
         else:
             if system.scenario.metrics.enabled:
                 row["metrics"] = run_metrics(result, system.scenario.metrics)

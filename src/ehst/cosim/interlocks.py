@@ -1,0 +1,271 @@
+"""Interlocks: what stops a run as a shaking-table lab's safety chain would, at the first
+communication point where it trips.
+
+Three kinds, checked at every communication point ``t_k`` on the master's value buffer (the
+values every FMU reported at ``t_k``, after the row there was recorded):
+
+``non_finite`` (always on)
+    A NaN or infinite value on any connection (the output of the FMU that reported it).
+``pose_error`` (``[interlocks] pose_error_max``)
+    ``|reference_pose - pose|`` of the ``[metrics]`` signals beyond its bound (m on X Y Z, rad
+    on Rx Ry Rz) on any axis.
+``limit`` (``[[interlocks.limit]]``)
+    A watched variable (an output, or an input driven by a connection) outside
+    ``[min, max]`` (``max_abs``: ``[-max_abs, max_abs]``) on any element.
+
+A pose-error bound or a limit with ``hold_time`` trips only once its quantity has been beyond
+the limit at every communication point over at least ``hold_time`` (s): at the first ``t_k``
+with the quantity beyond at ``t_k-m .. t_k``, ``m = ceil(hold_time / h)``. A NaN quantity is
+beyond any limit.
+
+The per-point check (:meth:`Interlocks.check`) uses index arrays and scratch buffers made once
+before the run: a few numpy calls, no allocation, as long as nothing is beyond a limit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import AXES
+from .plan import Plan
+from .system import System, Watched
+
+__all__ = ["InterlockTrip", "Interlocks"]
+
+_HOLD_TOLERANCE = 1e-9  # relative: hold_time / h that is a whole number up to rounding
+
+
+@dataclass(frozen=True)
+class InterlockTrip:
+    """Which interlock stopped a run, on which scalar, with which value, when.
+
+    ``interlock`` is ``"non_finite"``, ``"pose_error"`` or ``"limit"``; ``key`` the scenario
+    key that configured it (``interlocks.pose_error_max``, ``interlocks.limit[i]``, or
+    ``non_finite`` for the always-on check); ``variable`` the scalar (``plant.x_act[3]``; for
+    a pose error ``pose_error[Z]``, with ``detail`` naming the two signals); ``low``/``high``
+    the limit (SI unit ``unit``); ``time`` (s) the communication point; ``held`` (s) how long
+    the quantity had been beyond the limit.
+    """
+
+    interlock: str
+    key: str
+    variable: str
+    value: float
+    low: float
+    high: float
+    time: float
+    hold_time: float
+    held: float
+    component: str
+    model: str
+    unit: str | None
+    detail: str
+
+    def describe(self) -> str:
+        """One line: which interlock, when, which value against which limit."""
+        unit = f" {self.unit}" if self.unit and self.unit != "1" else ""
+        head = f"interlock {self.key} tripped at t = {self.time:.6g} s: "
+        if self.interlock == "non_finite":
+            return (head + f"component '{self.component}' ({self.model}) reported "
+                    f"{self.variable} = {self.value} on connection {self.detail}: expected a "
+                    "finite value")
+        what = self.variable if not self.detail else f"{self.variable} = {self.detail}"
+        held = (f" (beyond it for {self.held:.6g} s, hold_time {self.hold_time:.6g} s)"
+                if self.hold_time > 0 else "")
+        return head + f"{what} = {self.value:.6g}{unit}, {_bound_text(self, unit)}{held}"
+
+
+def _bound_text(trip: InterlockTrip, unit: str) -> str:
+    if trip.low == -trip.high:
+        return f"beyond +-{trip.high:g}{unit}"
+    if trip.low == -math.inf:
+        return f"above max = {trip.high:g}{unit}"
+    if trip.high == math.inf:
+        return f"below min = {trip.low:g}{unit}"
+    return f"outside [{trip.low:g}, {trip.high:g}]{unit}"
+
+
+@dataclass(frozen=True)
+class _Bound:
+    """What one element of the limit check is, for the message of its trip."""
+
+    key: str
+    interlock: str
+    variable: str
+    detail: str
+    component: int
+    unit: str | None
+    hold_time: float
+
+
+class Interlocks:
+    """Every interlock of a system, checked on ``plan.values`` (see the module docstring).
+
+    Build it after ``Plan(system)`` (the slots are fixed then); :attr:`trip` is the
+    :class:`InterlockTrip` once one tripped, else None.
+    """
+
+    def __init__(self, system: System, plan: Plan):
+        sim = system.scenario.simulation
+        self.system = system
+        self.trip: InterlockTrip | None = None
+        self._t0, self._h = sim.start_time, sim.step_size
+        self._values = plan.values
+        connections: dict[int, tuple[int, int, str]] = {}
+        for link in system.links:
+            for vr in link.source_vrs:
+                connections.setdefault(plan.slot[(link.source, vr)], (link.source, vr,
+                                                                       link.label))
+        slots = sorted(connections)
+        self._connections = [connections[s] for s in slots]
+        differences, plain = _bounds(system, plan)
+        rows = differences + plain
+        nc, n, nd = len(slots), len(rows), len(differences)
+        self._nc, self._n, self._nd = nc, n, nd
+        self._bounds = [row[-1] for row in rows]
+        self._low = np.array([row[2] for row in rows], dtype=float)
+        self._high = np.array([row[3] for row in rows], dtype=float)
+        self._symmetric = bool(np.all(self._low == -self._high))
+        # an open side as the largest float: no inf - inf (a NaN and a warning) in the check
+        self._low_check = np.maximum(self._low, -np.finfo(float).max)
+        self._high_check = np.minimum(self._high, np.finfo(float).max)
+        self._hold_steps = np.array([_hold_steps(row[-1].hold_time, self._h) for row in rows],
+                                    dtype=np.int64)
+        # One take per check fills [connection values | quantities | pose (for the errors)]
+        self._index = np.array(slots + [row[0] for row in rows] + [row[1] for row in
+                                                                   differences], dtype=np.intp)
+        self._buf = np.zeros(len(self._index))
+        self._conn = self._buf[:nc]
+        self._q = self._buf[nc:nc + n]
+        self._q_diff = self._buf[nc:nc + nd]  # reference_pose, minus pose in place
+        self._q_pose = self._buf[nc + n:]
+        self._finite = np.zeros(nc, dtype=bool)
+        self._excess = np.zeros(n)
+        self._counts = np.zeros(n, dtype=np.int64)
+        self._counting = False
+
+    @property
+    def watching(self) -> bool:
+        """True if there is anything to check (a connection, a bound or a limit)."""
+        return bool(len(self._index))
+
+    def asking(self, stop: Callable[[], str | None]) -> Callable[[int], str | None]:
+        """``ask(k)``: the reason to stop at step ``k``, an interlock's or ``stop()``'s."""
+        if not self.watching:
+            return lambda k: stop()
+        check = self.check
+
+        def ask(k: int) -> str | None:
+            return check(k) or stop()
+        return ask
+
+    def check(self, k: int) -> str | None:
+        """Check the values at ``t_k``; ``'interlock'`` (and :attr:`trip` set) if one trips."""
+        if self.trip is not None:
+            return "interlock"
+        np.take(self._values, self._index, out=self._buf)
+        if self._nc:
+            np.isfinite(self._conn, out=self._finite)
+            if not self._finite.all():
+                return self._non_finite(k)
+        if self._n:
+            if self._nd:
+                np.subtract(self._q_diff, self._q_pose, out=self._q_diff)
+            excess = self._excess  # > 0: beyond the limit; NaN: a NaN quantity
+            if self._symmetric:
+                np.abs(self._q, out=excess)
+                np.subtract(excess, self._high, out=excess)
+                beyond = not excess.max() <= 0.0
+            else:
+                np.subtract(self._low_check, self._q, out=excess)
+                beyond = not excess.max() <= 0.0
+                np.subtract(self._q, self._high_check, out=excess)
+                beyond = beyond or not excess.max() <= 0.0
+            if beyond:
+                return self._beyond(k)
+            if self._counting:
+                self._counts.fill(0)
+                self._counting = False
+        return None
+
+    # ------------------------------------------------------------------ trips (rare)
+    def _time(self, k: int) -> float:
+        return self._t0 + k * self._h
+
+    def _non_finite(self, k: int) -> str | None:
+        bad = np.flatnonzero(~self._finite)
+        component, vr, label = self._connections[int(bad[0])]
+        comp = self.system.components[component]
+        self.trip = InterlockTrip(
+            "non_finite", "non_finite", self.system.scalar_name(component, vr),
+            float(self._conn[bad[0]]), -math.inf, math.inf, self._time(k), 0.0, 0.0,
+            comp.name, comp.interface.model_name, _unit(comp, vr), label)
+        return "interlock"
+
+    def _beyond(self, k: int) -> str | None:
+        q = self._q
+        with np.errstate(invalid="ignore"):  # NaN compares as beyond
+            over = ~((self._low_check - q <= 0.0) & (q - self._high_check <= 0.0))
+        self._counts[~over] = 0
+        self._counts[over] += 1
+        self._counting = True
+        due = np.flatnonzero(over & (self._counts > self._hold_steps))
+        if not len(due):
+            return None
+        i = int(due[0])
+        bound = self._bounds[i]
+        comp = self.system.components[bound.component]
+        self.trip = InterlockTrip(
+            bound.interlock, bound.key, bound.variable, float(self._q[i]), float(self._low[i]),
+            float(self._high[i]), self._time(k), bound.hold_time,
+            float(self._counts[i] - 1) * self._h, comp.name, comp.interface.model_name,
+            bound.unit, bound.detail)
+        return "interlock"
+
+
+def _hold_steps(hold_time: float, h: float) -> int:
+    """Communication steps a quantity must stay beyond its limit: ceil(hold_time / h)."""
+    ratio = hold_time / h
+    return max(0, math.ceil(ratio - _HOLD_TOLERANCE * max(1.0, ratio)))
+
+
+def _slot(plan: Plan, watched: Watched, i: int) -> int:
+    """The value-buffer slot of element ``i``: the output's, or the driving output's."""
+    key = (watched.component, watched.vrs[i])
+    return plan.slot[key if watched.causality == "output" else plan.sources[key]]
+
+
+def _bounds(system: System, plan: Plan):
+    """Rows (slot a, slot b, low, high, _Bound): the pose errors (quantity a - b), then the
+    limits (quantity a, b None)."""
+    spec = system.scenario.interlocks
+    differences, plain = [], []
+    if not spec.enabled:
+        return differences, plain
+    if spec.pose_error_max is not None:
+        metrics = system.scenario.metrics
+        ref, pose = system.watched_of(metrics.reference_pose), system.watched_of(metrics.pose)
+        for i, (axis, limit) in enumerate(zip(AXES, spec.pose_error_max, strict=True)):
+            bound = _Bound("interlocks.pose_error_max", "pose_error", f"pose_error[{axis}]",
+                           f"{ref.names[i]} - {pose.names[i]}", pose.component, pose.units[i],
+                           spec.hold_time)
+            differences.append((_slot(plan, ref, i), _slot(plan, pose, i), -limit, limit,
+                                bound))
+    for limit in spec.limits:
+        watched = system.watched_of(limit.variable)
+        for i, name in enumerate(watched.names):
+            bound = _Bound(limit.key, "limit", name, "", watched.component, watched.units[i],
+                           limit.hold_time)
+            plain.append((_slot(plan, watched, i), None, limit.low, limit.high, bound))
+    return differences, plain
+
+
+def _unit(component, vr: int) -> str | None:
+    for port in component.interface.ports.values():
+        if not port.vector and port.scalars[0].vr == vr:
+            return port.scalars[0].unit
+    return None
