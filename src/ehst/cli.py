@@ -6,7 +6,8 @@ interlock (``compare``: no run failed and at least one tripped); 128 + the signa
 when stopped by a signal (130 SIGINT, 143 SIGTERM). A signal during a run stops it cleanly at
 the next communication point: ``results.csv`` keeps every row up to there, ``run.json`` says
 ``interrupted``, and ``metrics.json`` (scenarios with ``[metrics]``) holds the statistics of
-the rows so far with ``"complete": false`` and ``"stopped_at"`` (s). An interlock trip
+the rows so far with ``"complete": false`` and ``"stopped_at"`` (s); ``compare --jobs N``
+relays the signal to every run it has started and waits for them all. An interlock trip
 (``[interlocks]``, or a non-finite value on a connection) ends a run the same way, with
 ``run.json`` status ``interlock`` and the trip in both files. Every
 error is reported on stderr as ``ehst: error: ...`` lines naming the file/key/port and what was
@@ -210,15 +211,18 @@ def _run(args) -> int:
     return 0
 
 
-def _simulate(system, out: Path, label: str, progress: bool = True) -> RunResult:
+def _simulate(system, out: Path, label: str, progress: bool = True,
+              relayed=None) -> RunResult:
     """Run into ``out``; raise _Interrupted or _InterlockTripped (after writing run.json and
-    metrics.json) if a signal or an interlock stopped the run."""
+    metrics.json) if a signal or an interlock stopped the run. ``relayed()``: a signal name
+    relayed by a parent process (``compare --jobs``), or None."""
     out.mkdir(parents=True, exist_ok=True)
     sim = system.scenario.simulation
     progress = (_Progress(label, sim.stop_time - sim.start_time)
                 if progress and sys.stderr.isatty() else None)
     try:
-        with SignalStop() as stop:
+        with SignalStop() as signals:
+            stop = signals if relayed is None else (lambda: signals() or relayed())
             result = simulate(system, csv_path=out / "results.csv", progress=progress,
                               stop=stop)
     finally:
@@ -372,39 +376,58 @@ def _run_variants(args, variants: dict, out: Path) -> dict:
             outcomes[name] = _score(system, result, out / name) + (result,)
         return outcomes
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import CancelledError, ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
 
     from .cosim.master import RunResult
     from .cosim.recorder import read_results_csv
+    from .cosim.stopping import SignalRelay, start_relayed_worker
 
+    context = multiprocessing.get_context("spawn")
+    relay = SignalRelay(context)
     outcomes = {}
-    with ProcessPoolExecutor(max_workers=jobs,
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {name: pool.submit(_variant_worker, str(args.scenario),
-                                     list(args.overrides), given, str(out / name))
-                   for name, (given, _system, _label) in variants.items()}
+    with relay, ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                    initializer=start_relayed_worker,
+                                    initargs=(relay.shared,)) as pool:
+        with relay.spawning():  # the workers start with SIGINT and SIGTERM ignored
+            futures = {name: pool.submit(_variant_worker, str(args.scenario),
+                                         list(args.overrides), given, str(out / name))
+                       for name, (given, _system, _label) in variants.items()}
         for name, future in futures.items():
             try:
                 status, message, metrics = future.result()
+            except CancelledError:  # not started when a signal came
+                status, message, metrics = "not started", "", None
             except BrokenProcessPool as error:
                 status, message, metrics = "failed", f"(its worker process died: {error})", None
+            if relay() is not None:  # no new run after a signal
+                for waiting in futures.values():
+                    waiting.cancel()
             result = None
             if status == "completed":
                 columns, rows = read_results_csv(out / name / "results.csv")
                 result = RunResult(columns, rows, 0, 0.0)
             outcomes[name] = (status, message, metrics, result)
-            print(f"ehst: {variants[name][2]}: "
-                  f"{'done' if status == 'completed' else status}", file=sys.stderr)
+            if relay() is None:
+                print(f"ehst: {variants[name][2]}: "
+                      f"{'done' if status == 'completed' else status}", file=sys.stderr)
+    if relay() is not None:
+        stopped = sum(o[0] == "interrupted" for o in outcomes.values())
+        raise _Interrupted(relay(), f": {stopped} of {len(variants)} runs stopped early, each "
+                           "keeping its results.csv, run.json and metrics.json (marked "
+                           f"incomplete) in {out}/<controller>")
     return outcomes
 
 
 def _variant_worker(scenario_path: str, overrides: list, given: str, out_dir: str):
     """One compare run in a worker process: (status, message, metrics or None), status
     "completed", "failed", "interlock" or "interrupted" (by a signal its parent relayed)."""
+    from .cosim.stopping import relayed_signal
+
     system, _ = _variant_system(Path(scenario_path), overrides, given)
     try:
-        result = _simulate(system, Path(out_dir), label=given, progress=False)
+        result = _simulate(system, Path(out_dir), label=given, progress=False,
+                           relayed=relayed_signal)
     except _InterlockTripped as trip:
         return "interlock", trip.message, None
     except _Interrupted as stopped:
