@@ -21,7 +21,8 @@ from ehst.control.validation import ControlParameterError
 from ehst.physics.parameters import PlantParameters
 
 H = 5e-4  # s, control step
-PLAIN = dict(valve_compensation=False, dead_zone_compensation=False)  # the bare law
+PLAIN = dict(valve_compensation=False, dead_zone_compensation=False,
+             friction_compensation=False)  # the bare law
 DECOUPLED = PlantParameters(payload_cg_z=0.0)  # payload on the reference point: diagonal M
 Z6 = np.zeros(6)
 
@@ -253,3 +254,27 @@ def test_gain_validation_names_parameter_and_range(kwargs, match):
 def test_bias_current_shape_is_checked():
     with pytest.raises(ControlParameterError, match="'bias_current'"):
         SlidingModeController(bias_current=np.zeros(6))
+
+
+def test_friction_feedforward_adds_the_leakage_current_of_coulomb_friction_by_hand():
+    # X moving at 0.1 m/s steadily (no acc, no jerk): v >> v_f = 1 mm/s and >> v_s = 10 mm/s,
+    # so x1 and x2 carry F_n = F_c (tanh(100) = 1, exp(-100) = 0 to 1e-40) and the only
+    # feedforward is the leakage flow C_tl F_c / A on each, i.e. C_tl F_c / (A K_q) of
+    # current; J's pseudo-inverse averages x1 and x2 back into the same X current.
+    p = DECOUPLED
+    vel = np.array([0.1, 0, 0, 0, 0, 0])
+    on = Smc(p, SlidingModeGains(**(PLAIN | {"friction_compensation": True})))
+    off = Smc(p, SlidingModeGains(**PLAIN))
+    args = (H, Z6, vel, Z6, Z6, Z6, vel, Z6)
+    delta = on.update(*args) - off.update(*args)
+    expected = p.leakage_coefficient * p.coulomb_friction / (p.area * p.no_load_flow_gain)
+    assert_allclose(delta, [expected, 0, 0, 0, 0, 0], rtol=1e-12, atol=1e-18)
+
+
+def test_friction_lead_is_the_residual_spool_lag():
+    g = SlidingModeGains()
+    ctl = Smc(DECOUPLED, g)
+    assert_allclose(ctl.friction_lead(), 2 * 0.5 / (2 * math.pi * 1000.0), rtol=1e-12)
+    bare = Smc(DECOUPLED, SlidingModeGains(valve_compensation=False))
+    p = DECOUPLED
+    assert_allclose(bare.friction_lead(), 2 * p.valve_damping / p.valve_omega, rtol=1e-12)

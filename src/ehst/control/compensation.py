@@ -1,4 +1,4 @@
-"""Command compensations shared by the controllers: valve-lag inverse and dead-zone inverse.
+"""Command compensations shared by the controllers: valve-lag, dead-zone and friction.
 
 Valve inverse: the servo valve follows its current command through V(s) =
 s^2/w_v^2 + 2 xi_v s/w_v + 1 (in the denominator). Multiplying the command by the realisable
@@ -11,6 +11,20 @@ states per channel).
 Dead-zone inverse: the valve passes no flow for |i| < d. Adding d tanh(u / w) to a wanted
 current u cancels the dead band for |u| >> w; w is a small smoothing width that keeps the
 command continuous through zero.
+
+Friction feedforward: the plant's actuator friction beyond the viscous term (which the
+nominal model already holds), F_n(v) = (F_c + F_s exp(-v^2/v_s^2)) tanh(v/v_f), is a force
+the chambers must build. Per actuator, (V_t/4 beta) P_L' = K_q i - C_tl P_L - A x' with
+A P_L = f + B x' + F_n, so supplying F_n on top of the nominal force takes the extra flow
+(V_t/4 beta) F_n'/A + C_tl F_n/A. Held constant over one sample step h (zero-order hold),
+the current that builds exactly the change of F_n over the step is
+
+    i_f = [ (V_t/4 beta) (F_n(v_end) - F_n(v_start)) / h + C_tl F_n(v_mid) ] / (A K_q)   (A)
+
+with v_start, v_mid, v_end the actuator velocities at the start, middle and end of the
+interval the force must follow. The controller evaluates them on the reference (smooth and
+known ahead, so no measurement noise or loop delay enters), shifted by the lag the spool
+still has after the valve-lag inverse.
 """
 
 from __future__ import annotations
@@ -68,3 +82,33 @@ def dead_zone_inverse(u: np.ndarray, dead_zone: float, width: float) -> np.ndarr
     if dead_zone == 0.0:
         return np.asarray(u, dtype=float)
     return u + dead_zone * np.tanh(u / width)
+
+
+def friction_force(velocity: np.ndarray, coulomb: float, stribeck: float,
+                   stribeck_velocity: float, friction_velocity: float) -> np.ndarray:
+    """F_n(v) = (F_c + F_s exp(-v^2/v_s^2)) tanh(v/v_f) (N): friction beyond the viscous part.
+
+    ``velocity`` in m/s; forces in N; the two velocity scales in m/s.
+    """
+    v = np.asarray(velocity, dtype=float)
+    return (coulomb + stribeck * np.exp(-(v / stribeck_velocity) ** 2)) * np.tanh(
+        v / friction_velocity)
+
+
+
+def friction_feedforward_current(v_start: np.ndarray, v_mid: np.ndarray, v_end: np.ndarray,
+                                 h: float, *, coulomb: float, stribeck: float,
+                                 stribeck_velocity: float, friction_velocity: float,
+                                 area: float, flow_gain: float, leakage: float,
+                                 compliance: float) -> np.ndarray:
+    """i_f (A) per actuator held over a step ``h`` (s) that builds the friction F_n.
+
+    Velocities (m/s) at the start, middle and end of the step; ``compliance`` = V_t/(4 beta)
+    in m^3/Pa, ``leakage`` C_tl in m^3/(s Pa), ``area`` in m^2, ``flow_gain`` K_q in
+    m^3/(s A); friction levels in N, velocity scales in m/s.
+    """
+    def force(v):
+        return friction_force(v, coulomb, stribeck, stribeck_velocity, friction_velocity)
+
+    rate = (force(v_end) - force(v_start)) / h
+    return (compliance * rate + leakage * force(v_mid)) / (area * flow_gain)

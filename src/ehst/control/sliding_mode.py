@@ -32,6 +32,7 @@ from .compensation import (
     biquad_rest_state,
     biquad_step,
     dead_zone_inverse,
+    friction_feedforward_current,
     valve_inverse_biquad,
 )
 from .nominal import nominal_model
@@ -66,6 +67,7 @@ class SlidingModeGains:
     dead_zone_compensation: bool = True
     dead_zone: float | None = None  # A; None: the plant's dead_zone * rated_current
     dead_zone_smoothing: float = 0.1  # w / d of the dead-zone inverse
+    friction_compensation: bool = True  # feed the nominal friction forward (ref velocity)
     current_limit: float | None = None  # A, anti-windup threshold; None: the plant's
 
     def __post_init__(self) -> None:
@@ -194,6 +196,41 @@ class SlidingModeController:
              + g.gamma * s + k_hat * sat)
         return self._g0_inv @ v
 
+    def friction_lead(self) -> float:
+        """Lag (s) of the spool behind the command, which the friction feedforward leads by.
+
+        With the valve-lag inverse the spool follows through 1/F(s), whose low-frequency
+        delay is 2 xi_f / omega_f; without it through the valve's own 2 xi_v / omega_v.
+        """
+        g, p = self.gains, self.params
+        if g.valve_compensation:
+            return 2.0 * g.lead_damping / (2.0 * math.pi * g.lead_frequency)
+        return 2.0 * p.valve_damping / p.valve_omega
+
+    def friction_current(self, h, ref_vel, ref_acc, ref_jerk) -> np.ndarray:
+        """DOF current (6,) A held over the step ``h`` (s) that feeds the nominal friction.
+
+        The reference (SI, (6,)) is mapped to actuator motion by J and extrapolated (Taylor,
+        to the jerk) to the start, middle and end of [t + lead, t + lead + h] with
+        :meth:`friction_lead`; the per-actuator current of
+        :func:`friction_feedforward_current` goes back through J's pseudo-inverse (the
+        internal-force part, which J u cannot make, is dropped).
+        """
+        p, sc = self.params, self._scale
+        vel, acc, jerk = (PAPER_DECOMPOSITION @ (sc * np.asarray(x, dtype=float))
+                          for x in (ref_vel, ref_acc, ref_jerk))
+        lead = self.friction_lead()
+
+        def at(dt):
+            return vel + acc * dt + 0.5 * jerk * dt * dt
+
+        i_act = friction_feedforward_current(
+            at(lead), at(lead + 0.5 * h), at(lead + h), h, coulomb=p.coulomb_friction,
+            stribeck=p.stribeck_friction, stribeck_velocity=p.stribeck_velocity,
+            friction_velocity=p.friction_velocity, area=p.area, flow_gain=p.no_load_flow_gain,
+            leakage=p.leakage_coefficient, compliance=p.total_volume / (4.0 * p.bulk_modulus))
+        return PAPER_SYNTHESIS @ i_act
+
     def update(self, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc) -> np.ndarray:
         """Advance one control step of ``h`` (s); return u_dof (6,) A.
 
@@ -211,6 +248,8 @@ class SlidingModeController:
         k_hat = st[sl["k_hat"]].copy()
         u = self.equivalent_current(e, e_d, e_dd, sc * np.asarray(ref_jerk), sc * vel,
                                     sc * acc, s, k_hat)
+        if g.friction_compensation:
+            u = u + self.friction_current(h, ref_vel, ref_acc, ref_jerk)
         if g.valve_compensation:
             self._coefficients(h)
             z1, z2 = st[sl["z1"]], st[sl["z2"]]

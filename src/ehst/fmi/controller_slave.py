@@ -103,6 +103,8 @@ SLIDING_MODE_GAIN_SPECS = {
     "lead_damping": ("1", "Damping of the roll-off of the valve-lag inverse"),
     "dead_zone_compensation": ("1", "Apply the valve dead-zone inverse"),
     "dead_zone_smoothing": ("1", "Smoothing width of the dead-zone inverse, over the dead band"),
+    "friction_compensation": ("1", "Feed the nominal plant's Coulomb/Stribeck friction forward "
+                              "from the reference velocity"),
 }
 #: gains whose None default means "the nominal plant's value": on the FMU they are the plant
 #: parameters ``dead_zone`` (fraction of rated current) and ``current_limit`` (A) themselves
