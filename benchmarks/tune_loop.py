@@ -10,6 +10,10 @@ overridden with ``--set name=value`` (fields of SlidingModeGains); plant paramet
 
 ``--fast`` uses the plant's small-angle geometry (for quick scans; report full runs).
 ``--budget`` reruns the given controllers with each plant nonlinearity switched off in turn.
+``--sensitivity`` runs SMC and ISMC and tests the linear explanation of their acceleration
+errors: ISMC's predicted from SMC's spectrum times the in-layer sensitivity ratio
+|p D(p) / (p D(p) + C3)|, D = p^2 + C1 p + C2 (docs/control.md); prints the error's band
+RMS and the share of its energy within +-5 ms of the reference's velocity reversals.
 """
 
 from __future__ import annotations
@@ -130,11 +134,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON line per run")
     parser.add_argument("--budget", action="store_true",
                         help="error budget: rerun with each nonlinearity switched off")
+    parser.add_argument("--sensitivity", action="store_true",
+                        help="SMC vs ISMC acceleration error: spectrum and linear prediction")
     args = parser.parse_args(argv)
     gains = SlidingModeGains(**_parse_pairs(args.set, SlidingModeGains))
     params = PlantParameters().with_values(**_parse_pairs(args.plant, PlantParameters))
     if args.budget:
         return _budget(args, gains, params)
+    if args.sensitivity:
+        return _sensitivity(args, gains, params)
     if not args.json:
         print(f"{'controller':12s} {'pose err RMS mm X Y Z':>27s} {'acc err RMS m/s2 X Y Z':>27s}"
               f" {'k_hat X':>8s} {'s RMS X':>8s} {'I max mA':>8s} {'wall s':>6s}")
@@ -165,6 +173,41 @@ def _budget(args, gains: SlidingModeGains, params: PlantParameters) -> int:
             acc = " ".join(f"{v:8.4f}" for v in r["acc_rms"])
             print(f"{label:28s} {name:10s} {pose:>27s} {acc:>27s}")
             sys.stdout.flush()
+    return 0
+
+
+def _sensitivity(args, gains: SlidingModeGains, params: PlantParameters) -> int:
+    runs = {name: run_loop(name, gains, params, args.seconds, args.fast, args.stabilizer,
+                           args.seed, record=True, hold=not args.no_hold)
+            for name in ("smc", "ismc")}
+    skip = int(round(0.5 / H))  # leave out the fade-in
+    ref = make_reference(signal="random", duration=args.seconds, fade=0.5, seed=args.seed)
+    t = np.arange(skip, int(round(args.seconds / H))) * H
+    ref_vel = np.array([ref.at(tt)[1][:3] for tt in t])
+    smc, ismc = runs["smc"]["_acc_err"][skip:, :3], runs["ismc"]["_acc_err"][skip:, :3]
+    f = np.fft.rfftfreq(smc.shape[0], H)
+    power = np.abs(np.fft.rfft(smc, axis=0)) ** 2
+    p = 2j * np.pi * f
+    d = p * (p * p + gains.c1 * p + gains.c2)
+    ratio = np.abs(d / (d + gains.c3))
+    rms = np.sqrt(np.mean(smc**2, axis=0))
+    predicted = rms * np.sqrt((power * ratio[:, None] ** 2).sum(0) / power.sum(0))
+    crossover = np.sqrt(gains.c3 / (2.0 * gains.c1)) / (2.0 * np.pi)
+    print(f"ISMC/SMC error ratio > 1 above {crossover:.2f} Hz, peak {ratio.max():.3f} at "
+          f"{f[ratio.argmax()]:.1f} Hz")
+    for axis in range(3):
+        near = np.zeros(t.size, bool)
+        v = ref_vel[:, axis]
+        for i in np.nonzero(np.sign(v[1:]) != np.sign(v[:-1]))[0]:
+            near[max(0, i - 10):i + 10] = True
+        share = (smc[near, axis] ** 2).sum() / (smc[:, axis] ** 2).sum()
+        bands = [np.sqrt(power[(f >= lo) & (f < hi), axis].sum() / power[:, axis].sum())
+                 * rms[axis] for lo, hi in ((0, 10), (10, 30), (30, 100), (100, 1e9))]
+        print(f"{'XYZ'[axis]}: SMC acc err RMS {rms[axis]:.5f} m/s2 (0-10/10-30/30-100/>100 Hz: "
+              + "/".join(f"{b:.4f}" for b in bands) + f"), {share:.0%} of it within 5 ms of "
+              f"{near.mean():.0%} of the time; ISMC predicted {predicted[axis]:.5f}, measured "
+              f"{np.sqrt(np.mean(ismc[:, axis] ** 2)):.5f}, below {crossover:.1f} Hz: "
+              f"{power[f < crossover, axis].sum() / power[:, axis].sum():.2%} of the energy")
     return 0
 
 

@@ -15,6 +15,8 @@ which makes the nominal model (Eq. 13, rho = 0) obey s' = -Gamma s - K sat(s/eps
 The wanted current then goes through the valve-lag inverse and the dead-zone inverse (in
 actuator space, around the loop's bias current; the plant's dead band acts on the current
 before the spool dynamics), see :mod:`compensation`; both are on by default and shared.
+``friction_compensation`` (off by default, shared when on) adds the current that builds the
+nominal plant's Coulomb/Stribeck friction, computed from the reference velocity.
 Anti-windup: while a DOF's command saturates an actuator (|J u| >= current limit), its
 integral of e and the rise of its adaptive gain are frozen (conditional integration).
 """
@@ -67,7 +69,7 @@ class SlidingModeGains:
     dead_zone_compensation: bool = True
     dead_zone: float | None = None  # A; None: the plant's dead_zone * rated_current
     dead_zone_smoothing: float = 0.1  # w / d of the dead-zone inverse
-    friction_compensation: bool = True  # feed the nominal friction forward (ref velocity)
+    friction_compensation: bool = False  # feed the nominal friction forward (ref velocity)
     current_limit: float | None = None  # A, anti-windup threshold; None: the plant's
 
     def __post_init__(self) -> None:
