@@ -15,6 +15,8 @@ which makes the nominal model (Eq. 13, rho = 0) obey s' = -Gamma s - K sat(s/eps
 The wanted current then goes through the valve-lag inverse and the dead-zone inverse (in
 actuator space, around the loop's bias current; the plant's dead band acts on the current
 before the spool dynamics), see :mod:`compensation`; both are on by default and shared.
+``friction_compensation`` (off by default, shared when on) adds the current that builds the
+nominal plant's Coulomb/Stribeck friction, computed from the reference velocity.
 Anti-windup: while a DOF's command saturates an actuator (|J u| >= current limit), its
 integral of e and the rise of its adaptive gain are frozen (conditional integration).
 """
@@ -33,6 +35,7 @@ from .compensation import (
     biquad_rest_state,
     biquad_step,
     dead_zone_added,
+    friction_feedforward_current,
     valve_inverse_biquad,
 )
 from .nominal import nominal_model
@@ -64,6 +67,7 @@ class SlidingModeGains:
     dead_zone_compensation: bool = True
     dead_zone: float | None = None  # A; None: the plant's dead_zone * rated_current
     dead_zone_smoothing: float = 0.1  # w / d of the dead-zone inverse
+    friction_compensation: bool = False  # feed the nominal friction forward (ref velocity)
     current_limit: float | None = None  # A, anti-windup threshold; None: the plant's
 
     def __post_init__(self) -> None:
@@ -191,6 +195,41 @@ class SlidingModeController:
             e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat)), m.a2, m.a3, self._g0_inv, g.c1, g.c2,
             self._c3, g.gamma, g.eps)
 
+    def friction_lead(self) -> float:
+        """Lag (s) of the spool behind the command, which the friction feedforward leads by.
+
+        With the valve-lag inverse the spool follows through 1/F(s), whose low-frequency
+        delay is 2 xi_f / omega_f; without it through the valve's own 2 xi_v / omega_v.
+        """
+        g, p = self.gains, self.params
+        if g.valve_compensation:
+            return 2.0 * g.lead_damping / (2.0 * math.pi * g.lead_frequency)
+        return 2.0 * p.valve_damping / p.valve_omega
+
+    def friction_current(self, h, ref_vel, ref_acc, ref_jerk) -> np.ndarray:
+        """DOF current (6,) A held over the step ``h`` (s) that feeds the nominal friction.
+
+        The reference (SI, (6,)) is mapped to actuator motion by J and extrapolated (Taylor,
+        to the jerk) to the start, middle and end of [t + lead, t + lead + h] with
+        :meth:`friction_lead`; the per-actuator current of
+        :func:`friction_feedforward_current` goes back through J's pseudo-inverse (the
+        internal-force part, which J u cannot make, is dropped).
+        """
+        p, sc = self.params, self._scale
+        vel, acc, jerk = (PAPER_DECOMPOSITION @ (sc * np.asarray(x, dtype=float))
+                          for x in (ref_vel, ref_acc, ref_jerk))
+        lead = self.friction_lead()
+
+        def at(dt):
+            return vel + acc * dt + 0.5 * jerk * dt * dt
+
+        i_act = friction_feedforward_current(
+            at(lead), at(lead + 0.5 * h), at(lead + h), h, coulomb=p.coulomb_friction,
+            stribeck=p.stribeck_friction, stribeck_velocity=p.stribeck_velocity,
+            friction_velocity=p.friction_velocity, area=p.area, flow_gain=p.no_load_flow_gain,
+            leakage=p.leakage_coefficient, compliance=p.total_volume / (4.0 * p.bulk_modulus))
+        return PAPER_SYNTHESIS @ i_act
+
     def update(self, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc) -> np.ndarray:
         """Advance one control step of ``h`` (s); return u_dof (6,) A.
 
@@ -198,6 +237,8 @@ class SlidingModeController:
         """
         g, m = self.gains, self.model
         valve = bool(g.valve_compensation)
+        friction = (self.friction_current(h, ref_vel, ref_acc, ref_jerk)
+                    if g.friction_compensation else _NO_FRICTION)
         if valve:
             self._coefficients(h)
         dead_zone = self._dead_zone if g.dead_zone_compensation else 0.0
@@ -210,10 +251,11 @@ class SlidingModeController:
                            g.c1, g.c2, self._c3, g.gamma, g.eps, g.adapt_rate, g.adapt_exponent,
                            g.leakage, g.k_floor, g.k_max, dead_zone,
                            g.dead_zone_smoothing * dead_zone, self._limit)),
-                       self.integral, self.adaptive, valve)
+                       self.integral, self.adaptive, valve, friction)
 
 
 _NO_FILTER = np.zeros(3)
+_NO_FRICTION = np.zeros(6)
 
 
 @kernel
@@ -239,8 +281,10 @@ def _equivalent_current(e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat, a2, a3, g0_i
 @kernel
 def _update(st, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc, sc, a2, a3, g0_inv,
             fb, fa, bias, effective_bias, decomposition, synthesis, gains, integral, adaptive,
-            valve):
+            valve, friction):
     """One step of the law on the state st (43,) in place (layout: _SLICES); returns u_dof.
+
+    friction (6,) A: the friction feedforward added to the equivalent control (zeros if off).
 
     gains = (c1, c2, c3 (0 unless integral), Gamma, eps, kbar, gamma, sigma, beta, k_max,
     dead zone d (0: no dead-zone inverse), smoothing width w (A), current limit (A)).
@@ -256,7 +300,7 @@ def _update(st, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc, sc, a2,
     s = e_dd + c1 * e_d + c2 * e + c3 * st[0:6]
     k_hat = st[6:12].copy()
     u = _equivalent_current(e, e_d, e_dd, sc * ref_jerk, sc * vel, sc * acc, s, k_hat, a2, a3,
-                            g0_inv, c1, c2, c3, gamma, eps)
+                            g0_inv, c1, c2, c3, gamma, eps) + friction
     if valve:
         if st[42] < 0.5:  # first step: start the filter at rest on its input
             z1, z2 = biquad_rest_state(fb, fa, u)
