@@ -35,6 +35,7 @@ from ._plant_constants import (
     linear_part,
 )
 from .actuator import beyond_stroke, end_stop_force
+from .faults import ActuatorFaults
 from .geometry import actuator_geometry, rotation_rate_matrices
 from .kinematics import decomposition_matrix
 from .orifice import LAMINAR_SLOPE_FACTOR, orifice_area_coefficient, spool_for_flow
@@ -52,6 +53,10 @@ DEFAULT_SUBSTEPS = 2
 #: RK4 is stable on the negative real axis up to 2.785; the margin covers the valve's
 #: complex pole pair (RK4's region reaches 2.6-2.8 in the directions of those poles).
 RK4_STABLE_STEP = 2.5
+
+
+#: the Constants fields that apply_faults rewrites (from nominal copies)
+_FAULTED_CONSTANTS = ("gain_full", "gain_slope", "gain_cap", "omega2_per_amp")
 
 
 class IntegrationError(ValueError):
@@ -101,6 +106,11 @@ class PlantModel:
         self._flow_coeff = self.area_coefficient * math.sqrt(2.0 / p.oil_density)
         self._const = constants(p, self.pressure_gain, self._flow_coeff)
         self._linear = linear_part(p, self.pressure_gain)
+        # nominal copies: apply_faults rewrites _const and _linear in place from these
+        self._nominal_const = self._const._replace(**{
+            name: getattr(self._const, name).copy() for name in _FAULTED_CONSTANTS})
+        self._nominal_linear = self._linear.copy()
+        self.faults = ActuatorFaults()
         self._stroke2 = p.stroke**2
         # geometry: the rows [R | p] and [dR/dR{x,y,z} | 0] act on the hinges [b_i; 1]
         self._hinges = np.ones((4, 8))
@@ -114,7 +124,8 @@ class PlantModel:
         self._payload_weight = p.payload_mass * p.gravity
         self._static_gravity = static_gravity_force(p)
         self._no_forcing = np.zeros(STATE_SIZE)
-        self._pressure_pole, self._other_poles = self._pole_bounds()
+        self._stuck = np.zeros(8, dtype=bool)
+        self._pressure_pole, self._other_poles, self._leak_pole = self._pole_bounds()
         self._omega2 = p.valve_omega**2
         self._inv_omega = 1.0 / p.valve_omega
         self.last_substeps = 0
@@ -154,6 +165,53 @@ class PlantModel:
     def holding_current(self) -> np.ndarray:
         """Total valve current (8,), A, that holds initial_state() (includes the dead band)."""
         return self._holding_current.copy()
+
+    # ----------------------------------------------------------------- faults
+    def apply_faults(self, faults: ActuatorFaults) -> None:
+        """Put the actuator faults ``faults`` into effect (replacing any earlier ones).
+
+        Only constants change, in place: a stuck valve gets a zero current gain
+        (omega2_per_amp) and zero spool rows in the linear part (xv' = 0, xv'' = 0: the spool
+        stays where it is; call :meth:`arrest_spools` on the state to zero its rate); a weak
+        valve's flow gains gain_full/gain_slope/gain_cap are scaled by its flow_factor; a leak
+        adds c_h * extra_leakage to the pressure row's diagonal. The stability bounds follow.
+        """
+        if not isinstance(faults, ActuatorFaults):
+            raise TypeError(f"expected ActuatorFaults, got {type(faults).__name__}")
+        c, nominal = self._const, self._nominal_const
+        stuck = np.array(faults.stuck, dtype=bool)
+        factor = np.array(faults.flow_factor, dtype=float)
+        for name in ("gain_full", "gain_slope", "gain_cap"):
+            getattr(c, name)[:] = getattr(nominal, name) * factor
+        c.omega2_per_amp[:] = np.where(stuck, 0.0, nominal.omega2_per_amp)
+        linear = self._linear
+        linear[:] = self._nominal_linear
+        for k in np.flatnonzero(stuck):
+            linear[SPOOL.start + k, :] = 0.0
+            linear[SPOOL_RATE.start + k, :] = 0.0
+        rows = np.arange(PRESSURE.start, PRESSURE.stop)
+        linear[rows, rows] -= self.pressure_gain * np.array(faults.extra_leakage, dtype=float)
+        self.faults = faults
+        self._stuck = stuck
+        self._pressure_pole, self._other_poles, self._leak_pole = self._pole_bounds()
+
+    def arrest_spools(self, x) -> np.ndarray:
+        """A copy of state x with the spool rates of the stuck valves set to zero."""
+        y = np.array(x, dtype=float)
+        y[SPOOL_RATE][self._stuck] = 0.0
+        return y
+
+    def set_supply_pressure(self, pressure) -> None:
+        """Set the supply pressure (Pa), a scalar or one per actuator (8,), in place."""
+        pressure = np.broadcast_to(np.asarray(pressure, dtype=float), (8,))
+        if not (np.isfinite(pressure).all() and (pressure > self.params.laminar_pressure).all()):
+            raise ParameterError(f"supply pressure {pressure!r} Pa: expected finite values "
+                                 f"above laminar_pressure = {self.params.laminar_pressure!r} Pa")
+        self._const.supply[:] = pressure
+
+    def supply_pressure(self) -> np.ndarray:
+        """The supply pressure (8,) in effect, Pa."""
+        return self._const.supply.copy()
 
     # ----------------------------------------------------------------- kinematics
     def _kinematics(self, x):
@@ -254,13 +312,15 @@ class PlantModel:
         return self._rates(np.asarray(x, dtype=float), self._forcing(current))[0]
 
     # ----------------------------------------------------------------- integration
-    def _pole_bounds(self) -> tuple[float, float]:
-        """(pressure-pole bound per unit spool opening, bound of every other pole), 1/s.
+    def _pole_bounds(self) -> tuple[float, float, float]:
+        """(pressure-pole bound per unit spool opening, bound of every other pole, leak pole),
+        1/s.
 
         The orifice pressure pole is c_h (k_q |xv| dg/ddp + C_tl) with dg/ddp at most
         1.25/sqrt(p_l) (the laminar band); the others: the valve natural frequency, the
         friction slope ((F_c + F_s)/v_f + B) and the end-stop spring-damper, each on the
-        lightest actuator-space mass.
+        lightest actuator-space mass. The leak pole c_h C_tl (the largest over the actuators,
+        read from the linear part, so a leaking cylinder counts) adds to both.
         """
         p = self.params
         per_opening = self.pressure_gain * self._flow_coeff * LAMINAR_SLOPE_FACTOR / math.sqrt(
@@ -271,13 +331,14 @@ class PlantModel:
         friction_pole = (friction_slope + p.viscous_damping) * inv_mass
         stop = 0.5 * p.end_stop_damping * inv_mass
         stop_pole = stop + math.sqrt(stop * stop + p.end_stop_stiffness * inv_mass)
-        leak_pole = self.pressure_gain * p.leakage_coefficient
-        return per_opening, float(max(p.valve_omega, friction_pole, stop_pole)) + leak_pole
+        leak_pole = float(np.max(-np.diag(self._linear[PRESSURE, PRESSURE])))
+        return per_opening, float(max(p.valve_omega, friction_pole, stop_pole)), leak_pole
 
     def stiffest_rate(self, spool_bound: float = 1.0) -> float:
         """Upper bound (1/s) of the plant's fastest eigenvalue magnitude over every state
         whose spool opening stays below ``spool_bound`` (-, at most 1: the stops)."""
-        return max(self._pressure_pole * min(spool_bound, 1.0), self._other_poles)
+        return (max(self._pressure_pole * min(spool_bound, 1.0), self._other_poles)
+                + self._leak_pole)
 
     def min_substeps(self, h: float) -> int:
         """RK4 substeps that keep a step h (s) stable in any state (spool fully open)."""
