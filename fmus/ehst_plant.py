@@ -2,14 +2,18 @@
 
 Inputs are valve currents (A); outputs are actuator and table signals computed from the
 integrated state only: the plant has no direct feedthrough. Every physical parameter of
-:class:`~ehst.physics.parameters.PlantParameters` is an FMI parameter with its default.
+:class:`~ehst.physics.parameters.PlantParameters` is an FMI parameter with its default, and so
+is every actuator fault of :class:`~ehst.physics.faults.FaultSettings` (default: none).
 """
+
+import dataclasses
 
 import numpy as np
 from pythonfmu.enums import Fmi2Status
 
 from ehst.fmi.slave import EhstSlave, pose_units
 from ehst.physics.actuator import beyond_stroke
+from ehst.physics.faults import FAULT_SPECS, FaultSettings
 from ehst.physics.kinematics import ACTUATORS
 from ehst.physics.plant import PlantModel
 
@@ -26,6 +30,12 @@ class EhstPlant(EhstSlave):
         self.add_parameter("substeps", 0, "1", "Least RK4 substeps per communication step; "
                            "0 = the default (2); more are taken whenever stability needs them",
                            low=0, high=10000)
+        defaults = FaultSettings()
+        for field in dataclasses.fields(FaultSettings):
+            spec = FAULT_SPECS[field.name]
+            unit = "1" if spec.unit == "-" else spec.unit
+            self.add_parameter(field.name, getattr(defaults, field.name), unit,
+                               "Fault: " + spec.description)
         self.add_input("i_valve", 8, "A", "Valve control current, x1 x2 y1 y2 z1 z2 z3 z4")
         self.add_input("i_offset", 8, "A", "Valve null offset current (pressure stabilizer), "
                        "summed with i_valve")
@@ -37,13 +47,37 @@ class EhstPlant(EhstSlave):
         self.add_output("pose_true", 6, pose_units(), "True table pose X Y Z Rx Ry Rz")
         self.add_output("end_stop", 8, "1", "1 while the actuator is beyond its stroke (in "
                         "contact with an end stop), else 0")
+        self.add_output("p_supply", None, "Pa", "Supply pressure in effect (falls with the "
+                        "supply_sag fault)")
         self.model = None
         self.state = None
+        self.faults = FaultSettings()
+        self.start_time = 0.0
+        self.time = 0.0
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self.start_time = start_time
 
     def initialize(self):
+        self.faults = FaultSettings(**{f.name: getattr(self, f.name)
+                                       for f in dataclasses.fields(FaultSettings)})
         self.model = PlantModel(self.plant_parameters())
         self.state = self.model.initial_state()
+        self.time = self.start_time
         self._publish()
+
+    def _apply_faults(self, t, h):
+        """Put the faults of the step from t to t + h (s) into effect: the actuator faults of
+        t (a fault time on the communication grid counts from that point: tolerance 1e-9 h),
+        the supply pressure of the step's midpoint."""
+        faults = self.faults.faults_at(t + 1e-9 * h)
+        if faults != self.model.faults:
+            self.model.apply_faults(faults)
+        if any(faults.stuck):
+            self.state = self.model.arrest_spools(self.state)
+        if self.faults.supply_sag:
+            self.model.set_supply_pressure(self.faults.supply_pressure(
+                t + 0.5 * h, self.model.params.supply_pressure))
 
     def _publish(self, t=None):
         out = self.model.outputs(self.state)
@@ -60,18 +94,23 @@ class EhstPlant(EhstSlave):
         self.p_load[:] = out.p_load
         self.f_act[:] = out.f_act
         self.pose_true[:] = out.pose_true
+        self.p_supply[:] = self.faults.supply_pressure(self.time,
+                                                       self.model.params.supply_pressure)
 
     def advance(self, t, h):
+        self._apply_faults(t, h)
         current = self.i_valve + self.i_offset
         new_state = self.model.step(self.state, current, h, self.substeps or None)
         if not np.isfinite(new_state).all():
             raise ValueError("the plant state became non-finite (integrator diverged)")
         self.state = new_state
+        self.time = t + h
         self._publish(t + h)
 
     def get_internal_state(self):
-        return {"state": self.state.tolist()}
+        return {"state": self.state.tolist(), "time": self.time}
 
     def set_internal_state(self, state):
         self.state = np.array(state["state"], dtype=float)
+        self.time = float(state["time"])
         self._publish()

@@ -72,11 +72,10 @@ def test_what_the_blocks_show(doc_runs):
     work, runs = doc_runs
     shown = output_of(runs, "ehst info").stdout  # ehst info, then ehst validate
     assert shown.startswith("Aismc: ") and "sample_time" in shown
-    verdicts = shown.splitlines()[-9:]
-    assert [line.split(": ")[0] for line in verdicts] == [
-        f"build/fmus/{m}.fmu" for m in sorted(["Aismc", "Asmc", "DofMapping", "EhstPlant",
-                                                "Ismc", "PressureStabilizer", "Reference",
-                                                "Smc", "ThreeState"])]
+    models = sorted(["Aismc", "Asmc", "DofMapping", "EhstPlant", "Ismc", "PressureStabilizer",
+                     "Reference", "Sensor", "Smc", "ThreeState"])
+    verdicts = shown.splitlines()[-len(models):]
+    assert [line.split(": ")[0] for line in verdicts] == [f"build/fmus/{m}.fmu" for m in models]
     assert all(line.endswith(": OK") for line in verdicts)
     wrong = output_of(runs, "simulation.step_size=0.001")
     assert "exit code 1" in wrong.stdout
@@ -86,4 +85,4 @@ def test_what_the_blocks_show(doc_runs):
     assert snippet[-1].startswith("pose X at 0.05 s:") and snippet[-1].endswith(" m")
     assert (work / "out" / "libcosim.csv").stat().st_size > 0
     assert (work / "out" / "paper_ssp" / "results.csv").is_file()
-    assert len(list((work / "build" / "cross-check").rglob("*_ref.opt"))) == 9
+    assert len(list((work / "build" / "cross-check").rglob("*_ref.opt"))) == len(models)

@@ -11,7 +11,7 @@ start values, units) and ehst's own checks:
   given (an absent attribute means "every input": a master that trusts it sees false
   algebraic loops) and in InitialUnknowns;
 * port contract (DESIGN.md): the ports of the model's role (plant, mapping, reference,
-  controller, stabilizer) with their sizes, causalities and units; a plant and a reference
+  controller, stabilizer, sensor) with their sizes, causalities and units; a plant and a reference
   have no direct feedthrough.
 
 Any file that is not an FMU gives :class:`NotAnFmuError`, with a one-line message.
@@ -51,13 +51,17 @@ CONTRACTS = {
                              "acc_ref": _pose("/s2"), "jerk_ref": _pose("/s3")}},
     "controller": {"input": _CONTROLLER_INPUTS, "output": {"u_dof": ("A",) * 6}},
     "stabilizer": {"input": {"f_act": ("N",) * 8}, "output": {"i_offset": ("A",) * 8}},
+    "sensor": {"input": {"x_act": ("m",) * 8, "v_act": ("m/s",) * 8, "a_act": ("m/s2",) * 8},
+               "output": {"x_meas": ("m",) * 8, "v_meas": ("m/s",) * 8,
+                          "a_meas": ("m/s2",) * 8}},
 }
 #: roles whose outputs must not depend directly on any input
 NO_FEEDTHROUGH = ("plant", "reference")
 #: built-in model name -> role
 ROLES = {"EhstPlant": "plant", "DofMapping": "mapping", "Reference": "reference",
          "ThreeState": "controller", "Smc": "controller", "Asmc": "controller",
-         "Ismc": "controller", "Aismc": "controller", "PressureStabilizer": "stabilizer"}
+         "Ismc": "controller", "Aismc": "controller", "PressureStabilizer": "stabilizer",
+         "Sensor": "sensor"}
 
 
 class NotAnFmuError(ValueError):
