@@ -82,7 +82,7 @@ def main() -> int:
             print(f"  exit {done.returncode}, {time.perf_counter() - start:.0f} s wall",
                   file=sys.stderr)
             for line in done.stderr.splitlines():
-                if "error" in line:
+                if line.startswith("ehst: "):
                     print("  " + line, file=sys.stderr)
     print(tables(args.out, found))
     return 0

@@ -88,7 +88,8 @@ def test_contract_names_a_wrong_unit(test_fmus):
     info = read_info(test_fmus["CosimGain"])
     problems = contract_problems(info, "controller")
     assert "contract (controller): input 'pose[6]' is missing (none)" in problems
-    assert set(CONTRACTS) == {"plant", "mapping", "reference", "controller", "stabilizer"}
+    assert set(CONTRACTS) == {"plant", "mapping", "reference", "controller", "stabilizer",
+                              "sensor"}
 
 
 @pytest.mark.parametrize("command", ["info", "validate"], ids=["info", "validate"])
