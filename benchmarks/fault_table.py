@@ -6,7 +6,8 @@ Runs, for the nominal paper scenario and each ``scenarios/faults/*.toml``::
         --set simulation.stop_time=3 --out OUT/<name>
 
 then reads each ``OUT/<name>/comparison.json`` and prints Markdown tables of the pose-error
-and acceleration-error RMS per axis X, Y, Z (mm, m/s^2) of the true table motion. A
+and acceleration-error RMS of the true table motion per axis (pose X, Y, Z in mm and Rx, Ry
+in mrad; acceleration X, Y, Z in m/s^2). A
 controller whose run failed is shown as "failed". Usage::
 
     python benchmarks/fault_table.py [--out out/faults] [--stop-time 3] [--jobs 2] [--reuse]
@@ -27,7 +28,8 @@ REPO = Path(__file__).resolve().parents[1]
 CONTROLLERS = ("smc", "asmc", "ismc", "aismc", "threestate")
 LABELS = {"smc": "SMC", "asmc": "ASMC", "ismc": "ISMC", "aismc": "AISMC",
           "threestate": "ThreeState"}
-AXES = ("X", "Y", "Z")
+#: axes shown per metric: the pose error also on Rx, Ry (a z-actuator fault tilts the table)
+AXES = {"pose_error": ("X", "Y", "Z", "Rx", "Ry"), "acc_error": ("X", "Y", "Z")}
 
 
 def scenarios() -> dict[str, Path]:
@@ -45,16 +47,17 @@ def command(path: Path, out: Path, stop_time: float, jobs: int) -> list[str]:
 
 def cell(metrics: dict | None, key: str, scale: float, digits: int) -> list[str]:
     if metrics is None:
-        return ["failed"] * len(AXES)
-    return [f"{metrics[key][axis]['rms'] * scale:.{digits}g}" for axis in AXES]
+        return ["failed"] * len(AXES[key])
+    return [f"{metrics[key][axis]['rms'] * scale:.{digits}g}" for axis in AXES[key]]
 
 
 def tables(out: Path, names) -> str:
     lines = []
-    for key, title, scale in (("pose_error", "Pose-error RMS, mm", 1e3),
+    for key, title, scale in (("pose_error", "Pose-error RMS, mm (Rx, Ry: mrad)", 1e3),
                               ("acc_error", "Acceleration-error RMS, m/s²", 1.0)):
-        lines += [f"### {title}", "", "| scenario | controller | X | Y | Z |",
-                  "|---|---|---:|---:|---:|"]
+        axes = AXES[key]
+        lines += [f"### {title}", "", "| scenario | controller | " + " | ".join(axes) + " |",
+                  "|---|---|" + "---:|" * len(axes)]
         for name in names:
             path = out / name / "comparison.json"
             data = json.loads(path.read_text()) if path.is_file() else {}
