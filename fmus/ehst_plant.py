@@ -7,6 +7,7 @@ is every actuator fault of :class:`~ehst.physics.faults.FaultSettings` (default:
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from pythonfmu.enums import Fmi2Status
@@ -62,6 +63,10 @@ class EhstPlant(EhstSlave):
         self.faults = FaultSettings(**{f.name: getattr(self, f.name)
                                        for f in dataclasses.fields(FaultSettings)})
         self.model = PlantModel(self.plant_parameters())
+        # the actuator faults before and after the stuck time (the others hold throughout)
+        self._faults_free = self.faults.faults_at(-math.inf)
+        self._faults_stuck = self.faults.faults_at(math.inf)
+        self.model.apply_faults(self._faults_free)
         self.state = self.model.initial_state()
         self.time = self.start_time
         self._publish()
@@ -70,13 +75,15 @@ class EhstPlant(EhstSlave):
         """Put the faults of the step from t to t + h (s) into effect: the actuator faults of
         t (a fault time on the communication grid counts from that point: tolerance 1e-9 h),
         the supply pressure of the step's midpoint."""
-        faults = self.faults.faults_at(t + 1e-9 * h)
-        if faults != self.model.faults:
+        settings = self.faults
+        stuck = settings.stuck_valve and t + 1e-9 * h >= settings.stuck_time
+        faults = self._faults_stuck if stuck else self._faults_free
+        if faults is not self.model.faults:  # two precomputed states: no per-step checks
             self.model.apply_faults(faults)
-        if any(faults.stuck):
+        if stuck:
             self.state = self.model.arrest_spools(self.state)
-        if self.faults.supply_sag:
-            self.model.set_supply_pressure(self.faults.supply_pressure(
+        if settings.supply_sag:
+            self.model.set_supply_pressure(settings.supply_pressure(
                 t + 0.5 * h, self.model.params.supply_pressure))
 
     def _publish(self, t=None):
