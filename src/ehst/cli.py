@@ -173,8 +173,8 @@ def _run(args) -> int:
     result = _simulate(system, out, label=args.scenario.name)
     if not result.ok:
         print_error(f"run failed {result.failure.describe()}; {out / 'results.csv'} keeps "
-               f"{len(result.rows)} rows up to t = {result.time[-1]:.6g} s"
-               if len(result.rows) else f"run failed {result.failure.describe()}")
+               f"{result.row_count} rows up to t = {result.time[-1]:.6g} s"
+               if result.row_count else f"run failed {result.failure.describe()}")
         return 1
     written = [out / "results.csv", out / "run.json"]
     spec = system.scenario.metrics
@@ -211,7 +211,7 @@ def _simulate(system, out: Path, label: str, progress: bool = True) -> RunResult
     if result.ok and not result.complete:
         detail = _write_incomplete_metrics(system, result, out)
         raise _Interrupted(result.stopped_by, f" at t = {_stopped_at(system, result):.6g} s; "
-                           f"{out / 'results.csv'} keeps {len(result.rows)} rows{detail}")
+                           f"{out / 'results.csv'} keeps {result.row_count} rows{detail}")
     return result
 
 
@@ -228,9 +228,9 @@ def _write_incomplete_metrics(system, result: RunResult, out: Path) -> str:
     from .cosim.metrics import run_metrics
 
     marks = {"complete": False, "stopped_at": _stopped_at(system, result),
-             "stopped_by": result.stopped_by, "rows": len(result.rows)}
+             "stopped_by": result.stopped_by, "rows": result.row_count}
     try:
-        metrics = run_metrics(result, spec) if len(result.rows) > 1 else {}
+        metrics = run_metrics(result, spec) if result.row_count > 1 else {}
     except (ValueError, IndexError):  # too few rows for the spectral estimates
         metrics = {}
     _write_json(out / "metrics.json", {**marks, **metrics})

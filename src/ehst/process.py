@@ -4,6 +4,34 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable
+
+#: key -> callable run by exit_without_teardown before os._exit (temporary folders of runs)
+_EXIT_CLEANUPS: dict[str, Callable[[], object]] = {}
+
+
+def add_exit_cleanup(key: str, cleanup: Callable[[], object]) -> None:
+    """Have :func:`exit_without_teardown` call ``cleanup()`` (e.g. remove a temporary folder).
+
+    ``os._exit`` skips ``atexit`` and ``weakref.finalize``; what must not outlive the process
+    registers here. A cleanup that has already run should call :func:`discard_exit_cleanup`.
+    """
+    _EXIT_CLEANUPS[key] = cleanup
+
+
+def discard_exit_cleanup(key: str) -> None:
+    """Forget the cleanup registered under ``key`` (no error if there is none)."""
+    _EXIT_CLEANUPS.pop(key, None)
+
+
+def run_exit_cleanups() -> None:
+    """Call every registered cleanup once (errors are ignored: the process is ending)."""
+    for key, cleanup in list(_EXIT_CLEANUPS.items()):
+        try:
+            cleanup()
+        except Exception:  # noqa: BLE001 - best effort at exit, nothing may stop the exit
+            pass
+        _EXIT_CLEANUPS.pop(key, None)
 
 
 def exit_without_teardown(code: int) -> None:
@@ -13,8 +41,10 @@ def exit_without_teardown(code: int) -> None:
     loaded and freed, pythonfmu 0.7's native teardown at interpreter exit sometimes aborts
     with "corrupted double-linked list" (measured: about 1 exit in 10 under load, and
     reproducibly after fmpy's simulate_fmu followed by a build), turning a finished command's
-    status into 134. Skipping that teardown keeps the real status.
+    status into 134. Skipping that teardown keeps the real status. The cleanups registered
+    with :func:`add_exit_cleanup` (the temporary row spools of runs) run first.
     """
+    run_exit_cleanups()
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(int(code))

@@ -301,7 +301,10 @@ def test_discard_at_half_a_second_stops_cleanly_and_keeps_the_rows(
     assert_array_equal(data[:, 1], np.arange(51))
     with pytest.raises(SimulationError, match="fmi2Discard"):
         result.raise_for_failure()
-    assert list((tmp_path / "tmp").iterdir()) == []  # extracted FMUs removed
+    # extracted FMUs removed; the result's row spool stays until the result is closed
+    assert [p.name.startswith("ehst_rows_") for p in (tmp_path / "tmp").iterdir()] == [True]
+    result.close()
+    assert list((tmp_path / "tmp").iterdir()) == []
 
 
 def test_log_messages_are_captured_per_component(scenario_file):

@@ -144,5 +144,9 @@ def test_master_runs_release_everything(private_tmp, tmp_path):
         assert len(result.rows) == 11  # t = 0 .. 5 ms: the runs really ran
     gc.collect()
     assert rss() - before < runs * RETAINED_PER_RUN
-    assert open_fds() - fds <= FD_SLACK  # CSV closed, libraries unloaded
-    assert list(private_tmp.iterdir()) == []  # work folder and extractions removed
+    assert open_fds() - fds <= FD_SLACK  # CSV and spool files closed, libraries unloaded
+    # work folder and extractions removed; only the live result's row spool is left
+    assert [p.name[:10] for p in private_tmp.iterdir()] == ["ehst_rows_"]
+    del result
+    gc.collect()
+    assert list(private_tmp.iterdir()) == []

@@ -50,17 +50,19 @@ import shutil
 import tempfile
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract
 from fmpy.fmi1 import FMICallException
 
+from .checkpoint import Checkpoint, Checkpointing, write_checkpoint
 from .errors import SimulationError
 from .instance import STATUS_NAMES, FmuInstance, LogMessage
 from .plan import Plan, plan_order
 from .recorder import Recorder
+from .spool import ArrayRows, ColumnSpool, TemporaryFolder
 from .stopping import SignalStop
 from .system import System
 
@@ -93,17 +95,44 @@ class RunFailure:
         return " ".join((own or list(self.messages) or [""])[-1].split())
 
 
-@dataclass
 class RunResult:
-    """Recorded rows and the outcome of a run."""
+    """Recorded rows and the outcome of a run.
 
-    columns: tuple[str, ...]
-    rows: np.ndarray  # column 0: time (s), then one column per recorded scalar
-    steps: int  # communication steps completed
-    wall_time: float  # s
-    failure: RunFailure | None = None
-    messages: tuple[LogMessage, ...] = field(default=())
-    stopped_by: str | None = None  # why a stop was requested (e.g. "SIGINT"), if it was
+    The rows live in a row spool on disk (:mod:`ehst.cosim.spool`) and are read lazily, one
+    column at a time: :attr:`time`, :meth:`column` and :meth:`vector` load only what they
+    return, so a long run's result costs no memory until asked. :attr:`rows` loads every row
+    at once (for small runs and tests). A spool that belongs to the result (a temporary
+    folder) is removed by :meth:`close` (``with simulate(...) as result:``), when the result
+    is garbage-collected, or at exit.
+
+    Parameters
+    ----------
+    columns : tuple of str
+        Recorded scalars, without ``time``.
+    rows : ndarray or ColumnSpool
+        (rows, 1 + len(columns)) in memory (column 0: time), or a spool on disk.
+    """
+
+    def __init__(self, columns, rows, steps: int, wall_time: float,
+                 failure: RunFailure | None = None, messages: tuple[LogMessage, ...] = (),
+                 stopped_by: str | None = None):
+        self.columns = tuple(columns)
+        self._store = rows if hasattr(rows, "read") else ArrayRows(rows)
+        self.steps = steps  # communication steps completed
+        self.wall_time = wall_time  # s
+        self.failure = failure
+        self.messages = tuple(messages)
+        self.stopped_by = stopped_by  # why a stop was requested (e.g. "SIGINT"), if it was
+
+    def __enter__(self) -> RunResult:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Remove the result's temporary row spool (the rows can no longer be read)."""
+        self._store.close()
 
     @property
     def ok(self) -> bool:
@@ -115,24 +144,46 @@ class RunResult:
         return self.failure is None and self.stopped_by is None
 
     @property
+    def row_count(self) -> int:
+        """Rows recorded."""
+        return self._store.row_count
+
+    @property
+    def rows(self) -> np.ndarray:
+        """Every row as one (rows, 1 + columns) array: loads the whole run into memory."""
+        return self._store.read(range(1 + len(self.columns)))
+
+    @property
     def time(self) -> np.ndarray:
-        return self.rows[:, 0]
+        """The recorded times (s), loaded from the spool."""
+        return self._store.read_column(0)
 
     def column(self, name: str) -> np.ndarray:
-        """One recorded scalar, e.g. ``'plant.x_act[3]'``."""
-        return self.rows[:, 1 + self.columns.index(name)]
+        """One recorded scalar, e.g. ``'plant.x_act[3]'`` (loaded from the spool)."""
+        return self._store.read_column(1 + self._index(name))
+
+    def columns_of(self, ref: str) -> tuple[str, ...]:
+        """The column names of ``'component.port'``: itself for a scalar, else its elements
+        ``ref[1]``, ``ref[2]``, ...; KeyError if it was not recorded."""
+        if ref in self.columns:
+            return (ref,)
+        names, k = [], 1
+        while f"{ref}[{k}]" in self.columns:
+            names.append(f"{ref}[{k}]")
+            k += 1
+        if not names:
+            raise KeyError(f"'{ref}' was not recorded")
+        return tuple(names)
 
     def vector(self, ref: str) -> np.ndarray:
         """A recorded vector ``'component.port'`` as (rows, n), or a scalar as (rows, 1)."""
-        if ref in self.columns:
-            return self.rows[:, [1 + self.columns.index(ref)]]
-        index, k = [], 1
-        while f"{ref}[{k}]" in self.columns:
-            index.append(1 + self.columns.index(f"{ref}[{k}]"))
-            k += 1
-        if not index:
-            raise KeyError(f"'{ref}' was not recorded")
-        return self.rows[:, index]
+        return self._store.read([1 + self._index(name) for name in self.columns_of(ref)])
+
+    def _index(self, name: str) -> int:
+        try:
+            return self.columns.index(name)
+        except ValueError:
+            raise KeyError(f"'{name}' was not recorded") from None
 
     def raise_for_failure(self) -> None:
         """Raise :class:`SimulationError` if the run failed."""
@@ -151,7 +202,10 @@ class _StepFailed(Exception):
 def simulate(system: System, csv_path: Path | None = None,
              progress: Callable[[int, int], None] | None = None,
              flush_seconds: float = 1.0,
-             stop: Callable[[], str | None] | None = None) -> RunResult:
+             stop: Callable[[], str | None] | None = None,
+             spool_dir: Path | None = None,
+             checkpoint: Checkpointing | None = None,
+             resume: Checkpoint | None = None) -> RunResult:
     """Run ``system`` to its stop time (or to the first FMU failure).
 
     Parameters
@@ -167,12 +221,23 @@ def simulate(system: System, csv_path: Path | None = None,
     stop : callable, optional
         ``stop()`` is asked after each communication point's row; a non-empty string (the
         reason, e.g. a :class:`SignalStop`'s signal name) ends the run cleanly there.
+    spool_dir : Path, optional
+        Folder for the recorded rows (see :mod:`ehst.cosim.spool`), kept after the run and
+        owned by the caller. By default a temporary folder owned by the result: removed by
+        ``RunResult.close()``, when the result is garbage-collected, or at exit.
+    checkpoint : Checkpointing, optional
+        Write a checkpoint (:mod:`ehst.cosim.checkpoint`) every ``every_steps`` steps.
+    resume : Checkpoint, optional
+        Go on from this checkpoint of the same system: the FMUs are initialised as usual,
+        then get their serialised states back; the master resumes at its step, and the CSV
+        and the spool (``spool_dir``: the checkpointed run's) are cut back to its position.
 
     Returns
     -------
     RunResult
-        The rows recorded (also those before a failure or a stop), the failure if any, and
-        ``stopped_by`` if a stop was requested before the stop time.
+        The rows recorded (also those before a failure or a stop), read lazily from the
+        spool, the failure if any, and ``stopped_by`` if a stop was requested before the
+        stop time.
 
     Raises
     ------
@@ -191,6 +256,8 @@ def simulate(system: System, csv_path: Path | None = None,
     done = 0
     failure = None
     plan = Plan(system)  # an algebraic loop is refused before any FMU is loaded
+    owner = TemporaryFolder() if spool_dir is None else None
+    spool = Path(spool_dir) if spool_dir is not None else owner.path
     workdir = tempfile.mkdtemp(prefix="ehst_cosim_")
     try:
         unzipped: dict[Path, str] = {}
@@ -201,13 +268,17 @@ def simulate(system: System, csv_path: Path | None = None,
             instances.append(FmuInstance(index, comp.name, comp.interface, unzipped[path],
                                        messages))
         plan.bind(instances)
-        recorder = Recorder(plan.columns, n_steps // every + 1, csv_path, flush_seconds)
+        recorder = Recorder(plan.columns, spool, csv_path, flush_seconds, resume=None
+                            if resume is None else (resume.rows, resume.csv_bytes))
         now = t0
         try:
             _initialize(system, instances, plan, t0, sim.stop_time, messages)
+            start = 0 if resume is None else _restore(instances, plan, resume)
+            taker = None if checkpoint is None else _CheckpointTaker(
+                checkpoint, instances, plan, recorder, start)
             run = _run_jacobi if sim.algorithm == "jacobi" else _run_gauss_seidel
             done = run(instances, plan, recorder, t0, h, n_steps, every, progress,
-                       stop or _never)
+                       stop or _never, start, taker)
         except _StepFailed as failed:
             done = failed.step
             now = t0 + done * h
@@ -215,6 +286,10 @@ def simulate(system: System, csv_path: Path | None = None,
             inst.failed = True
             inst.failed_status = failed.status
             failure = _failure(inst, failed, now, messages)
+    except BaseException:
+        if owner is not None:
+            owner.remove()
+        raise
     finally:
         try:
             if recorder is not None:
@@ -223,7 +298,7 @@ def simulate(system: System, csv_path: Path | None = None,
             for inst in reversed(instances):
                 inst.free()
             shutil.rmtree(workdir, ignore_errors=True)
-    rows = recorder.rows.copy()
+    rows = ColumnSpool(spool, 1 + len(plan.columns), recorder.count, owner)
     stopped_by = (stop() or "stop requested") if failure is None and done < n_steps else None
     return RunResult(plan.columns, rows, done, _time.perf_counter() - started, failure,
                      tuple(messages), stopped_by)
@@ -280,6 +355,49 @@ def _initialize(system: System, instances: list[FmuInstance], plan: Plan, t0: fl
             raise _StepFailed(inst.index, "fmi2ExitInitializationMode", 3)
 
 
+def _restore(instances: list[FmuInstance], plan: Plan, resume: Checkpoint) -> int:
+    """Give every (initialised) FMU its checkpointed state and the master its value buffer;
+    return the step to go on from."""
+    if len(resume.states) != len(instances) or resume.values.shape != plan.values.shape:
+        raise ValueError("the checkpoint does not fit this system")  # the fingerprint said so
+    for inst, blob in zip(instances, resume.states, strict=True):
+        try:
+            state = inst.fmu.deSerializeFMUstate(blob)
+            inst.fmu.setFMUstate(state)
+            inst.fmu.freeFMUstate(state)
+        except FMICallException as error:
+            raise _StepFailed(inst.index, "fmi2SetFMUstate", int(error.status),
+                              resume.step) from None
+    plan.values[:] = resume.values
+    return resume.step
+
+
+class _CheckpointTaker:
+    """``take(k)`` writes a checkpoint at communication point t_k, returns the next due k."""
+
+    def __init__(self, checkpointing: Checkpointing, instances, plan, recorder, start: int):
+        self.checkpointing, self.instances = checkpointing, instances
+        self.plan, self.recorder = plan, recorder
+        self.first_due = start + checkpointing.every_steps
+
+    def __call__(self, k: int) -> int:
+        states = []
+        for inst in self.instances:
+            try:
+                state = inst.fmu.getFMUstate()
+                states.append(bytes(inst.fmu.serializeFMUstate(state)))
+                inst.fmu.freeFMUstate(state)
+            except FMICallException as error:
+                raise _StepFailed(inst.index, "fmi2SerializeFMUstate", int(error.status),
+                                  k) from None
+        self.recorder.sync()
+        rows, csv_bytes = self.recorder.position()
+        write_checkpoint(self.checkpointing.folder,
+                         Checkpoint(k, rows, csv_bytes, self.plan.values.copy(), tuple(states),
+                                    self.checkpointing.fingerprint))
+        return k + self.checkpointing.every_steps
+
+
 def _run_calls(calls) -> None:
     for call, index, name in calls:
         status = call()
@@ -302,14 +420,18 @@ def _progress_every(n_steps: int) -> int:
     return max(1, n_steps // 100)
 
 
-def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress, stop) -> int:
+def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress, stop,
+                      start=0, checkpoint=None) -> int:
     steppers = _steppers(instances)
     propagate, extra = plan.propagate, plan.record_extra
     values, index = plan.values, plan.record_index
     report = _progress_every(n_steps)
-    k = 0
+    due = checkpoint.first_due if checkpoint is not None else -1
+    k = start
     try:
-        for k in range(n_steps + 1):
+        for k in range(start, n_steps + 1):
+            if k == due and k < n_steps:
+                due = checkpoint(k)
             t = t0 + k * h
             _run_calls(propagate)
             if k % every == 0:
@@ -331,18 +453,23 @@ def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress
     return n_steps
 
 
-def _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress, stop) -> int:
+def _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress, stop,
+                start=0, checkpoint=None) -> int:
     steppers = _steppers(instances)
     transfer, extra = plan.jacobi_transfer, plan.record_extra
     values, index = plan.values, plan.record_index
     report = _progress_every(n_steps)
-    at = 0  # the communication point the master is at: a failure happens at t_at
+    due = checkpoint.first_due if checkpoint is not None else -1
+    at = start  # the communication point the master is at: a failure happens at t_at
     try:
-        _run_calls(plan.propagate)  # consistent values at t0 after initialization
-        if extra:
-            _run_calls(extra)
-        recorder.append(t0, values, index)
-        for k in range(n_steps):
+        if start == 0:
+            _run_calls(plan.propagate)  # consistent values at t0 after initialization
+            if extra:
+                _run_calls(extra)
+            recorder.append(t0, values, index)
+        for k in range(start, n_steps):
+            if k == due:
+                due = checkpoint(k)
             if stop():
                 return k
             _step_all(steppers, t0 + k * h, h)

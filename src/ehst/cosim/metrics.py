@@ -32,9 +32,7 @@ _QUIET = 1e-9  # an axis with less reference RMS than this fraction of the large
 def peak_and_rms(values: np.ndarray) -> dict:
     """``{axis: {"max": max |v|, "rms": sqrt(mean v^2)}}`` of a (samples, 6) array."""
     values = np.asarray(values, dtype=float)
-    return {axis: {"max": float(np.max(np.abs(values[:, i]))),
-                   "rms": float(np.sqrt(np.mean(values[:, i] ** 2)))}
-            for i, axis in enumerate(AXES)}
+    return {axis: _peak_and_rms(values[:, i]) for i, axis in enumerate(AXES)}
 
 
 def segment_length(n: int) -> int:
@@ -113,39 +111,59 @@ def tracking_metrics(time: np.ndarray, reference_pose: np.ndarray, pose: np.ndar
     start_time : float
         First time (s) included in the statistics.
     """
-    time = np.asarray(time, dtype=float)
-    keep = time >= start_time - 1e-12
-    if keep.sum() < 2:
-        raise ValueError(f"fewer than 2 samples after start_time = {start_time} s")
-    ref_p, res_p = np.asarray(reference_pose)[keep], np.asarray(pose)[keep]
-    ref_a, res_a = np.asarray(reference_acc)[keep], np.asarray(acc)[keep]
-    fs = 1.0 / float(np.median(np.diff(time[keep])))
-    excitation = np.sqrt(np.mean(ref_p ** 2, axis=0))
-    active = excitation > _QUIET * max(float(excitation.max()), np.finfo(float).tiny)
-    frf, psd = {}, {}
-    for i, axis in enumerate(AXES):
-        frf[axis] = frf_in_band(ref_p[:, i], res_p[:, i], fs, band_hz) if active[i] else None
-        psd[axis] = psd_deviation_db(ref_a[:, i], res_a[:, i], fs, band_hz) if active[
-            i] else None
-    return {
-        "reference_pose": peak_and_rms(ref_p),
-        "pose": peak_and_rms(res_p),
-        "pose_error": peak_and_rms(ref_p - res_p),
-        "reference_acc": peak_and_rms(ref_a),
-        "acc": peak_and_rms(res_a),
-        "acc_error": peak_and_rms(ref_a - res_a),
-        "frf": frf,
-        "acc_psd_deviation_db": psd,
-        "settings": {"band_hz": list(band_hz), "start_time": float(start_time),
-                     "sample_rate_hz": fs, "nperseg": segment_length(int(keep.sum())),
-                     "samples": int(keep.sum()), "active_axes": [a for a, on in
-                                                                 zip(AXES, active, strict=True)
-                                                                 if on]},
-    }
+    signals = [np.asarray(v) for v in (reference_pose, pose, reference_acc, acc)]
+    return _axis_by_axis(time, lambda which, i: signals[which][:, i], band_hz, start_time)
 
 
 def run_metrics(result, spec) -> dict:
     """:func:`tracking_metrics` of a :class:`~ehst.cosim.master.RunResult` per a
-    :class:`~ehst.cosim.model.MetricsSpec`."""
-    ref_p, pose, ref_a, acc = (result.vector(str(v)) for v in spec.variables())
-    return tracking_metrics(result.time, ref_p, pose, ref_a, acc, spec.band_hz, spec.start_time)
+    :class:`~ehst.cosim.model.MetricsSpec`, loading two recorded columns at a time (the
+    memory needed does not grow with the number of axes; a 600-s run at 2 kHz needs a few
+    columns of 9.6 MB each)."""
+    names = [result.columns_of(str(v)) for v in spec.variables()]
+    for which, found in enumerate(names):
+        if len(found) < len(AXES):
+            raise ValueError(f"'{spec.variables()[which]}' has {len(found)} recorded elements, "
+                           f"expected {len(AXES)}")
+    return _axis_by_axis(result.time, lambda which, i: result.column(names[which][i]),
+                         spec.band_hz, spec.start_time)
+
+
+def _axis_by_axis(time, load, band_hz, start_time) -> dict:
+    """The metrics from ``load(which, axis)``: one column (samples,) of signal ``which``
+    (0 reference pose, 1 pose, 2 reference acc, 3 acc) for ``axis`` 0..5. At most two
+    columns (and their difference) are held at a time."""
+    time = np.asarray(time, dtype=float)
+    keep = time >= start_time - 1e-12
+    samples = int(keep.sum())
+    if samples < 2:
+        raise ValueError(f"fewer than 2 samples after start_time = {start_time} s")
+    fs = 1.0 / float(np.median(np.diff(time[keep])))
+    del time
+    excitation = np.array([np.sqrt(np.mean(load(0, i)[keep] ** 2)) for i in range(len(AXES))])
+    active = excitation > _QUIET * max(float(excitation.max()), np.finfo(float).tiny)
+    out = {name: {} for name in ("reference_pose", "pose", "pose_error", "reference_acc",
+                                 "acc", "acc_error", "frf", "acc_psd_deviation_db")}
+    for i, axis in enumerate(AXES):
+        for ref_name, name, error_name, which in (("reference_pose", "pose", "pose_error", 0),
+                                                  ("reference_acc", "acc", "acc_error", 2)):
+            ref, res = load(which, i)[keep], load(which + 1, i)[keep]
+            out[ref_name][axis] = _peak_and_rms(ref)
+            out[name][axis] = _peak_and_rms(res)
+            out[error_name][axis] = _peak_and_rms(ref - res)
+            if which == 0:
+                out["frf"][axis] = frf_in_band(ref, res, fs, band_hz) if active[i] else None
+            else:
+                out["acc_psd_deviation_db"][axis] = (psd_deviation_db(ref, res, fs, band_hz)
+                                                     if active[i] else None)
+            del ref, res
+    out["settings"] = {"band_hz": list(band_hz), "start_time": float(start_time),
+                       "sample_rate_hz": fs, "nperseg": segment_length(samples),
+                       "samples": samples,
+                       "active_axes": [a for a, on in zip(AXES, active, strict=True) if on]}
+    return out
+
+
+def _peak_and_rms(values: np.ndarray) -> dict:
+    """``{"max": max |v|, "rms": sqrt(mean v^2)}`` of one column (as :func:`peak_and_rms`)."""
+    return {"max": float(np.max(np.abs(values))), "rms": float(np.sqrt(np.mean(values ** 2)))}

@@ -1,4 +1,9 @@
-"""Recorded results: kept in memory for the metrics and streamed to CSV while the run goes.
+"""Recorded results: streamed to a row spool on disk and to CSV while the run goes.
+
+Memory stays flat whatever the run's length: rows are gathered in a chunk buffer of
+``chunk_rows`` rows, then appended to the column files of a spool folder
+(:mod:`ehst.cosim.spool`: raw float64, read back lazily by
+:class:`~ehst.cosim.master.RunResult`) and, if asked, to the CSV.
 
 The CSV has a header ``time,<column>,...`` with columns ``component.variable`` (vector
 elements as ``component.port[i]``), one row per recorded communication point, numbers with 15
@@ -9,78 +14,134 @@ interrupted keeps every row it recorded.
 
 from __future__ import annotations
 
+import os
 import time as _time
 from pathlib import Path
 
 import numpy as np
 
+from .spool import SpoolWriter
+
 CSV_FORMAT = "%.15g"
+CHUNK_ROWS = 4096  # rows buffered in memory (paper scenario: 43 columns -> 1.4 MB)
 
 
 class Recorder:
-    """Rows of ``time`` + ``columns``, preallocated for ``capacity`` rows.
+    """Rows of ``time`` + ``columns``, streamed to ``spool_dir`` and optionally a CSV.
 
     Parameters
     ----------
     columns : sequence of str
         Column names (without ``time``).
-    capacity : int
-        Maximum number of rows.
+    spool_dir : Path
+        Folder for the column files (see :mod:`ehst.cosim.spool`).
     csv_path : Path, optional
         File to stream to (created or overwritten when the recorder is made).
     flush_seconds : float
         Longest wall time (s) between two flushes of the CSV file.
+    chunk_rows : int
+        Rows kept in memory before they are written out.
+    resume : (int, int), optional
+        ``(rows, csv_bytes)`` of a checkpoint: continue the spool and the CSV cut back to
+        that many rows and bytes instead of starting them anew.
     """
 
-    def __init__(self, columns, capacity: int, csv_path: Path | None = None,
-                 flush_seconds: float = 1.0):
+    def __init__(self, columns, spool_dir: Path, csv_path: Path | None = None,
+                 flush_seconds: float = 1.0, chunk_rows: int = CHUNK_ROWS,
+                 resume: tuple[int, int] | None = None):
         self.columns = tuple(columns)
-        self.data = np.zeros((capacity, 1 + len(self.columns)))
-        self.count = 0
-        self._written = 0
+        width = 1 + len(self.columns)
+        self._buffer = np.zeros((chunk_rows, width))
+        # one view per buffer row, made once: append builds no array objects
+        self._row_views = [self._buffer[i] for i in range(chunk_rows)]
+        self._value_views = [self._buffer[i, 1:] for i in range(chunk_rows)]
+        self._chunk = chunk_rows
+        self._fill = 0  # rows in the buffer
+        self._pending = 0  # first buffer row not written out yet
+        rows, csv_bytes = resume if resume is not None else (0, 0)
+        self._base = rows  # rows before the buffer
         self._flush_seconds = flush_seconds
         self._last_flush = _time.monotonic()
         self._file = None
+        self.spool = SpoolWriter(spool_dir, width, chunk_rows, rows)
         if csv_path is not None:
-            self._file = open(csv_path, "w", encoding="utf-8", newline="\n")
-            self._file.write(",".join(("time",) + self.columns) + "\n")
-            self._file.flush()
+            try:
+                if resume is not None:
+                    self._file = open(csv_path, "r+b")
+                    self._file.truncate(csv_bytes)
+                    self._file.seek(csv_bytes)
+                else:
+                    self._file = open(csv_path, "wb")
+                    self._file.write((",".join(("time",) + self.columns) + "\n").encode())
+                    self._file.flush()
+            except BaseException:
+                self.spool.close()
+                raise
+
+    @property
+    def count(self) -> int:
+        """Rows recorded so far."""
+        return self._base + self._fill
 
     def append(self, t: float, values: np.ndarray, index: np.ndarray) -> None:
-        """Add the row ``t, values[index]`` (hot path: no allocation)."""
-        row = self.data[self.count]
-        row[0] = t
-        np.take(values, index, out=row[1:])
-        self.count += 1
-        if self._file is not None and (self.count & 63) == 0:
+        """Add the row ``t, values[index]`` (hot path: no array is allocated)."""
+        fill = self._fill
+        self._row_views[fill][0] = t
+        # mode="clip": "raise" would buffer into a temporary (index is valid by construction)
+        np.take(values, index, out=self._value_views[fill], mode="clip")
+        fill += 1
+        self._fill = fill
+        if fill == self._chunk:
+            self._write_out()
+        elif self._file is not None and (fill & 63) == 0:
             now = _time.monotonic()
             if now - self._last_flush >= self._flush_seconds:
                 self.flush()
 
+    def _write_out(self) -> None:
+        """Write the buffered rows not written yet; start a new chunk if this one is full."""
+        if self._fill > self._pending:
+            block = self._buffer[self._pending:self._fill]
+            if self._file is not None:
+                np.savetxt(self._file, block, fmt=CSV_FORMAT, delimiter=",")
+            self.spool.write(block)
+            self._pending = self._fill
+        if self._fill == self._chunk:
+            self._base += self._fill
+            self._fill = self._pending = 0
+
     def flush(self) -> None:
-        """Write the rows not written yet and flush the file."""
-        if self._file is None:
-            return
-        if self.count > self._written:
-            np.savetxt(self._file, self.data[self._written:self.count], fmt=CSV_FORMAT,
-                       delimiter=",")
-            self._written = self.count
-        self._file.flush()
+        """Write the rows not written yet and flush the CSV file."""
+        self._write_out()
+        if self._file is not None:
+            self._file.flush()
         self._last_flush = _time.monotonic()
 
-    def close(self) -> None:
-        """Flush and close the CSV file (safe to call twice)."""
-        if self._file is not None:
-            try:
-                self.flush()
-            finally:
-                self._file.close()
-                self._file = None
+    def position(self) -> tuple[int, int]:
+        """``(rows, csv_bytes)`` after a :meth:`flush`: where a checkpoint cuts back to."""
+        self.flush()
+        return self.count, (self._file.tell() if self._file is not None else 0)
 
-    @property
-    def rows(self) -> np.ndarray:
-        """The recorded rows so far (a view): column 0 is time."""
-        return self.data[:self.count]
+    def sync(self) -> None:
+        """Flush, then make the CSV and the spool durable on disk (``fsync``)."""
+        self.flush()
+        if self._file is not None:
+            os.fsync(self._file.fileno())
+        self.spool.sync()
+
+    def close(self) -> None:
+        """Write out, flush and close the CSV and spool files (safe to call twice)."""
+        try:
+            if self._file is not None:
+                try:
+                    self.flush()
+                finally:
+                    self._file.close()
+                    self._file = None
+            else:
+                self._write_out()
+        finally:
+            self.spool.close()
 
 
 def read_results_csv(path) -> tuple[tuple[str, ...], np.ndarray]:

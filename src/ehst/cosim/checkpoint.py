@@ -1,0 +1,156 @@
+"""Checkpoints of a run, to restart it where it stopped with bit-identical results.
+
+A checkpoint taken at communication point ``t_k`` (before anything of ``t_k`` is done) holds
+every FMU's state serialised by ``fmi2SerializeFMUstate`` (after its step to ``t_k``), the
+master's state (``k``, the value buffer of connected outputs it holds) and the recorder's
+position (rows recorded, bytes of the CSV, rows of the spool), plus a fingerprint of what ran
+(scenario text, --set and --swap values, FMU files, step size, stop time) so that a resume of
+something else is refused.
+
+File: ``<folder>/checkpoint-<k>.npz`` (numpy's zip of arrays, read with
+``allow_pickle=False``): ``meta`` (UTF-8 JSON), ``values`` (float64), ``state<i>`` (uint8, the
+i-th component's serialised state). Written to a temporary name, fsynced, then renamed: a
+checkpoint file is complete or absent. The recorder's files are fsynced before it, so the rows
+it points to are on disk. Older checkpoint files are removed once the new one is in place.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = 1
+_NAME = re.compile(r"^checkpoint-(\d+)\.npz$")
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """The state of a run at communication point ``t_step``."""
+
+    step: int  # k: the run goes on with communication point t_k
+    rows: int  # rows recorded before it (the spool holds exactly these)
+    csv_bytes: int  # length of results.csv holding exactly these rows (0: no CSV)
+    values: np.ndarray  # the master's value buffer (connected and recorded scalars)
+    states: tuple[bytes, ...]  # serialised FMU state, one per component in system order
+    fingerprint: dict  # what ran (see fingerprint())
+
+
+@dataclass(frozen=True)
+class Checkpointing:
+    """Where and how often :func:`~ehst.cosim.master.simulate` writes checkpoints."""
+
+    folder: Path
+    every_steps: int  # communication steps between two checkpoints (> 0)
+    fingerprint: dict
+
+
+def file_sha256(path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def fingerprint(system, overrides=(), swaps=()) -> dict:
+    """What a resumed run must share with the checkpointed one (JSON-able)."""
+    sim = system.scenario.simulation
+    source = Path(system.scenario.source)
+    return {
+        "format": FORMAT,
+        "scenario": str(source),
+        "scenario_sha256": file_sha256(source) if source.is_file() else None,
+        "overrides": list(overrides), "swaps": list(swaps),
+        "fmus": {c.name: file_sha256(c.interface.path) for c in system.components},
+        "start_time": sim.start_time, "stop_time": sim.stop_time,
+        "step_size": sim.step_size, "algorithm": sim.algorithm,
+        "columns": sum(len(r.columns) for r in system.recorded),
+    }
+
+
+def differences(recorded: dict, now: dict) -> list[str]:
+    """What changed between two fingerprints, one phrase each ([] if nothing)."""
+    changes = []
+    if recorded.get("format") != now["format"]:
+        return [f"checkpoint format {recorded.get('format')} (expected {now['format']})"]
+    if recorded["scenario_sha256"] != now["scenario_sha256"]:
+        changes.append(f"the scenario file {now['scenario']} changed")
+    for name, digest in now["fmus"].items():
+        if recorded["fmus"].get(name) != digest:
+            changes.append(f"component '{name}': its FMU file changed")
+    for key in ("overrides", "swaps", "start_time", "stop_time", "step_size", "algorithm",
+                "columns"):
+        if recorded.get(key) != now[key]:
+            changes.append(f"{key} {recorded.get(key)!r} is now {now[key]!r}")
+    return changes
+
+
+def write_checkpoint(folder: Path, checkpoint: Checkpoint) -> Path:
+    """Write ``checkpoint`` atomically into ``folder``; remove older checkpoint files."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    final = folder / f"checkpoint-{checkpoint.step:010d}.npz"
+    partial = folder / f".checkpoint-{checkpoint.step:010d}.npz.part"
+    meta = {"step": checkpoint.step, "rows": checkpoint.rows,
+            "csv_bytes": checkpoint.csv_bytes, "fingerprint": checkpoint.fingerprint}
+    arrays = {"meta": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8),
+              "values": np.asarray(checkpoint.values, dtype=float)}
+    for i, state in enumerate(checkpoint.states):
+        arrays[f"state{i}"] = np.frombuffer(state, dtype=np.uint8)
+    with open(partial, "wb") as handle:
+        np.savez(handle, **arrays)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(partial, final)
+    _fsync_folder(folder)
+    for older in folder.iterdir():
+        match = _NAME.match(older.name)
+        if match and int(match.group(1)) < checkpoint.step:
+            older.unlink()
+    return final
+
+
+def latest_checkpoint(folder: Path) -> Checkpoint | None:
+    """The checkpoint of ``folder`` with the highest step, or None if there is none."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return None
+    found = sorted((int(m.group(1)), p) for p in folder.iterdir()
+                   if (m := _NAME.match(p.name)))
+    if not found:
+        return None
+    return read_checkpoint(found[-1][1])
+
+
+def read_checkpoint(path: Path) -> Checkpoint:
+    """Read one checkpoint file (ValueError if it is not one)."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(bytes(data["meta"]).decode())
+            states = []
+            while f"state{len(states)}" in data.files:
+                states.append(bytes(data[f"state{len(states)}"]))
+            values = np.array(data["values"])
+        return Checkpoint(int(meta["step"]), int(meta["rows"]), int(meta["csv_bytes"]), values,
+                          tuple(states), meta["fingerprint"])
+    except (OSError, KeyError, ValueError) as error:
+        raise ValueError(f"{path}: not a readable checkpoint ({error})") from None
+
+
+def _fsync_folder(folder: Path) -> None:
+    try:
+        handle = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(handle)
+    except OSError:
+        pass
+    finally:
+        os.close(handle)
