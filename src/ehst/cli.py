@@ -2,14 +2,15 @@
 
 Exit codes: 0 success; 1 a run (or build) that failed; 2 a usage or input error (bad option,
 scenario, parameter, FMU missing/corrupt/wrong ports, algebraic loop); 128 + the signal number
-when stopped by a signal (130 SIGINT, 143 SIGTERM). A signal during a run stops it cleanly at
-the next communication point: ``results.csv`` keeps every row up to there, ``run.json`` says
-``interrupted``, and ``metrics.json`` (scenarios with ``[metrics]``) holds the statistics of
-the rows so far with ``"complete": false`` and ``"stopped_at"`` (s). Every
-error is reported on stderr as ``ehst: error: ...`` lines naming the file/key/port and what was
-expected, never as a traceback. A scenario is fully checked before anything is written; a run
-that fails midway keeps its partial ``results.csv`` and writes ``run.json`` saying why, and never
-removes other files of ``--out``.
+when stopped by a signal (130 SIGINT, 143 SIGTERM). ``ehst run --checkpoint-every T`` writes
+checkpoints that ``ehst run --resume DIR`` goes on from (docs/scenarios.md). A signal during a
+run stops it cleanly at the next communication point: ``results.csv`` keeps every row up to
+there, ``run.json`` says ``interrupted``, and ``metrics.json`` (scenarios with ``[metrics]``)
+holds the statistics of the rows so far with ``"complete": false`` and ``"stopped_at"`` (s).
+Every error is reported on stderr as ``ehst: error: ...`` lines naming the file/key/port and
+what was expected, never as a traceback. A scenario is fully checked before anything is written;
+a run that fails midway keeps its partial ``results.csv`` and writes ``run.json`` saying why,
+and never removes other files of ``--out``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
+import shutil
 import signal
 import sys
 import threading
@@ -33,6 +36,7 @@ from .cosim.system import builtin_or_file, resolve_system
 from .process import print_error, report_input_error
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
+CHECKPOINTS = "checkpoints"  # folder of --out holding the checkpoints and the row spool
 
 
 class UsageError(ValueError):
@@ -72,11 +76,17 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument("--cross-check", default=None, type=Path, metavar="DIR",
                        help="also write FMI cross-check references (<Model>_ref.csv, _in.csv, "
                             "_ref.opt) into DIR")
-    run = sub.add_parser("run", help="run one scenario")
-    _common(run)
+    run = sub.add_parser("run", help="run one scenario (or resume an interrupted run)")
+    _common(run, scenario_optional=True)
     run.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
                      help="replace a component's FMU (built-in name or .fmu path)")
     run.add_argument("--plot", action="store_true", help="write PNG figures")
+    run.add_argument("--checkpoint-every", type=float, default=None, metavar="T",
+                     help="write a checkpoint into OUT/checkpoints every T simulated seconds "
+                          "(a whole number of steps)")
+    run.add_argument("--resume", type=Path, default=None, metavar="DIR",
+                     help="continue the stopped run of DIR from its last checkpoint (scenario "
+                          "and options as recorded in DIR/run.json)")
     compare = sub.add_parser("compare", help="run a scenario once per controller")
     _common(compare)
     compare.add_argument("--jobs", type=int, default=1, help="runs in parallel processes "
@@ -91,9 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", type=Path, help="scenario TOML file, or an SSP archive "
-                        "(.ssp) or system description (.ssd)")
+def _common(parser: argparse.ArgumentParser, scenario_optional: bool = False) -> None:
+    parser.add_argument("scenario", type=Path, nargs="?" if scenario_optional else None,
+                        help="scenario TOML file, or an SSP archive (.ssp) or system "
+                        "description (.ssd)")
     parser.add_argument("--out", default=None, type=Path,
                         help="output folder (default out/<scenario name>)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
@@ -168,9 +179,97 @@ def _prepare(path: Path, overrides, swaps):
 
 
 def _run(args) -> int:
+    if args.resume is not None:
+        return _resume(args)
+    if args.scenario is None:
+        raise UsageError("expected a SCENARIO file (or --resume DIR) (see 'ehst run --help')")
     system = _prepare(args.scenario, args.overrides, args.swap)
     out = _out_dir(args)
-    result = _simulate(system, out, label=args.scenario.name)
+    options = {"scenario": str(args.scenario.resolve()), "overrides": list(args.overrides),
+               "swaps": list(args.swap), "checkpoint_every": args.checkpoint_every,
+               "plot": bool(args.plot)}
+    checkpointing = None
+    if args.checkpoint_every is not None:
+        checkpointing = _checkpointing(system, args.checkpoint_every, out, options)
+        shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)  # an earlier run's: stale
+    result = _simulate(system, out, label=args.scenario.name, options=options,
+                       checkpointing=checkpointing)
+    return _finish_run(system, out, result, args.plot, checkpointing is not None)
+
+
+def _checkpointing(system, every: float, out: Path, options: dict):
+    """The checkpoint policy of ``--checkpoint-every`` (checked: UsageError if unusable)."""
+    from .cosim.checkpoint import Checkpointing, fingerprint
+
+    h = system.scenario.simulation.step_size
+    if not math.isfinite(every) or every <= 0:
+        raise UsageError(f"--checkpoint-every: expected a positive time in s, got {every:g}")
+    steps = round(every / h)
+    if steps < 1 or abs(steps * h - every) > 1e-9 * max(every, h):
+        raise UsageError(f"--checkpoint-every: {every:g} s is not a whole number of steps of "
+                         f"{h:g} s (e.g. {max(steps, 1) * h:g})")
+    for comp in system.components:
+        if not comp.interface.can_serialize_state:
+            raise UsageError(
+                f"--checkpoint-every: component '{comp.name}' ({comp.interface.model_name}) "
+                "cannot serialize its state: its modelDescription.xml does not declare "
+                "canGetAndSetFMUstate and canSerializeFMUstate")
+    return Checkpointing(out / CHECKPOINTS, steps,
+                         fingerprint(system, options["overrides"], options["swaps"]))
+
+
+def _resume(args) -> int:
+    """``ehst run --resume DIR``: go on from DIR's last checkpoint with DIR's options."""
+    from .cosim.checkpoint import differences, fingerprint, latest_checkpoint
+
+    out = args.resume
+    if args.scenario is not None or args.overrides or args.swap or args.out is not None \
+            or args.checkpoint_every is not None:
+        raise UsageError(f"--resume {out}: the scenario and its options come from "
+                         f"{out / 'run.json'}: give no SCENARIO, --out, --set, --swap or "
+                         "--checkpoint-every")
+    try:
+        recorded = json.loads((out / "run.json").read_text(encoding="utf-8"))
+        options = recorded["options"]
+        every = options["checkpoint_every"]
+    except FileNotFoundError:
+        raise UsageError(f"--resume {out}: no run.json there: expected the --out folder of an "
+                         "'ehst run --checkpoint-every'") from None
+    except (ValueError, KeyError, TypeError):
+        raise UsageError(f"--resume {out}: {out / 'run.json'} is not the run.json of an "
+                         "'ehst run' of this version") from None
+    if recorded.get("status") == "completed":
+        raise UsageError(f"--resume {out}: the run completed: nothing to resume")
+    if every is None:
+        raise UsageError(f"--resume {out}: the run was made without --checkpoint-every: "
+                         "no checkpoint to resume from")
+    try:
+        checkpoint = latest_checkpoint(out / CHECKPOINTS)
+    except ValueError as error:
+        raise UsageError(f"--resume {out}: {error}") from None
+    if checkpoint is None:
+        raise UsageError(f"--resume {out}: no checkpoint in {out / CHECKPOINTS} (the run "
+                         f"stopped before its first one, at t = {every:g} s)")
+    system = _prepare(Path(options["scenario"]), options["overrides"], options["swaps"])
+    sim = system.scenario.simulation
+    at = sim.start_time + checkpoint.step * sim.step_size
+    changes = differences(checkpoint.fingerprint,
+                          fingerprint(system, options["overrides"], options["swaps"]))
+    if changes:
+        raise UsageError(f"--resume {out}: cannot resume the checkpoint at t = {at:.6g} s: "
+                         f"{'; '.join(changes)} since")
+    csv = out / "results.csv"
+    if not csv.is_file() or csv.stat().st_size < checkpoint.csv_bytes:
+        raise UsageError(f"--resume {out}: {csv} is missing or shorter than the "
+                         f"{checkpoint.csv_bytes} bytes it had at the checkpoint")
+    checkpointing = _checkpointing(system, every, out, options)
+    result = _simulate(system, out, label=Path(options["scenario"]).name, options=options,
+                       checkpointing=checkpointing, resume=checkpoint)
+    return _finish_run(system, out, result, args.plot or options.get("plot", False), True)
+
+
+def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: bool) -> int:
+    """After a run that ended (completed or failed): metrics, figures, the list of files."""
     if not result.ok:
         print_error(f"run failed {result.failure.describe()}; {out / 'results.csv'} keeps "
                f"{result.row_count} rows up to t = {result.time[-1]:.6g} s"
@@ -184,30 +283,44 @@ def _run(args) -> int:
         metrics = run_metrics(result, spec)
         _write_json(out / "metrics.json", metrics)
         written.append(out / "metrics.json")
-        if args.plot:
+        if plot:
             from .cosim.plots import save_run_plots
 
             written += save_run_plots(out, {"Response": result}, spec)
-    elif args.plot:
+    elif plot:
         print("ehst: note: no [metrics] table in the scenario: no figures", file=sys.stderr)
+    result.close()
+    if checkpoints:  # the run is complete: its checkpoints and row spool are of no more use
+        shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
     for path in written:
         print(path)
     return 0
 
 
-def _simulate(system, out: Path, label: str, progress: bool = True) -> RunResult:
+def _simulate(system, out: Path, label: str, progress: bool = True, options=None,
+              checkpointing=None, resume=None) -> RunResult:
     out.mkdir(parents=True, exist_ok=True)
     sim = system.scenario.simulation
     progress = (_Progress(label, sim.stop_time - sim.start_time)
                 if progress and sys.stderr.isatty() else None)
+    spool = checkpointing.folder / "rows" if checkpointing is not None else None
+    if checkpointing is not None:  # what --resume needs, even if this process is killed
+        _write_json(out / "run.json", {"status": "running", "scenario": system.scenario.source,
+                                       "options": options})
     try:
         with SignalStop() as stop:
             result = simulate(system, csv_path=out / "results.csv", progress=progress,
-                              stop=stop)
+                              stop=stop, spool_dir=spool, checkpoint=checkpointing,
+                              resume=resume)
     finally:
         if progress is not None:
             progress.close()
-    _write_json(out / "run.json", _outcome(system, result))
+    outcome = _outcome(system, result)
+    if options is not None:
+        outcome["options"] = options
+    if resume is not None:
+        outcome["resumed_at"] = sim.start_time + resume.step * sim.step_size
+    _write_json(out / "run.json", outcome)
     if result.ok and not result.complete:
         detail = _write_incomplete_metrics(system, result, out)
         raise _Interrupted(result.stopped_by, f" at t = {_stopped_at(system, result):.6g} s; "

@@ -1,6 +1,6 @@
 """Checkpoints of a run, to restart it where it stopped with bit-identical results.
 
-A checkpoint taken at communication point ``t_k`` (before anything of ``t_k`` is done) holds
+A checkpoint taken at communication point ``t_k`` (before the FMUs step from it) holds
 every FMU's state serialised by ``fmi2SerializeFMUstate`` (after its step to ``t_k``), the
 master's state (``k``, the value buffer of connected outputs it holds) and the recorder's
 position (rows recorded, bytes of the CSV, rows of the spool), plus a fingerprint of what ran

@@ -74,6 +74,7 @@ class FmuInterface:
     dependencies: dict  # output vr -> tuple of input vrs, or None (undeclared: every input)
     default_step_size: float | None
     generation_tool: str = ""
+    can_serialize_state: bool = False  # canGetAndSetFMUstate and canSerializeFMUstate
 
     @classmethod
     def read(cls, path) -> FmuInterface:
@@ -103,7 +104,9 @@ class FmuInterface:
         return cls(path, md.modelName, md.coSimulation.modelIdentifier, md.guid,
                    _group_ports(scalars), dependencies,
                    None if experiment is None or experiment.stepSize is None
-                   else float(experiment.stepSize), md.generationTool or "")
+                   else float(experiment.stepSize), md.generationTool or "",
+                   bool(md.coSimulation.canGetAndSetFMUstate
+                        and md.coSimulation.canSerializeFMUstate))
 
     def port(self, name: str) -> Port | None:
         """The port (vector or scalar) or single element called ``name``, or None."""

@@ -1,0 +1,169 @@
+"""Checkpoint and restart: ``ehst run --checkpoint-every T`` then ``ehst run --resume DIR``.
+
+The paper scenario (a copy in tmp_path, so that one test can change it) runs for 0.5 s with a
+checkpoint every 0.05 s (100 steps). One run goes through uninterrupted; another gets SIGTERM (a
+third SIGKILL) as soon as its first checkpoint file exists (then 0.45 s of simulated time, about
+a second of CPU, are still ahead, so the signal lands mid-run: asserted through its exit code
+143 and run.json's "interrupted"; the killed one leaves rows past the checkpoint and a run.json
+saying "running"), and each is resumed. The resumed ``results.csv`` and ``metrics.json`` must
+equal the uninterrupted ones byte for byte: the FMU states restored are complete (see
+test_reliability_rollback), the master goes on at the checkpoint's step with its values, and the
+CSV and the row spool are cut back to the checkpoint's row.
+
+Bad input (no checkpoint, a scenario changed since, an FMU that cannot serialize its state,
+--checkpoint-every <= 0 or not a whole number of steps) gives one ``ehst: error:`` line, exit
+code 2, and leaves every file of the folder as it was.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import shutil
+import signal
+import subprocess
+import time
+import zipfile
+
+import pytest
+from reliability_kit import PAPER_SCENARIO, REPO, child_env, ehst_command, run_ehst
+
+from ehst.cli import main
+from ehst.fmi.build import builtin_fmu
+
+STOP = ["--set", "simulation.stop_time=0.5"]
+EVERY = ["--checkpoint-every", "0.05"]
+
+
+def _files(folder):
+    """Relative path -> bytes of every file under ``folder``."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file()}
+
+
+def _interrupted_run(scenario, out, number):
+    child = subprocess.Popen(ehst_command("run", str(scenario), "--out", str(out), *STOP, *EVERY),
+                             cwd=REPO, env=child_env(), stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list((out / "checkpoints").glob("checkpoint-*.npz")):
+            assert child.poll() is None, child.communicate()[1]
+            assert time.monotonic() < deadline, "no checkpoint after 120 s"
+            time.sleep(0.01)
+        child.send_signal(number)
+        _, stderr = child.communicate(timeout=60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.communicate()
+    status = json.loads((out / "run.json").read_text())["status"]
+    if number == signal.SIGTERM:  # a clean stop at the next communication point
+        assert child.returncode == 128 + signal.SIGTERM, stderr
+        assert status == "interrupted"
+    else:  # killed at once: run.json still says what was started
+        assert child.returncode == -signal.SIGKILL, stderr
+        assert status == "running"
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """(scenario copy, uninterrupted out, {"stopped": SIGTERM out, "killed": SIGKILL out})."""
+    base = tmp_path_factory.mktemp("resume")
+    scenario = base / "paper.toml"
+    shutil.copyfile(PAPER_SCENARIO, scenario)
+    full, stopped = base / "full", base / "stopped"
+    done = run_ehst("run", str(scenario), "--out", str(full), *STOP, *EVERY)
+    assert done.returncode == 0, done.stderr
+    _interrupted_run(scenario, stopped, signal.SIGTERM)
+    _interrupted_run(scenario, base / "killed", signal.SIGKILL)
+    return scenario, full, {"stopped": stopped, "killed": base / "killed"}
+
+
+@pytest.mark.parametrize("how", ["stopped", "killed"])
+def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
+    _scenario, full, interrupted = runs
+    resumed = tmp_path / "resumed"
+    shutil.copytree(interrupted[how], resumed)  # the other tests use the stopped folder too
+    done = run_ehst("run", "--resume", str(resumed))
+    assert done.returncode == 0, done.stderr
+    assert (resumed / "results.csv").read_bytes() == (full / "results.csv").read_bytes()
+    assert (resumed / "metrics.json").read_bytes() == (full / "metrics.json").read_bytes()
+    run = json.loads((resumed / "run.json").read_text())
+    assert run["status"] == "completed" and run["steps_done"] == run["steps"] == 1000
+    assert run["resumed_at"] >= 0.05
+    # a completed run keeps no checkpoints (the row spool inside them neither)
+    assert not (resumed / "checkpoints").exists() and not (full / "checkpoints").exists()
+    code, message = _refused("run", "--resume", str(resumed))
+    assert code == 2 and "the run completed: nothing to resume" in message
+
+
+def _refused(*argv) -> tuple[int, str]:
+    """Run ``ehst ARGV`` in this process: (exit code, its one ``ehst: error:`` line)."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main(list(argv))
+    text = err.getvalue()
+    assert len(text.splitlines()) == 1 and text.startswith("ehst: error: "), text
+    return code, text
+
+
+def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
+    scenario, _full, interrupted = runs
+    stopped = interrupted["stopped"]
+    before = _files(stopped)
+    text = scenario.read_text()
+    scenario.write_text(text + "\n# changed\n")
+    try:
+        code, message = _refused("run", "--resume", str(stopped))
+    finally:
+        scenario.write_text(text)
+    assert code == 2
+    assert "the scenario file" in message and "changed" in message
+    assert _files(stopped) == before
+
+
+def test_resume_refuses_a_folder_without_checkpoints(runs, tmp_path):
+    _scenario, _full, interrupted = runs
+    stopped = interrupted["stopped"]
+    empty = tmp_path / "empty"
+    shutil.copytree(stopped, empty)
+    shutil.rmtree(empty / "checkpoints")
+    before = _files(empty)
+    code, message = _refused("run", "--resume", str(empty))
+    assert code == 2 and "no checkpoint in" in message
+    assert _files(empty) == before
+    code, message = _refused("run", "--resume", str(tmp_path / "nowhere"))
+    assert code == 2 and "no run.json" in message
+
+
+@pytest.mark.parametrize("every, expected", [
+    ("0", "expected a positive time in s, got 0"),
+    ("-0.1", "expected a positive time in s, got -0.1"),
+    ("0.0007", "0.0007 s is not a whole number of steps of 0.0005 s"),
+])
+def test_bad_checkpoint_interval_is_refused_before_anything_is_written(tmp_path, every,
+                                                                        expected):
+    code, message = _refused("run", str(PAPER_SCENARIO), "--out", str(tmp_path / "out"),
+                             "--checkpoint-every", every)
+    assert code == 2 and expected in message
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_fmu_that_cannot_serialize_its_state_is_refused(tmp_path):
+    plain = tmp_path / "PressureStabilizer.fmu"
+    with zipfile.ZipFile(builtin_fmu("PressureStabilizer")) as source, \
+            zipfile.ZipFile(plain, "w", zipfile.ZIP_DEFLATED) as target:
+        for item in source.infolist():
+            data = source.read(item)
+            if item.filename == "modelDescription.xml":
+                assert b'canSerializeFMUstate="true"' in data
+                data = data.replace(b'canSerializeFMUstate="true"',
+                                    b'canSerializeFMUstate="false"')
+            target.writestr(item, data)
+    code, message = _refused("run", str(PAPER_SCENARIO), "--out", str(tmp_path / "out"),
+                             "--swap", f"stabilizer={plain}", "--checkpoint-every", "0.05")
+    assert code == 2
+    assert "component 'stabilizer' (PressureStabilizer) cannot serialize its state" in message
+    assert not (tmp_path / "out").exists()
