@@ -313,18 +313,23 @@ class EhstSlave(Fmi2Slave):
 
     def _set_fmu_state(self, state):
         try:
-            for name, value in state["ports"].items():
-                current = getattr(self, name)
-                if isinstance(current, np.ndarray):
-                    current[:] = value
-                else:
-                    setattr(self, name, value)
+            self._restore_ports(state["ports"])  # parameters first: configuring reads them
             self._params_dirty = True
             if self._ensure_configured():
+                # again: initialize() may have set outputs (e.g. a delay's initial value)
+                self._restore_ports(state["ports"])
                 self.set_internal_state(state["internal"])
         except Exception as error:  # must not reach pythonfmu
             self._refuse(f"restoring the FMU state failed: {error}")
         self._feedthrough_dirty = True
+
+    def _restore_ports(self, ports: dict) -> None:
+        for name, value in ports.items():
+            current = getattr(self, name)
+            if isinstance(current, np.ndarray):
+                current[:] = value
+            else:
+                setattr(self, name, value)
 
     # ------------------------------------------------------------------ model description
     def to_xml(self, model_options=None):

@@ -1,0 +1,85 @@
+"""Checkpoint and resume in the master (library level), under both algorithms.
+
+A run of delays and an integrator (states inside the FMUs) recording every 2nd step is
+stopped at step 17 with a checkpoint every 10 steps: its last checkpoint is at step 10. A
+fresh ``simulate(..., resume=checkpoint)`` on the same CSV and spool must give exactly the
+rows and CSV bytes of a run that was never stopped (``assert_array_equal``: the same
+arithmetic on restored states gives the same doubles).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_array_equal
+
+from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim.checkpoint import Checkpointing, fingerprint, latest_checkpoint
+
+SCENARIO = """
+[simulation]
+stop_time = 0.05
+step_size = 0.001
+algorithm = "{algorithm}"
+[components.src]
+fmu = "{{CosimCounter}}"
+[components.d1]
+fmu = "{{CosimDelay}}"
+[components.g]
+fmu = "{{CosimGain}}"
+parameters = {{ k = 0.5 }}
+[components.i]
+fmu = "{{CosimIntegrator}}"
+[[connections]]
+from = "src.y"
+to = "d1.u"
+[[connections]]
+from = "d1.y"
+to = "g.u"
+[[connections]]
+from = "g.y"
+to = "i.u"
+[record]
+variables = ["d1.y", "g.y", "i.x"]
+interval = 0.002
+"""
+
+
+class StopAt:
+    """A stop request at step ``k`` (asked once per communication point)."""
+
+    def __init__(self, k: int):
+        self.k, self.asked = k, 0
+
+    def __call__(self):
+        self.asked += 1
+        return "test" if self.asked > self.k else None
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_resume_from_a_checkpoint_gives_the_uninterrupted_rows(scenario_file, tmp_path,
+                                                               algorithm):
+    system = resolve_system(load_scenario(scenario_file(SCENARIO.format(algorithm=algorithm))))
+    with simulate(system, csv_path=tmp_path / "full.csv") as full:
+        assert full.complete
+        expected = full.rows
+    assert expected.shape == (26, 4) and np.all(expected[-1, 1:] != 0)
+
+    folder = tmp_path / "checkpoints"
+    policy = Checkpointing(folder, 10, fingerprint(system))
+    csv = tmp_path / "results.csv"
+    stopped = simulate(system, csv_path=csv, stop=StopAt(17), spool_dir=folder / "rows",
+                       checkpoint=policy)
+    assert stopped.stopped_by == "test" and stopped.steps == 17
+    checkpoint = latest_checkpoint(folder)
+    assert checkpoint.step == 10 and len(list(folder.glob("checkpoint-*.npz"))) == 1
+    # rows before t_10: t_0..t_8 (gauss-seidel records t_10 after the checkpoint), or
+    # t_0..t_10 (jacobi's checkpoint comes after the transfer and row of t_10)
+    assert checkpoint.rows == (5 if algorithm == "gauss-seidel" else 6)
+
+    resumed = simulate(system, csv_path=csv, spool_dir=folder / "rows", checkpoint=policy,
+                       resume=checkpoint)
+    assert resumed.complete and resumed.steps == 50
+    assert_array_equal(resumed.rows, expected)
+    assert csv.read_bytes() == (tmp_path / "full.csv").read_bytes()
+    assert latest_checkpoint(folder).step == 40
