@@ -9,7 +9,9 @@ Typical use::
 
 Modules: ``model`` (frozen scenario objects), ``loader`` (TOML -> model), ``interface``
 (model description -> ports), ``system`` (checks against the FMUs), ``graph`` (evaluation
-order, algebraic loops), ``master`` (the run), ``recorder`` (CSV), ``metrics``, ``plots``.
+order, algebraic loops), ``master`` (the run), ``recorder`` (CSV and row spool), ``spool``
+(recorded rows on disk, read lazily), ``checkpoint`` (checkpoint/resume), ``metrics``,
+``plots``.
 """
 
 from .errors import AlgebraicLoopError, CosimError, Problem, ScenarioError, SimulationError
