@@ -1,12 +1,13 @@
 """In-loop rollback: saving and restoring every FMU's state replays a run bit for bit.
 
-The paper loop (Reference, Aismc, DofMapping, EhstPlant, PressureStabilizer; no master) is
-wired by hand below in the master's gauss-seidel order, each FMU through fmpy. After
-``K`` steps every FMU's state is taken (fmi2GetFMUstate, or serialised to bytes), ``M`` more
-steps are recorded, all states are restored and the same ``M`` steps run again: the outputs
-must be identical bit for bit (``assert_array_equal``: no tolerance, the same arithmetic on
-the same state must give the same doubles). With serialisation the bytes are also restored
-into freshly made instances, the checkpoint/restart use case.
+The paper loop (Reference, a controller, DofMapping, EhstPlant, PressureStabilizer; no
+master), once with each controller (Smc, Asmc, Ismc, Aismc, ThreeState), is wired by hand
+below in the master's gauss-seidel order, each FMU through fmpy. After ``K`` steps every
+FMU's state is taken (fmi2GetFMUstate, or serialised to bytes), ``M`` more steps are
+recorded, all states are restored and the same ``M`` steps run again: the outputs must be
+identical bit for bit (``assert_array_equal``: no tolerance, the same arithmetic on the same
+state must give the same doubles). With serialisation the bytes are also restored into
+freshly made instances, the checkpoint/restart use case.
 """
 
 from __future__ import annotations
@@ -24,19 +25,26 @@ K = 200  # steps before the checkpoint (0.1 s: the loop is tracking, every state
 M = 60  # steps replayed after it
 REFERENCE = {"signal": "random", "dofs": "X,Y,Z", "rms": 0.000881, "f_min": 0.1,
              "f_max": 10.0, "duration": 10.0}
-MODELS = ("Reference", "Aismc", "DofMapping", "EhstPlant", "PressureStabilizer")
+# ThreeState's law is static (no state), so its loop checks the other four FMUs' states; for
+# a sliding-mode controller leaving it unrestored makes most recorded values differ (measured:
+# 2956 of 3360 for Smc), so the replay assertion can fail
+CONTROLLERS = ("Smc", "Asmc", "Ismc", "Aismc", "ThreeState")
 RECORDED = (("plant", "x_act"), ("plant", "p_load"), ("plant", "f_act"),
-            ("controller", "u_dof"), ("controller", "s"), ("controller", "k_hat"),
-            ("stabilizer", "i_offset"), ("mapping", "acc"))
+            ("controller", "u_dof"), ("stabilizer", "i_offset"), ("mapping", "acc"))
+#: the sliding-mode controllers' diagnostic outputs (their internal state made visible)
+SLIDING_DIAGNOSTICS = (("controller", "s"), ("controller", "k_hat"))
 
 
 class PaperLoop:
     """The five FMUs of the paper loop, instantiated and initialised, stepped by hand."""
 
-    def __init__(self):
+    def __init__(self, controller: str = "Aismc"):
         names = ("reference", "controller", "mapping", "plant", "stabilizer")
+        models = ("Reference", controller, "DofMapping", "EhstPlant", "PressureStabilizer")
+        self.controller = controller
+        self.recorded = RECORDED + (SLIDING_DIAGNOSTICS if controller != "ThreeState" else ())
         self.fmus = {name: FmuHarness(builtin_fmu(model), name)
-                     for name, model in zip(names, MODELS, strict=True)}
+                     for name, model in zip(names, models, strict=True)}
         try:
             for name, fmu in self.fmus.items():
                 fmu.initialize(**(REFERENCE if name == "reference" else {}))
@@ -59,7 +67,7 @@ class PaperLoop:
         f["mapping"].set("u_dof", f["controller"].get("u_dof"))
         f["plant"].set("i_valve", f["mapping"].get("u_act"))
         f["plant"].set("i_offset", f["stabilizer"].get("i_offset"))
-        row = np.concatenate([f[c].get(port) for c, port in RECORDED])
+        row = np.concatenate([f[c].get(port) for c, port in self.recorded])
         for fmu in f.values():
             fmu.step(self.k * H, H)
         self.k += 1
@@ -73,9 +81,9 @@ class PaperLoop:
             fmu.close()
 
 
-@pytest.fixture
-def loop():
-    made = PaperLoop()
+@pytest.fixture(params=CONTROLLERS)
+def loop(request):
+    made = PaperLoop(request.param)
     yield made
     made.close()
 
@@ -120,7 +128,7 @@ def test_serialized_state_replays_bit_for_bit_in_fresh_instances(loop):
     np.testing.assert_array_equal(loop.run(M), first)
 
     # 2) into new instances that never ran the first K steps (checkpoint and restart)
-    fresh = PaperLoop()
+    fresh = PaperLoop(loop.controller)
     try:
         for name, fmu in fresh.fmus.items():
             state = fmu.fmu.deSerializeFMUstate(blobs[name])
