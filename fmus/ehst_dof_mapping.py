@@ -4,6 +4,8 @@ Direct feedthrough: every output is computed from the current inputs when it is 
 block adds no communication-step delay.
 """
 
+import numpy as np
+
 from ehst.fmi.slave import EhstSlave, pose_units
 from ehst.physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS, synthesis_matrix
 
@@ -35,10 +37,11 @@ class DofMapping(EhstSlave):
         self.synthesis = synthesis_matrix(0.5 * self.hinge_spacing)
 
     def compute_outputs(self):
-        self.pose[:] = self.synthesis @ self.x_act
-        self.vel[:] = self.synthesis @ self.v_act
-        self.acc[:] = self.synthesis @ self.a_act
-        self.u_act[:] = PAPER_DECOMPOSITION @ self.u_dof
+        # np.dot into the port arrays: the matrix products without temporaries
+        np.dot(self.synthesis, self.x_act, out=self.pose)
+        np.dot(self.synthesis, self.v_act, out=self.vel)
+        np.dot(self.synthesis, self.a_act, out=self.acc)
+        np.dot(PAPER_DECOMPOSITION, self.u_dof, out=self.u_act)
 
     def advance(self, t, h):
         """Stateless: nothing to integrate."""

@@ -5,6 +5,8 @@ integrated state only: the plant has no direct feedthrough. Every physical param
 :class:`~ehst.physics.parameters.PlantParameters` is an FMI parameter with its default.
 """
 
+import math
+
 import numpy as np
 from pythonfmu.enums import Fmi2Status
 
@@ -39,6 +41,7 @@ class EhstPlant(EhstSlave):
                         "contact with an end stop), else 0")
         self.model = None
         self.state = None
+        self._current = np.zeros(8)  # A, i_valve + i_offset of the step
 
     def initialize(self):
         self.model = PlantModel(self.plant_parameters())
@@ -46,25 +49,23 @@ class EhstPlant(EhstSlave):
         self._publish()
 
     def _publish(self, t=None):
-        out = self.model.outputs(self.state)
-        hit = beyond_stroke(out.x_act, self.model.params.stroke)
-        if t is not None and (hit & (self.end_stop == 0.0)).any():
+        """Outputs of self.state (the values of PlantModel.outputs, written in place)."""
+        state, stroke = self.state, self.model.params.stroke
+        self.model.outputs_into(state, self.x_act, self.v_act, self.a_act, self.f_act)
+        self.p_load[:] = state[16:24]
+        self.pose_true[:] = state[24:30]
+        hit = beyond_stroke(self.x_act, stroke)
+        if t is not None and hit.any() and (hit & (self.end_stop == 0.0)).any():
             names = ", ".join(a for a, new in zip(ACTUATORS, hit & (self.end_stop == 0.0),
                                                   strict=True) if new)
             self.log(f"{self.instance_name}: end stop hit by {names} at t = {t:.6g} s "
-                     f"(stroke beyond +-{self.model.params.stroke:g} m)", Fmi2Status.warning)
+                     f"(stroke beyond +-{stroke:g} m)", Fmi2Status.warning)
         self.end_stop[:] = hit
-        self.x_act[:] = out.x_act
-        self.v_act[:] = out.v_act
-        self.a_act[:] = out.a_act
-        self.p_load[:] = out.p_load
-        self.f_act[:] = out.f_act
-        self.pose_true[:] = out.pose_true
 
     def advance(self, t, h):
-        current = self.i_valve + self.i_offset
+        current = np.add(self.i_valve, self.i_offset, out=self._current)
         new_state = self.model.step(self.state, current, h, self.substeps or None)
-        if not np.isfinite(new_state).all():
+        if not (math.isfinite(np.dot(new_state, new_state)) or np.isfinite(new_state).all()):
             raise ValueError("the plant state became non-finite (integrator diverged)")
         self.state = new_state
         self._publish(t + h)

@@ -32,7 +32,7 @@ class PressureStabilizer(EhstSlave):
                                  bandwidth=self.bandwidth)
 
     def compute_outputs(self):
-        self.i_offset[:] = self.law.offsets(self.f_act)
+        self.law.offsets(self.f_act, out=self.i_offset)
 
     def advance(self, t, h):
         """Stateless: nothing to integrate."""

@@ -66,9 +66,10 @@ class PressureStabilizer:
         """P = (I - J J_t) f_act (8,), N."""
         return self._projector @ np.asarray(f_act, dtype=float)
 
-    def offsets(self, f_act: np.ndarray) -> np.ndarray:
-        """i_offset = -P / K (8,), A."""
-        return -self.internal_forces(f_act) / self.gain
+    def offsets(self, f_act: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """i_offset = -P / K (8,), A; written into ``out`` (float64 (8,)) if given."""
+        out = np.divide(self.internal_forces(f_act), self.gain, out=out)
+        return np.negative(out, out=out)
 
     def get_state(self) -> np.ndarray:
         """The internal state: empty (the law is static)."""

@@ -6,6 +6,11 @@ internal state when it is read, and ``doStep`` then advances the internal state 
 adaptive gains, filters) with those same inputs. So ``u_k = f(state_k, inputs_k)`` and
 ``state_{k+1} = g(state_k, inputs_k)``: the sampled-data controller with no extra delay.
 
+One ``update`` call gives both: reading ``u_dof`` runs it on a copy of ``state_k`` kept aside
+(the controller object then holds ``state_{k+1}``, "pending"), and ``doStep`` just keeps that
+result. Only when the inputs change again before the step is the kept ``state_k`` restored
+and the update run again; the FMU state (get/set/serialize) is always ``state_k``.
+
 A controller object offers ``update(h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)
 -> u_dof`` (which also advances its state), ``get_state()``, ``set_state(array)``.
 """
@@ -43,7 +48,7 @@ class ControllerSlave(EhstSlave):
         self.add_output("u_dof", 6, "A", "Control current per DOF (decomposed by J into the "
                         "valve currents)", depends_on=REFERENCE_INPUTS + MEASURED_INPUTS)
         self.controller = None
-        self._next_state = None
+        self._state_now = None  # state_k while the controller object is ahead (pending)
 
     def make_controller(self):
         """Build the controller object from the parameters (subclass hook)."""
@@ -51,17 +56,18 @@ class ControllerSlave(EhstSlave):
 
     def initialize(self):
         self.controller = self.make_controller()
-        self._next_state = None
+        self._state_now = None
 
     def _inputs_now(self):
         return [getattr(self, name) for name in REFERENCE_INPUTS + MEASURED_INPUTS]
 
     def compute_outputs(self):
-        saved = self.controller.get_state()
+        if self._state_now is None:
+            self._state_now = self.controller.get_state()
+        else:  # inputs changed after an update: start again from state_k
+            self.controller.set_state(self._state_now)
         self.u_dof[:] = self.controller.update(self.sample_time, *self._inputs_now())
-        self._next_state = self.controller.get_state()
         self.publish_diagnostics()
-        self.controller.set_state(saved)
 
     def publish_diagnostics(self):
         """Copy diagnostic outputs from the controller right after an update (subclass hook)."""
@@ -70,18 +76,17 @@ class ControllerSlave(EhstSlave):
         if abs(h - self.sample_time) > 1e-9 * self.sample_time:
             raise ValueError(f"communication step {h:g} s differs from the controller's "
                              f"sample_time {self.sample_time:g} s")
-        if self._feedthrough_dirty or self._next_state is None:
+        if self._feedthrough_dirty or self._state_now is None:
             self.compute_outputs()
-        self.controller.set_state(self._next_state)
-        self._next_state = None
+        self._state_now = None  # the controller object's state_{k+1} is the state now
 
     def get_internal_state(self):
-        state = self.controller.get_state()
+        state = self.controller.get_state() if self._state_now is None else self._state_now
         return {"controller": np.asarray(state, dtype=float).tolist()}
 
     def set_internal_state(self, state):
         self.controller.set_state(np.array(state["controller"], dtype=float))
-        self._next_state = None
+        self._state_now = None
 
 
 #: FMI unit and description of each SlidingModeGains field (rotations in paper stroke units)

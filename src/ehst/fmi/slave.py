@@ -84,7 +84,11 @@ class EhstSlave(Fmi2Slave):
         self._configured = False
         self._params_dirty = True
         self._refusal = None  # why this instance refuses to step, if it does
-        # value reference -> (port values, index, is an input, is a feedthrough output)
+        # Real port values live in three pools (inputs, outputs computed by advance, and
+        # feedthrough outputs): consecutive ports of one pool are consecutive slices of one
+        # array, so a request for several ports is one slice and a finite check is one call.
+        self._pools = {"input": _Pool(), "output": _Pool(), "feedthrough": _Pool()}
+        # value reference -> (pool array, index in it, is an input, is a feedthrough output)
         self._real_slots: dict[int, tuple] = {}
         self._get_plans: dict[tuple, tuple | None] = {}
         self._set_plans: dict[tuple, tuple | None] = {}
@@ -158,7 +162,9 @@ class EhstSlave(Fmi2Slave):
         units = (unit,) * n if isinstance(unit, str) else tuple(unit)
         if len(units) != n:
             raise ValueError(f"port '{name}': {len(units)} units for {n} elements")
-        values = np.full(n, float(start))
+        pool = "input" if causality == "input" else "feedthrough" if depends_on else "output"
+        values, store, offset = self._pools[pool].take(n)
+        values[:] = float(start)
         setattr(self, name, values)
         port = Port(name, causality, size, units, description, depends_on)
         self.ports[name] = port
@@ -176,7 +182,8 @@ class EhstSlave(Fmi2Slave):
                             getter=getter, setter=setter)
             self.register_variable(variable)
             self._real_slots[variable.value_reference] = (
-                values, k, causality == "input", causality == "output" and bool(depends_on))
+                store, offset + k, causality == "input",
+                causality == "output" and bool(depends_on))
         self._get_plans.clear()
         self._set_plans.clear()
         return port
@@ -228,7 +235,7 @@ class EhstSlave(Fmi2Slave):
     # ------------------------------------------------------------------ fmi2Get/SetReal
     # pythonfmu 0.7 calls one Python getter/setter per scalar. For requests that touch only
     # declared ports, a plan made once per distinct list of value references copies whole
-    # slices of the port arrays instead (same values, same feedthrough refresh).
+    # slices of the pool arrays instead (same values, same feedthrough refresh).
 
     def _plan(self, vrs, plans, inputs_only):
         key = tuple(vrs)
@@ -270,10 +277,15 @@ class EhstSlave(Fmi2Slave):
         plan = self._plan(vrs, self._set_plans, True)
         if plan is None:
             return super().set_real(vrs, values)
-        offset = 0
-        for target, a, b in plan[1]:
-            target[a:b] = values[offset:offset + b - a]
-            offset += b - a
+        segments = plan[1]
+        if len(segments) == 1:
+            target, a, b = segments[0]
+            target[a:b] = values
+        else:
+            offset = 0
+            for target, a, b in segments:
+                target[a:b] = values[offset:offset + b - a]
+                offset += b - a
         self._feedthrough_dirty = True
         return None
 
@@ -339,7 +351,7 @@ class EhstSlave(Fmi2Slave):
             self.log(f"{self.instance_name}: step at t = {current_time:.6g} s rejected: "
                      f"{self._refusal}", Fmi2Status.error)
             return False
-        for port in self._inputs if not _all_finite(self, self._inputs) else ():
+        for port in self._inputs if not self._pools["input"].all_finite() else ():
             values = getattr(self, port.name)
             if not np.isfinite(values).all():
                 k = int(np.flatnonzero(~np.isfinite(values))[0])
@@ -354,7 +366,7 @@ class EhstSlave(Fmi2Slave):
                      Fmi2Status.error)
             return False
         self._feedthrough_dirty = True
-        if _all_finite(self, self._outputs):
+        if self._pools["output"].all_finite():
             return True
         for port in self._outputs:
             if port.depends_on:
@@ -431,13 +443,35 @@ class EhstSlave(Fmi2Slave):
         return root
 
 
-def _all_finite(slave: EhstSlave, ports: list[Port]) -> bool:
-    """True if every value of the ports (outputs: those without feedthrough) is finite: one
-    check on their concatenation (the per-port search runs only when this fails)."""
-    arrays = [getattr(slave, port.name) for port in ports if not port.depends_on]
-    if not arrays:
+class _Pool:
+    """Float64 storage of one kind of Real port: each port a slice of a shared array, in
+    declaration order (a new array of at least ``CHUNK`` values when one is full)."""
+
+    CHUNK = 256
+
+    def __init__(self):
+        self._arrays: list[np.ndarray] = []
+        self._used = 0
+        self._filled: list[np.ndarray] = []  # the used part of each array
+
+    def take(self, n: int) -> tuple[np.ndarray, np.ndarray, int]:
+        """(a view of n values, the array it is in, its offset there)."""
+        if not self._arrays or self._used + n > len(self._arrays[-1]):
+            self._arrays.append(np.zeros(max(self.CHUNK, n)))
+            self._filled.append(self._arrays[-1][:0])
+            self._used = 0
+        store, offset = self._arrays[-1], self._used
+        self._used += n
+        self._filled[-1] = store[:self._used]
+        return store[offset:self._used], store, offset
+
+    def all_finite(self) -> bool:
+        """True if every value taken is finite. Fast path: v.v is finite only then (an
+        overflow of huge finite values falls back to the exact test)."""
+        for values in self._filled:
+            if not math.isfinite(np.dot(values, values)) and not np.isfinite(values).all():
+                return False
         return True
-    return bool(np.isfinite(np.concatenate(arrays) if len(arrays) > 1 else arrays[0]).all())
 
 
 def _insert_unit_definitions(root: Element, units: list[str]) -> None:

@@ -280,10 +280,15 @@ class PlantModel:
         x = np.ascontiguousarray(x, dtype=float)
         stroke, velocity, acceleration, force = (np.empty(8), np.empty(8), np.empty(8),
                                                  np.empty(8))
-        _kernel.outputs(x, self._const_table(), self._mats(), self._scalars, self.exact_geometry,
-                        stroke, velocity, acceleration, force)
+        self.outputs_into(x, stroke, velocity, acceleration, force)
         return PlantOutputs(x_act=stroke, v_act=velocity, a_act=acceleration,
                             p_load=x[16:24].copy(), f_act=force, pose_true=x[24:30].copy())
+
+    def outputs_into(self, x, stroke, velocity, acceleration, force) -> None:
+        """Write the x_act, v_act, a_act and f_act of :meth:`outputs` into the given
+        contiguous float64 (8,) arrays (x: contiguous float64 (36,)); no allocation."""
+        _kernel.outputs(x, self._const_table(), self._mats(), self._scalars, self.exact_geometry,
+                        stroke, velocity, acceleration, force)
 
     def end_stop_hit(self, x) -> np.ndarray:
         """Bool (8,): actuator beyond its stroke (in contact with an end stop)."""
