@@ -6,10 +6,12 @@ per FMU, and the same loop as one in-process Python function with no FMI (the fl
     python benchmarks/paper_loop.py --seconds 1 --profile 25
 
 Benchmark 1 runs ``scenarios/paper_random.toml`` (stop time ``--seconds``, step 0.5 ms) through
-``ehst.cosim.simulate`` with every fmi2GetReal / fmi2SetReal / fmi2DoStep wrapped by a
-perf_counter pair (about 0.2 us per call, 18 calls per step: < 0.1 % of a step here): time
-inside each FMU = the sum over its calls; master overhead = the rest of the run's wall time
-(extraction, instantiation and initialization are reported apart). Benchmark 2 calls the
+``ehst.cosim.simulate`` twice. The run-time and overhead figures come from the first run, as
+``ehst run`` makes it, timed as a whole and from its first to its last progress report (the
+stepping loop). The second run wraps every fmi2GetReal / fmi2SetReal / fmi2DoStep of the hot
+loop in a pair of clock reads (16 calls per step; the difference of the two runs is printed):
+time inside each FMU = the sum over its calls; master overhead = the rest of the loop (its
+setup is shorter: the FMUs' modules and kernels are already loaded). Benchmark 2 calls the
 same physics/control objects the FMUs wrap (PlantModel.step/outputs, ReferenceSignal.at,
 SlidingModeController.update, synthesis/decomposition matrices, PressureStabilizer.offsets)
 in the master's gauss-seidel order, and checks that both give the same pose error.
@@ -71,6 +73,23 @@ class _TimedInstance(FmuInstance):
             span[1] = end
             return status
         return call
+
+
+def benchmark_plain(seconds: float, clock: str = "cpu") -> dict:
+    """Benchmark 1 without the per-call clocks: the run as ``ehst run`` makes it.
+
+    The stepping loop is timed from the first progress report (after step 1) to the last."""
+    system = resolve_system(load_scenario(PAPER, [f"simulation.stop_time={seconds}"]))
+    read = CLOCKS[clock]
+    marks: list = []
+    cpu_start = time.process_time()
+    result = simulate(system, progress=lambda done, total: marks.append(read()))
+    cpu = time.process_time() - cpu_start
+    result.raise_for_failure()
+    n = round(seconds / H)
+    loop = (marks[-1] - marks[0]) * n / (n - 1)  # marks: after step 1 and after step n
+    total = result.wall_time if clock == "wall" else cpu
+    return {"wall": result.wall_time, "cpu": cpu, "total": total, "loop": loop}
 
 
 def benchmark_fmus(seconds: float, profile: int = 0, clock: str = "cpu") -> dict:
@@ -177,13 +196,18 @@ def main(argv=None) -> int:
     print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}, {os.cpu_count()} cpus; load average "
           f"{' '.join(f'{v:.2f}' for v in os.getloadavg())}; split by {args.clock} time")
+    run = benchmark_plain(args.seconds, args.clock)
+    print(f"\n[1] ehst master, {args.seconds:g} s simulated at h = {H * 1e3:g} ms ({n} steps)")
+    print(f"    wall {run['wall']:.2f} s, real-time factor (wall/simulated) "
+          f"{run['wall'] / args.seconds:.3f}; CPU {run['cpu']:.2f} s, CPU real-time factor "
+          f"{run['cpu'] / args.seconds:.3f}; stepping loop {run['loop']:.2f} s "
+          f"({1e6 * run['loop'] / n:.1f} us/step, {args.clock})")
     fmu = benchmark_fmus(args.seconds, args.profile, args.clock)
     inside = sum(fmu["inside"].values())
     total = fmu["total"]
-    print(f"\n[1] ehst master, {args.seconds:g} s simulated at h = {H * 1e3:g} ms ({n} steps)")
-    print(f"    wall {fmu['wall']:.2f} s, real-time factor (wall/simulated) "
-          f"{fmu['wall'] / args.seconds:.3f}; CPU {fmu['cpu']:.2f} s, CPU real-time factor "
-          f"{fmu['cpu'] / args.seconds:.3f}")
+    print(f"    split (a second run, every FMI call between two {args.clock} clock reads: "
+          f"{args.clock} {total:.2f} s, {1e6 * (total - run['total']) / n:+.1f} us/step "
+          "of clock reads):")
     for name, spent in sorted(fmu["inside"].items(), key=lambda kv: -kv[1]):
         print(f"    inside {name:<11} {spent:8.2f} s  {100 * spent / total:5.1f} %  "
               f"({fmu['calls'][name]} calls, {1e6 * spent / fmu['calls'][name]:.1f} us/call)")
@@ -206,9 +230,9 @@ def main(argv=None) -> int:
     print(f"    loop glue {floor['loop'] - sum(floor['inside'].values()):8.2f} s")
     print(f"    pose error X RMS {floor['pose_error_x_rms']:.6e} m "
           f"(ehst: {fmu['pose_error_x_rms']:.6e} m)")
-    print(f"\n    FMI + master overhead over the floor ({args.clock} time): stepping loop "
-          f"{100 * (fmu['loop'] / floor['loop'] - 1):.1f} %, whole run "
-          f"{100 * (total / floor['total'] - 1):.1f} % (target <= 30 %)")
+    print(f"\n    FMI + master overhead over the floor ({args.clock} time, the run without "
+          f"clock reads): stepping loop {100 * (run['loop'] / floor['loop'] - 1):.1f} %, "
+          f"whole run {100 * (run['total'] / floor['total'] - 1):.1f} % (target <= 30 %)")
     print(f"    load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     return 0
 

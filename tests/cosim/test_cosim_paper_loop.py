@@ -51,6 +51,21 @@ def test_paper_scenario_is_wired_as_designed(paper_system):
     assert positions == sorted(positions)
 
 
+def test_each_step_transfers_in_one_call_per_fmu_and_direction_where_possible(paper_system):
+    runs = []
+    for step in plan_order(paper_system):
+        kind, name = step.split(" ")
+        key = (kind, name.split(".")[0])
+        if not runs or runs[-1] != key:
+            runs.append(key)
+    # the mapping is visited twice (synthesis, then decomposition of the controller's
+    # output); every other FMU is read once and written once per step
+    assert runs == [("get", "reference"), ("get", "plant"), ("set", "mapping"),
+                    ("get", "mapping"), ("set", "controller"), ("get", "controller"),
+                    ("set", "mapping"), ("get", "mapping"), ("set", "stabilizer"),
+                    ("get", "stabilizer"), ("set", "plant")]
+
+
 def test_feedthrough_values_are_transferred_at_the_same_time_point(paper_system):
     result = simulate(paper_system)
     assert result.ok, result.failure and result.failure.describe()

@@ -3,11 +3,16 @@
 The hot loop calls ``fmi2GetReal``/``fmi2SetReal``/``fmi2DoStep`` through function objects with
 the master's own argtypes, on value-reference and value arrays prepared once (no list building
 per call). Log messages reach ``sink`` through an fmi2 logger callback.
+
+A PythonFMU's every call takes the GIL (its slave is Python code in this interpreter), so its
+three hot-loop functions are called as ``ctypes.PYFUNCTYPE`` functions, which keep the GIL
+instead of releasing it for the C++ to take it back at once (0.15-0.2 us less per call,
+measured); every other FMU's are called like any ctypes foreign function (GIL released).
 """
 
 from __future__ import annotations
 
-from ctypes import c_char_p, c_double, c_int, c_size_t, c_void_p
+from ctypes import CFUNCTYPE, PYFUNCTYPE, c_char_p, c_double, c_int, c_size_t, c_void_p, cast
 from dataclasses import dataclass
 
 from fmpy.fmi1 import FMICallException, calloc, free
@@ -56,17 +61,19 @@ class FmuInstance:
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         dll = self.fmu.dll
-        self.get_real = dll["fmi2GetReal"]  # fresh function objects: our own argtypes
-        self.set_real = dll["fmi2SetReal"]
-        self.do_step = dll["fmi2DoStep"]
-        for fn in (self.get_real, self.set_real):
-            fn.argtypes, fn.restype = [c_void_p, c_void_p, c_size_t, c_void_p], c_int
-        self.do_step.argtypes = [c_void_p, c_double, c_double, c_int]
-        self.do_step.restype = c_int
+        prototype = PYFUNCTYPE if self.pythonfmu else CFUNCTYPE  # see the module docstring
+        real_io = prototype(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
+        step = prototype(c_int, c_void_p, c_double, c_double, c_int)
+        self.get_real = real_io(cast(dll.fmi2GetReal, c_void_p).value)
+        self.set_real = real_io(cast(dll.fmi2SetReal, c_void_p).value)
+        self.do_step = step(cast(dll.fmi2DoStep, c_void_p).value)
+        self.handle = None
+        self.handle_arg = None  # c_void_p(handle): no conversion per call
 
     def instantiate(self) -> None:
         self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
         self.handle = self.fmu.component
+        self.handle_arg = c_void_p(self.handle)
 
     def free(self) -> None:
         """Terminate (if it ran and did not fail), free the instance, unload the library.

@@ -10,6 +10,7 @@ reading straight from) the buffer when the slots are contiguous.
 from __future__ import annotations
 
 from collections.abc import Callable
+from ctypes import c_size_t, c_void_p
 
 import numpy as np
 
@@ -72,8 +73,8 @@ class Plan:
                     edges[(c, ivr, "in")].append((c, vr, "out"))
         nodes.sort(key=lambda node: (node[0], node[2] == "out", node[1]))
         try:
-            return evaluation_order(nodes, edges, group=lambda node: (node[0], node[2]),
-                                    break_cycles=self.jacobi)
+            order = evaluation_order(nodes, edges, group=lambda node: (node[0], node[2]),
+                                     break_cycles=self.jacobi)
         except CycleError as error:
             names: list[str] = []
             for c, vr, _kind in error.cycle:
@@ -81,6 +82,7 @@ class Plan:
                 if not names or names[-1] != name:
                     names.append(name)
             raise AlgebraicLoopError(names) from None
+        return merge_runs(order, edges)
 
     def _calls(self, nodes: list) -> list:
         """Merge runs of nodes of one FMU and kind into one getReal/setReal call each."""
@@ -107,30 +109,79 @@ class Plan:
 
 def _make_call(fn, inst: FmuInstance, vrs: np.ndarray, values: np.ndarray, index: np.ndarray,
                write: bool) -> Callable[[], int]:
-    n = len(vrs)
-    vr_ptr = vrs.ctypes.data
-    contiguous = bool(np.all(np.diff(index) == 1)) if n > 1 else True
+    """The call: ctypes argument objects made once (the handle: at instantiation)."""
+    n = c_size_t(len(vrs))
+    vr_ptr = c_void_p(vrs.ctypes.data)
+    contiguous = bool(np.all(np.diff(index) == 1)) if len(vrs) > 1 else True
     if contiguous:
-        ptr = values.ctypes.data + values.itemsize * int(index[0])
+        ptr = c_void_p(values.ctypes.data + values.itemsize * int(index[0]))
 
         def direct(keep=(vrs, values)):  # keep: the arrays the raw pointers point into
-            return fn(inst.handle, vr_ptr, n, ptr)
+            return fn(inst.handle_arg, vr_ptr, n, ptr)
         return direct
-    buffer = np.zeros(n)
-    buf_ptr = buffer.ctypes.data
+    buffer = np.zeros(len(vrs))
+    buf_ptr = c_void_p(buffer.ctypes.data)
     if write:
         def gather_and_set():
             np.take(values, index, out=buffer)
-            return fn(inst.handle, vr_ptr, n, buf_ptr)
+            return fn(inst.handle_arg, vr_ptr, n, buf_ptr)
         gather_and_set.keep = (vrs, buffer, values)
         return gather_and_set
 
     def get_and_scatter():
-        status = fn(inst.handle, vr_ptr, n, buf_ptr)
+        status = fn(inst.handle_arg, vr_ptr, n, buf_ptr)
         values[index] = buffer
         return status
     get_and_scatter.keep = (vrs, buffer, values)
     return get_and_scatter
+
+
+def merge_runs(order: list, edges: dict) -> list:
+    """``order`` with runs of one FMU and kind joined where the dependencies allow, so that
+    they become one FMI call.
+
+    A run of inputs ``(c, vr, "in")`` moves later, to just before the next run of inputs of
+    the same FMU, if nothing in between needs it (its successors are outputs of ``c``); a
+    run of outputs moves earlier, to just after the previous run of outputs of the same
+    FMU, if nothing in between is needed for it. Every node keeps all its predecessors
+    before it and its successors after it, so the values transferred are the same (e.g.
+    the paper loop: the controller's 24 reference and 18 measurement inputs in one
+    fmi2SetReal, the plant's i_valve and i_offset in one).
+    """
+    runs: list[list] = []
+    for node in order:
+        if runs and (runs[-1][0][0], runs[-1][0][2]) == (node[0], node[2]):
+            runs[-1].append(node)
+        else:
+            runs.append([node])
+    predecessors: dict = {}
+    for node, succs in edges.items():
+        for succ in succs:
+            predecessors.setdefault(succ, []).append(node)
+    merged = True
+    while merged:
+        merged = False
+        for i, first in enumerate(runs):
+            key = (first[0][0], first[0][2])
+            j = next((j for j in range(i + 1, len(runs))
+                      if (runs[j][0][0], runs[j][0][2]) == key), None)
+            if j is None:
+                continue
+            between = {node for run in runs[i + 1:j] for node in run}
+            if key[1] == "in":
+                if any(succ in between for node in first for succ in edges.get(node, ())):
+                    continue
+                runs[j][:0] = first
+                del runs[i]
+            else:
+                if any(pred in between for node in runs[j]
+                       for pred in predecessors.get(node, ())):
+                    continue
+                first.extend(runs[j])
+                del runs[j]
+            merged = True
+            break
+    return [node for run in runs for node in run]
 
 
 def plan_order(system: System) -> list[str]:
