@@ -67,8 +67,10 @@ class PressureStabilizer:
         return self._projector @ np.asarray(f_act, dtype=float)
 
     def offsets(self, f_act: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """i_offset = -P / K (8,), A; written into ``out`` (float64 (8,)) if given."""
-        out = np.divide(self.internal_forces(f_act), self.gain, out=out)
+        """i_offset = -P / K (8,), A; written into ``out`` (contiguous float64 (8,)) if given
+        (P = (I - J J_t) f_act as in :meth:`internal_forces`, formed there directly)."""
+        out = np.dot(self._projector, np.asarray(f_act, dtype=float), out=out)
+        np.divide(out, self.gain, out=out)
         return np.negative(out, out=out)
 
     def get_state(self) -> np.ndarray:

@@ -20,11 +20,14 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import PPoly, make_interp_spline
 
 from .validation import RecordError
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PPoly
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, converts AT2 values in g
 
@@ -211,5 +214,8 @@ def shaped_displacement(
 
 def quintic_pieces(samples: np.ndarray, dt: float) -> PPoly:
     """Interpolating quintic spline of ``samples`` taken at 0, dt, 2 dt, ... as a PPoly."""
+    # imported here: scipy.interpolate costs ~0.3 s to import, and only records need it
+    from scipy.interpolate import PPoly, make_interp_spline
+
     t = np.arange(samples.size) * dt
     return PPoly.from_spline(make_interp_spline(t, samples, k=5))

@@ -2,7 +2,8 @@
 
 All connected (and recorded) output scalars live in one float64 buffer. The gauss-seidel order
 is a topological order of the scalar dependency graph (:mod:`ehst.cosim.graph`) that prefers
-to keep scalars of one FMU and kind together; consecutive reads (or writes) of one FMU become
+to keep scalars of one FMU and kind together, with runs of one FMU and kind then joined where
+the dependencies allow (:func:`merge_runs`); consecutive reads (or writes) of one FMU become
 one ``fmi2GetReal``/``fmi2SetReal`` call on a value-reference array, writing straight into (or
 reading straight from) the buffer when the slots are contiguous.
 """

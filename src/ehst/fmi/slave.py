@@ -255,7 +255,7 @@ class EhstSlave(Fmi2Slave):
                 segments[-1][2] = k + 1
             else:
                 segments.append([values, k, k + 1])
-        plans[key] = plan = (feedthrough, tuple((v, a, b) for v, a, b in segments))
+        plans[key] = plan = (feedthrough, tuple(v[a:b] for v, a, b in segments))
         return plan
 
     def get_real(self, vrs):
@@ -266,11 +266,10 @@ class EhstSlave(Fmi2Slave):
         if feedthrough and self._feedthrough_dirty:
             self._refresh_feedthrough()
         if len(segments) == 1:
-            values, a, b = segments[0]
-            return values[a:b].tolist()
+            return segments[0].tolist()
         out = []
-        for values, a, b in segments:
-            out += values[a:b].tolist()
+        for values in segments:
+            out += values.tolist()
         return out
 
     def set_real(self, vrs, values):
@@ -279,13 +278,12 @@ class EhstSlave(Fmi2Slave):
             return super().set_real(vrs, values)
         segments = plan[1]
         if len(segments) == 1:
-            target, a, b = segments[0]
-            target[a:b] = values
+            segments[0][:] = values
         else:
             offset = 0
-            for target, a, b in segments:
-                target[a:b] = values[offset:offset + b - a]
-                offset += b - a
+            for target in segments:
+                target[:] = values[offset:offset + len(target)]
+                offset += len(target)
         self._feedthrough_dirty = True
         return None
 
