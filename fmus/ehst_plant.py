@@ -5,12 +5,10 @@ integrated state only: the plant has no direct feedthrough. Every physical param
 :class:`~ehst.physics.parameters.PlantParameters` is an FMI parameter with its default.
 """
 
-import math
-
 import numpy as np
 from pythonfmu.enums import Fmi2Status
 
-from ehst.fmi.slave import EhstSlave, pose_units
+from ehst.fmi.slave import EhstSlave, all_finite, pose_units
 from ehst.physics.actuator import beyond_stroke
 from ehst.physics.kinematics import ACTUATORS
 from ehst.physics.plant import PlantModel
@@ -65,7 +63,7 @@ class EhstPlant(EhstSlave):
     def advance(self, t, h):
         current = np.add(self.i_valve, self.i_offset, out=self._current)
         new_state = self.model.step(self.state, current, h, self.substeps or None)
-        if not (math.isfinite(np.dot(new_state, new_state)) or np.isfinite(new_state).all()):
+        if not all_finite(new_state):
             raise ValueError("the plant state became non-finite (integrator diverged)")
         self.state = new_state
         self._publish(t + h)

@@ -47,6 +47,40 @@ def test_state_save_step_restore_step_is_identical(harness, model):
     fmu.fmu.freeFMUstate(state)
 
 
+@pytest.mark.parametrize("model", ["Aismc", "ThreeState"])
+def test_inputs_changed_after_a_read_step_with_the_last_inputs(harness, model):
+    # u_dof is computed when read; a later write must make the step (and the next u_dof)
+    # use the new inputs from the same state, as a fresh instance given only those does
+    changed, fresh = harness(model, "changed"), harness(model, "fresh")
+    for fmu in (changed, fresh):
+        fmu.initialize()
+    changed.set("pose_ref", [3e-4, 0, 0, 0, 0, 0])
+    changed.get("u_dof")
+    for fmu in (changed, fresh):
+        fmu.set("pose_ref", [1e-4, 2e-5, 0, 0, 0, 0])
+        fmu.get("u_dof")
+        fmu.step(0.0, H)
+    # exact: both ran the same law on the same state with the same inputs
+    assert_allclose(changed.get("u_dof"), fresh.get("u_dof"), rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("model", ["Aismc", "ThreeState"])
+def test_state_saved_between_the_read_and_the_step_is_the_state_before_the_step(harness,
+                                                                                model):
+    fmu = harness(model)
+    fmu.initialize()
+    _drive(fmu, 20)
+    fmu.get("u_dof")  # the law has run for this step: its result is pending
+    state = fmu.fmu.getFMUstate()
+    fmu.step(20 * H, H)
+    first = fmu.get("u_dof")
+    fmu.step(21 * H, H)
+    fmu.fmu.setFMUstate(state)
+    fmu.step(20 * H, H)
+    assert_allclose(fmu.get("u_dof"), first, rtol=0, atol=0)
+    fmu.fmu.freeFMUstate(state)
+
+
 def test_integral_variant_grows_its_command_under_a_constant_error(harness):
     smc, ismc = harness("Smc", "smc"), harness("Ismc", "ismc")
     smc.initialize(valve_compensation=False)

@@ -56,6 +56,16 @@ def test_nan_input_rejects_the_step_with_a_message(harness):
     assert any("v_act[3]" in m and "finite" in m for m in fmu.errors())
 
 
+def test_huge_finite_inputs_are_accepted(harness):
+    # the finite check's fast path (v . v) overflows to inf here; the exact test must accept
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    fmu.set("x_act", [1e200, 1e200, 0, 0, 0, 0, 0, 0])
+    fmu.step(0.0, 5e-4)  # raises FMICallException on a rejected step
+    assert fmu.errors() == []
+    assert np.isfinite(fmu.get("pose")).all() and fmu.get("pose")[0] != 0.0
+
+
 def test_out_of_range_parameter_is_refused_naming_it(harness):
     fmu = harness("DofMapping")
     with pytest.raises(InitializationRefused, match="hinge_spacing.*out of range"):
