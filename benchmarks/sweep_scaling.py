@@ -1,7 +1,7 @@
 """Benchmark 4: a 16-run sweep of the paper loop in this process (sequential) and on a
 2-process Dask LocalCluster: parallel efficiency = T_sequential / (2 T_dask).
 
-    python benchmarks/sweep_scaling.py --runs 16 --seconds 0.2 --workers 2
+    python benchmarks/sweep_scaling.py --runs 16 --seconds 10 --workers 2
 
 The 16 runs differ in ``plant.payload_mass`` (equal cost). T_dask includes starting and
 stopping the LocalCluster (printed apart), as a user pays it.
@@ -35,7 +35,8 @@ def timed_sweep(out: Path, runs: int, seconds: float, workers: int) -> tuple[flo
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=16)
-    parser.add_argument("--seconds", type=float, default=0.2, help="simulated time per run")
+    parser.add_argument("--seconds", type=float, default=10.0,
+                        help="simulated time per run (10: the paper scenario)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     print(f"machine: {os.cpu_count()} cpus; {args.runs} runs of {args.seconds:g} s simulated")

@@ -143,3 +143,26 @@ def test_wired_into_ehst_cli(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2
     assert done.stderr.startswith("ehst: error: --param plant.nope:"), done.stderr
+
+
+def _worker_settings():
+    import os
+
+    import dask
+
+    return (os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+            dask.config.get("distributed.worker.profile.enabled"))
+
+
+def test_embedded_cluster_workers_run_without_the_slowing_dask_defaults():
+    # Dask's MALLOC_TRIM_THRESHOLD_=65536 and its 10-ms stack profiler made a run in a worker
+    # up to 2x slower than in-process (docs/performance.md, benchmark 4): the workers of
+    # ehst's own LocalCluster must have neither
+    from ehst.sweep.engine import _close, _connect
+
+    client = _connect(None, 1, 30.0)
+    try:
+        settings = list(client.run(_worker_settings).values())
+    finally:
+        _close(client, own_cluster=True)
+    assert settings == [(None, False)]

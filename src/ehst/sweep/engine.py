@@ -240,6 +240,7 @@ def _write(out: Path, header: dict, param_names, rows) -> SweepTable:
 
 
 def _connect(scheduler: str | None, workers: int, timeout: float):
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -248,8 +249,15 @@ def _connect(scheduler: str | None, workers: int, timeout: float):
         except (OSError, TimeoutError, ValueError) as error:
             raise SweepError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
                              f"within {timeout:g} s ({error})") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+    # Two Dask defaults slow the co-simulation's Python loop in a worker (measured, see
+    # docs/performance.md, benchmark 4): the nanny's MALLOC_TRIM_THRESHOLD_=65536 (glibc then
+    # returns heap memory at almost every free: a plant step took 19.3 instead of 11.9 us),
+    # and the statistical profiler sampling the task's stack every 10 ms (a profiled 10-s run
+    # took 10.3 s with it, 7.8 s without). Workers are spawned with the config of this moment.
+    with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                          "distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
     return Client(cluster)
 
 
