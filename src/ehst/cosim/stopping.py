@@ -51,7 +51,7 @@ _RELAYED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 _relayed = None  # in a worker process: the shared signal number (0: none) of its SignalRelay
 
 
-class SignalRelay:
+class SignalRelay(SignalStop):
     """Parent side of a pool of run processes: SIGINT and SIGTERM stop every run cleanly.
 
     Inside the ``with`` block a signal only sets a flag and writes its number into
@@ -65,29 +65,13 @@ class SignalRelay:
     """
 
     def __init__(self, context):
+        super().__init__(_RELAYED_SIGNALS)
         self.shared = context.RawValue("i", 0)
-        self.received: int | None = None
-        self._previous: dict = {}
-
-    def __enter__(self) -> SignalRelay:
-        if threading.current_thread() is threading.main_thread():
-            for number in _RELAYED_SIGNALS:
-                self._previous[number] = signal.signal(number, self._receive)
-        return self
-
-    def __exit__(self, *exc_info) -> None:
-        for number, handler in self._previous.items():
-            signal.signal(number, handler)
-        self._previous.clear()
 
     def _receive(self, number, frame) -> None:
         if self.received is None:
             self.received = number
             self.shared.value = number
-
-    def __call__(self) -> str | None:
-        """The name of the first signal received (e.g. ``'SIGTERM'``), or None."""
-        return None if self.received is None else signal.Signals(self.received).name
 
     def spawning(self):
         """Context manager: processes started inside it inherit SIGINT and SIGTERM ignored.
