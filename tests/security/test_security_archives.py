@@ -34,7 +34,7 @@ def symlink_info(name: str) -> zipfile.ZipInfo:
 UNSAFE = {
     "parent": ("../escaped.txt", "leaves the archive's folder"),
     "deep-parent": ("resources/../../escaped.txt", "leaves the archive's folder"),
-    "absolute": ("/tmp/escaped.txt", "an absolute name"),
+    "absolute": ("/srv/escaped.txt", "an absolute name"),
     "backslash": ("..\\escaped.txt", "NUL, backslash or colon"),
     "drive": ("C:escaped.txt", "NUL, backslash or colon"),
 }
