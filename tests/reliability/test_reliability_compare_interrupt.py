@@ -24,7 +24,7 @@ import pytest
 from reliability_kit import PAPER_SCENARIO, REPO, child_env, ehst_command
 
 STEP = 0.0005  # s, the scenario's step_size
-STEPS = 10_000  # 5 s
+STEPS = 120_000  # 60 s at 0.5 ms
 CONTROLLERS = ("smc", "asmc")
 ROWS_BEFORE_SIGNAL = 3  # data rows in each CSV before signalling: both loops are running
 
@@ -65,9 +65,12 @@ def _running(pid: int) -> bool:
                          ids=["SIGTERM-parent", "SIGINT-group", "SIGINT-parent"])
 def test_signal_stops_every_compare_worker_cleanly(tmp_path, number, target):
     out = tmp_path / "cmp"
+    # 60 s simulated (the signal ends it after a few): the loop runs at RTF ~0.3 and the CSV
+    # is flushed about every second, so with 5 s a loaded machine saw runs end before the
+    # signal
     child = subprocess.Popen(
         ehst_command("compare", str(PAPER_SCENARIO), "--controllers", ",".join(CONTROLLERS),
-                     "--jobs", "2", "--out", str(out), "--set", "simulation.stop_time=5.0"),
+                     "--jobs", "2", "--out", str(out), "--set", "simulation.stop_time=60.0"),
         cwd=REPO, env=child_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True)  # its own process group: killpg reaches it and its workers
     try:

@@ -37,9 +37,12 @@ def _wait_for_rows(csv_path, child, rows: int, timeout: float = 90.0) -> None:
 @pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_stops_the_run_cleanly(tmp_path, number):
     out = tmp_path / "out"
+    # 60 s simulated (the signal ends it after a few): the loop runs at RTF ~0.3 and the CSV
+    # is flushed about every second, so with 5 s a loaded machine saw runs end before the
+    # signal
     child = subprocess.Popen(
         ehst_command("run", str(PAPER_SCENARIO), "--out", str(out),
-                     "--set", "simulation.stop_time=5.0"),
+                     "--set", "simulation.stop_time=60.0"),
         cwd=REPO, env=child_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         _wait_for_rows(out / "results.csv", child, ROWS_BEFORE_SIGNAL)
@@ -73,7 +76,7 @@ def test_signal_stops_the_run_cleanly(tmp_path, number):
 
     run = json.loads((out / "run.json").read_text())
     assert run["status"] == "interrupted" and run["stopped_by"] == name
-    assert run["steps_done"] == len(rows) - 1 < run["steps"] == 10000
+    assert run["steps_done"] == len(rows) - 1 < run["steps"] == 120_000  # 60 s at 0.5 ms
 
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["complete"] is False and metrics["stopped_by"] == name
