@@ -11,72 +11,23 @@ all come back with the state.
 from __future__ import annotations
 
 import numpy as np
-from reliability_kit import import_fmu_harness
+from reliability_kit import PAPER_REFERENCE, H, HandWiredLoop
 
-from ehst.fmi.build import builtin_fmu
-
-FmuHarness = import_fmu_harness()
-
-H = 0.0005  # s
 K = 200  # steps before the checkpoint (0.1 s)
 M = 60  # steps replayed after it: the faults below start at 0.1025 .. 0.11 s
-REFERENCE = {"signal": "random", "dofs": "X,Y,Z", "rms": 0.000881, "f_min": 0.1,
-             "f_max": 10.0, "duration": 10.0}
 SENSOR = {"x_noise_rms": 2e-6, "v_noise_rms": 1e-4, "a_noise_rms": 0.02, "x_lsb": 1e-6,
           "fault_channel": 5, "fault_kind": "freeze", "fault_time": 0.105, "seed": 9}
 PLANT = {"stuck_valve": 1, "stuck_time": 0.11, "supply_sag": 0.3, "sag_time": 0.1025,
          "sag_time_constant": 0.05}
 MODELS = {"reference": "Reference", "controller": "Aismc", "mapping": "DofMapping",
           "plant": "EhstPlant", "sensor": "Sensor", "stabilizer": "PressureStabilizer"}
-PARAMETERS = {"reference": REFERENCE, "sensor": SENSOR, "plant": PLANT}
+PARAMETERS = {"reference": PAPER_REFERENCE, "sensor": SENSOR, "plant": PLANT}
 RECORDED = (("plant", "x_act"), ("plant", "p_supply"), ("sensor", "x_meas"),
             ("sensor", "a_meas"), ("controller", "u_dof"), ("stabilizer", "i_offset"))
 
 
-class FaultLoop:
-    """The paper loop with a Sensor, instantiated and initialised, stepped by hand."""
-
-    def __init__(self):
-        self.fmus = {name: FmuHarness(builtin_fmu(model), name)
-                     for name, model in MODELS.items()}
-        try:
-            for name, fmu in self.fmus.items():
-                fmu.initialize(**PARAMETERS.get(name, {}))
-        except BaseException:
-            self.close()
-            raise
-        self.k = 0
-
-    def step(self) -> np.ndarray:
-        f = self.fmus
-        for port in ("x_act", "v_act", "a_act"):
-            f["sensor"].set(port, f["plant"].get(port))
-        for port in ("x", "v", "a"):
-            f["mapping"].set(f"{port}_act", f["sensor"].get(f"{port}_meas"))
-        f["stabilizer"].set("f_act", f["plant"].get("f_act"))
-        for port in ("pose_ref", "vel_ref", "acc_ref", "jerk_ref"):
-            f["controller"].set(port, f["reference"].get(port))
-        for port in ("pose", "vel", "acc"):
-            f["controller"].set(port, f["mapping"].get(port))
-        f["mapping"].set("u_dof", f["controller"].get("u_dof"))
-        f["plant"].set("i_valve", f["mapping"].get("u_act"))
-        f["plant"].set("i_offset", f["stabilizer"].get("i_offset"))
-        row = np.concatenate([f[c].get(port) for c, port in RECORDED])
-        for fmu in f.values():
-            fmu.step(self.k * H, H)
-        self.k += 1
-        return row
-
-    def run(self, steps: int) -> np.ndarray:
-        return np.array([self.step() for _ in range(steps)])
-
-    def close(self) -> None:
-        for fmu in self.fmus.values():
-            fmu.close()
-
-
 def test_serialized_states_replay_a_faulty_loop_bit_for_bit():
-    loop = FaultLoop()
+    loop = HandWiredLoop(MODELS, PARAMETERS, RECORDED)
     try:
         loop.run(K)
         blobs = {}
