@@ -30,3 +30,21 @@ def write_scenario(folder: Path, text: str, fmus: dict[str, Path], name="scenari
     target = Path(folder) / name
     target.write_text(body, encoding="utf-8")
     return target
+
+
+#: a counter feeding a gain, recording the gain's output: the smallest valid scenario (the
+#: FMU names are filled in by write_scenario)
+COUNTER_GAIN_SCENARIO = """
+[simulation]
+stop_time = 0.01
+step_size = 0.001
+[components.src]
+fmu = "{CosimCounter}"
+[components.g]
+fmu = "{CosimGain}"
+[[connections]]
+from = "src.y"
+to = "g.u"
+[record]
+variables = ["g.y"]
+"""

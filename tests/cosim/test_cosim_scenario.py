@@ -3,25 +3,13 @@
 from __future__ import annotations
 
 import pytest
+from cosim_testkit import COUNTER_GAIN_SCENARIO
 
 from ehst.cosim.errors import ScenarioError
 from ehst.cosim.loader import load_scenario, parse_override
 from ehst.cosim.system import resolve_system
 
-BASE = """
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-[components.src]
-fmu = "{CosimCounter}"
-[components.g]
-fmu = "{CosimGain}"
-[[connections]]
-from = "src.y"
-to = "g.u"
-[record]
-variables = ["g.y"]
-"""
+BASE = COUNTER_GAIN_SCENARIO
 
 
 def check(path, overrides=(), swaps=()):

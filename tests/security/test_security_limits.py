@@ -4,6 +4,7 @@ the key, the limit and the EHST_MAX_* variable that raises it, before any FMU is
 from __future__ import annotations
 
 import pytest
+from cosim_testkit import COUNTER_GAIN_SCENARIO
 
 from ehst.control.records import MAX_RECORD_BYTES, read_at2, read_csv_record
 from ehst.control.validation import RecordError
@@ -11,20 +12,7 @@ from ehst.cosim.errors import ScenarioError
 from ehst.cosim.loader import load_scenario
 from ehst.sweep.spec import SweepError, parse_distribution, run_table
 
-BASE = """
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-[components.src]
-fmu = "{CosimCounter}"
-[components.g]
-fmu = "{CosimGain}"
-[[connections]]
-from = "src.y"
-to = "g.u"
-[record]
-variables = ["g.y"]
-"""
+BASE = COUNTER_GAIN_SCENARIO
 
 
 def problems_of(path, overrides=()):
