@@ -48,14 +48,34 @@ BUDGET = [
                                    "dead_zone": 0.0}),
 ]
 
+#: the vertical budget (--budget-z): plant overrides and loop switches (hold, stabilizer)
+BUDGET_Z = [
+    ("full plant", {}, {}),
+    ("no friction", {"coulomb_friction": 0.0, "stribeck_friction": 0.0}, {}),
+    ("no dead zone", {"dead_zone": 0.0}, {}),
+    ("no leakage", {"leakage_coefficient": 0.0}, {}),
+    ("holding current at the valves", {}, {"hold": True}),
+    ("no weight (gravity 0)", {"gravity": 0.0}, {}),
+    ("no pressure stabilizer", {}, {"stabilizer": False}),
+    ("no friction, no dead zone", {"coulomb_friction": 0.0, "stribeck_friction": 0.0,
+                                   "dead_zone": 0.0}, {}),
+]
+
+#: El Centro 1940 (PEER RSN 6) as scenarios/elcentro.toml plays it
+_ELCENTRO = "tests/data/elcentro-1940/RSN6_IMPVALL.I_I-"
+ELCENTRO = {"signal": "record", "record_x": _ELCENTRO + "ELC180-hor1.AT2",
+            "record_y": _ELCENTRO + "ELC270-hor2.AT2", "record_z": _ELCENTRO + "ELC-UP.AT2",
+            "fade": 0.5}
+
 
 def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, seconds: float,
              fast: bool, stabilizer: bool, seed: int = 0, record: bool = False,
-             hold: bool = True) -> dict:
+             hold: bool = True, reference: dict | None = None) -> dict:
     """One closed-loop run; returns error RMS/peaks (mm, m/s^2) per axis X, Y, Z.
 
     ``hold``: add the plant's holding current at the valves (and tell the controller);
     without it the controller alone must hold the table from its equilibrium state.
+    ``reference``: make_reference keywords (default: the random test of ``seconds``).
     """
     plant = PlantModel(params, exact_geometry=not fast)
     x = plant.initial_state()
@@ -65,11 +85,13 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
     else:
         ctl = CONTROLLERS[name](params, gains, bias_current=hold)
     stab = PressureStabilizer(params) if stabilizer else None
-    ref = make_reference(signal="random", duration=seconds, fade=0.5, seed=seed)
+    ref = make_reference(**(reference if reference is not None else
+                            {"signal": "random", "duration": seconds, "fade": 0.5, "seed": seed}))
     jt = synthesis_matrix(params.rotation_scale)
     n = int(round(seconds / H))
     err = np.zeros((n, 6))
     acc_err = np.zeros((n, 6))
+    acc_ref = np.zeros((n, 6))
     k_hat = np.zeros((n, 6))
     s_val = np.zeros((n, 6))
     u_max = 0.0
@@ -80,6 +102,7 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
         r_pose, r_vel, r_acc, r_jerk = ref.at(t)
         err[k] = r_pose - pose
         acc_err[k] = r_acc - acc
+        acc_ref[k] = r_acc
         u = ctl.update(H, r_pose, r_vel, r_acc, r_jerk, pose, vel, acc)
         current = hold + PAPER_DECOMPOSITION @ u
         if stab is not None:
@@ -97,6 +120,8 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
         "pose_max_mm": (np.abs(err[:, :3]).max(axis=0) * 1e3).tolist(),
         "acc_rms": np.sqrt(np.mean(acc_err[:, :3] ** 2, axis=0)).tolist(),
         "acc_max": np.abs(acc_err[:, :3]).max(axis=0).tolist(),
+        "acc_rel_pct": (100 * np.sqrt(np.mean(acc_err[:, :3] ** 2, axis=0)
+                               / np.mean(acc_ref[:, :3] ** 2, axis=0))).tolist(),
         "rot_rms_urad": (np.sqrt(np.mean(err[:, 3:] ** 2, axis=0)) * 1e6).tolist(),
         "k_hat_final": k_hat[-1, :3].tolist(),
         "k_hat_mean": k_hat[:, :3].mean(axis=0).tolist(),
@@ -105,6 +130,7 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
     }
     if record:
         result["_err"], result["_acc_err"], result["_k"] = err, acc_err, k_hat
+        result["_acc_ref"] = acc_ref
     return result
 
 
@@ -134,11 +160,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON line per run")
     parser.add_argument("--budget", action="store_true",
                         help="error budget: rerun with each nonlinearity switched off")
+    parser.add_argument("--elcentro", type=float, default=None, metavar="SCALE",
+                        help="play El Centro 1940 X-Y-Z at SCALE for --seconds instead of "
+                             "the random test (as scenarios/elcentro.toml)")
+    parser.add_argument("--budget-z", action="store_true",
+                        help="vertical error budget: each nonlinearity and loop part off in "
+                             "turn (FMU-loop configuration unless --hold / no --stabilizer)")
     parser.add_argument("--sensitivity", action="store_true",
                         help="SMC vs ISMC acceleration error: spectrum and linear prediction")
     args = parser.parse_args(argv)
     gains = SlidingModeGains(**_parse_pairs(args.set, SlidingModeGains))
     params = PlantParameters().with_values(**_parse_pairs(args.plant, PlantParameters))
+    reference = (None if args.elcentro is None else
+                 ELCENTRO | {"scale": args.elcentro, "duration": args.seconds})
+    if args.budget_z:
+        return _budget_z(args, gains, params, reference)
     if args.budget:
         return _budget(args, gains, params)
     if args.sensitivity:
@@ -149,15 +185,17 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.controllers:
         start = time.perf_counter()
         r = run_loop(name, gains, params, args.seconds, args.fast, args.stabilizer, args.seed,
-                     hold=not args.no_hold)
+                     hold=not args.no_hold, reference=reference)
         wall = time.perf_counter() - start
         if args.json:
             print(json.dumps(r | {"wall_s": wall}))
         else:
             pose = " ".join(f"{v:8.4f}" for v in r["pose_rms_mm"])
             acc = " ".join(f"{v:8.4f}" for v in r["acc_rms"])
+            rel = " ".join(f"{v:5.1f}" for v in r["acc_rel_pct"])
             print(f"{name:12s} {pose:>27s} {acc:>27s} {r['k_hat_mean'][0]:8.2f} "
-                  f"{r['s_rms'][0]:8.3f} {r['current_max_mA']:8.3f} {wall:6.1f}")
+                  f"{r['s_rms'][0]:8.3f} {r['current_max_mA']:8.3f} {wall:6.1f}  "
+                  f"acc err/acc RMS % {rel}")
         sys.stdout.flush()
     return 0
 
@@ -172,6 +210,26 @@ def _budget(args, gains: SlidingModeGains, params: PlantParameters) -> int:
             pose = " ".join(f"{v:8.4f}" for v in r["pose_rms_mm"])
             acc = " ".join(f"{v:8.4f}" for v in r["acc_rms"])
             print(f"{label:28s} {name:10s} {pose:>27s} {acc:>27s}")
+            sys.stdout.flush()
+    return 0
+
+
+def _budget_z(args, gains: SlidingModeGains, params: PlantParameters,
+              reference: dict | None) -> int:
+    """Each BUDGET_Z line for each controller: acc error RMS (m/s^2) and its share of the
+    acceleration RMS per axis, pose error RMS; loop switches default to the FMU loop's
+    (no holding current unless --hold is absent... i.e. as --no-hold, stabilizer as given)."""
+    print(f"{'plant / loop':32s} {'ctl':6s} {'pose err RMS um X Y Z':>24s} "
+          f"{'acc err RMS m/s2 X Y Z':>27s} {'acc err/acc RMS % X Y Z':>24s}")
+    for label, changes, loop in BUDGET_Z:
+        for name in args.controllers:
+            r = run_loop(name, gains, params.with_values(**changes), args.seconds, args.fast,
+                         loop.get("stabilizer", args.stabilizer), args.seed,
+                         hold=loop.get("hold", not args.no_hold), reference=reference)
+            pose = " ".join(f"{v * 1e3:7.3f}" for v in r["pose_rms_mm"])
+            acc = " ".join(f"{v:8.4f}" for v in r["acc_rms"])
+            rel = " ".join(f"{v:7.2f}" for v in r["acc_rel_pct"])
+            print(f"{label:32s} {name:6s} {pose:>24s} {acc:>27s} {rel:>24s}")
             sys.stdout.flush()
     return 0
 

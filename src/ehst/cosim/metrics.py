@@ -15,6 +15,10 @@ All values in SI units (m, rad, m/s2, rad/s2, s). Definitions, per axis X Y Z Rx
   absolute value.
 * An axis whose reference RMS is below ``1e-9`` of the largest axis' (no excitation) gets
   ``None`` for the FRF and PSD entries.
+* ``response_spectrum`` (only when the metrics spec asks for it): per translational axis X,
+  Y, Z the pseudo-acceleration response spectra of the reference (RRS) and the response
+  (TRS) at twelfth-octave frequencies and their band check, see :mod:`.spectra`; ``None``
+  for an idle axis.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import numpy as np
 from scipy import signal
 
 from .model import AXES
+from .spectra import octave_frequencies, response_spectra
 
 _QUIET = 1e-9  # an axis with less reference RMS than this fraction of the largest is idle
 
@@ -125,8 +130,33 @@ def run_metrics(result, spec) -> dict:
         if len(found) < len(AXES):
             raise ValueError(f"'{spec.variables()[which]}' has {len(found)} recorded elements, "
                            f"expected {len(AXES)}")
-    return _axis_by_axis(result.time, lambda which, i: result.column(names[which][i]),
-                         spec.band_hz, spec.start_time)
+    out = _axis_by_axis(result.time, lambda which, i: result.column(names[which][i]),
+                        spec.band_hz, spec.start_time)
+    if spec.response_spectrum:
+        out["response_spectrum"] = axis_response_spectra(
+            result.time, lambda which, i: result.column(names[which][i]), spec,
+            out["settings"]["active_axes"])
+        out["settings"]["response_spectrum"] = {
+            "damping": spec.response_spectrum_damping,
+            "frequencies_hz": list(spec.response_spectrum_frequencies),
+            "band_pct": list(spec.response_spectrum_band)}
+    return out
+
+
+def axis_response_spectra(time, load, spec, active_axes) -> dict:
+    """``{X|Y|Z: response_spectra(...) or None}`` of the accelerations ``load(2|3, axis)``
+    from ``spec.start_time`` on, per the spec's damping, frequencies and band."""
+    time = np.asarray(time, dtype=float)
+    keep = time >= spec.start_time - 1e-12
+    dt = float(np.median(np.diff(time[keep])))
+    frequencies = octave_frequencies(*spec.response_spectrum_frequencies)
+    out = {}
+    for i, axis in enumerate(AXES[:3]):
+        out[axis] = (response_spectra(load(2, i)[keep], load(3, i)[keep], dt, frequencies,
+                                      spec.response_spectrum_damping,
+                                      tuple(spec.response_spectrum_band))
+                     if axis in active_axes else None)
+    return out
 
 
 def _axis_by_axis(time, load, band_hz, start_time) -> dict:

@@ -97,6 +97,12 @@ class MetricsSpec:
     acc: VariableRef = VariableRef("mapping", "acc")
     band_hz: tuple[float, float] = (0.1, 10.0)
     start_time: float = 0.0  # s: statistics from here to the end of the run
+    # response spectra of X, Y, Z (off unless the scenario asks: they cost ~0.1 s per axis
+    # and 10^5 samples)
+    response_spectrum: bool = False
+    response_spectrum_damping: float = 0.05  # fraction of critical, in (0, 1)
+    response_spectrum_frequencies: tuple[float, float] = (1.0, 33.0)  # Hz, min < max
+    response_spectrum_band: tuple[float, float] = (-10.0, 30.0)  # %, TRS/RRS - 1 allowed
 
     def variables(self) -> tuple[VariableRef, ...]:
         """The four 6-DOF signals, in the order reference_pose, pose, reference_acc, acc."""
