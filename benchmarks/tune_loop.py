@@ -70,12 +70,15 @@ ELCENTRO = {"signal": "record", "record_x": _ELCENTRO + "ELC180-hor1.AT2",
 
 def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, seconds: float,
              fast: bool, stabilizer: bool, seed: int = 0, record: bool = False,
-             hold: bool = True, reference: dict | None = None) -> dict:
+             hold: bool = True, reference: dict | None = None,
+             internal: bool = False) -> dict:
     """One closed-loop run; returns error RMS/peaks (mm, m/s^2) per axis X, Y, Z.
 
     ``hold``: add the plant's holding current at the valves (and tell the controller);
     without it the controller alone must hold the table from its equilibrium state.
     ``reference``: make_reference keywords (default: the random test of ``seconds``).
+    ``internal``: deliver the controller's ``internal_current`` at the valves too (what the
+    FMU loop does where controller.u_internal is connected to mapping.u_internal).
     """
     plant = PlantModel(params, exact_geometry=not fast)
     x = plant.initial_state()
@@ -105,6 +108,8 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
         acc_ref[k] = r_acc
         u = ctl.update(H, r_pose, r_vel, r_acc, r_jerk, pose, vel, acc)
         current = hold + PAPER_DECOMPOSITION @ u
+        if internal and name != "three_state":
+            current = current + ctl.internal_current
         if stab is not None:
             current = current + stab.offsets(out.f_act)
         u_max = max(u_max, float(np.abs(current).max()))
@@ -155,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-hold", action="store_true",
                         help="do not add the plant's holding current at the valves")
+    parser.add_argument("--internal", action="store_true",
+                        help="deliver the dead-zone inverse's internal-pattern currents too")
     parser.add_argument("--set", action="append", default=[], metavar="GAIN=VALUE")
     parser.add_argument("--plant", action="append", default=[], metavar="PARAM=VALUE")
     parser.add_argument("--json", action="store_true", help="print one JSON line per run")
@@ -185,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.controllers:
         start = time.perf_counter()
         r = run_loop(name, gains, params, args.seconds, args.fast, args.stabilizer, args.seed,
-                     hold=not args.no_hold, reference=reference)
+                     hold=not args.no_hold, reference=reference, internal=args.internal)
         wall = time.perf_counter() - start
         if args.json:
             print(json.dumps(r | {"wall_s": wall}))
@@ -225,7 +232,8 @@ def _budget_z(args, gains: SlidingModeGains, params: PlantParameters,
         for name in args.controllers:
             r = run_loop(name, gains, params.with_values(**changes), args.seconds, args.fast,
                          loop.get("stabilizer", args.stabilizer), args.seed,
-                         hold=loop.get("hold", not args.no_hold), reference=reference)
+                         hold=loop.get("hold", not args.no_hold), reference=reference,
+                         internal=args.internal)
             pose = " ".join(f"{v * 1e3:7.3f}" for v in r["pose_rms_mm"])
             acc = " ".join(f"{v:8.4f}" for v in r["acc_rms"])
             rel = " ".join(f"{v:7.2f}" for v in r["acc_rel_pct"])

@@ -23,14 +23,18 @@ class DofMapping(EhstSlave):
         self.add_input("v_act", 8, "m/s", "Actuator velocity")
         self.add_input("a_act", 8, "m/s2", "Actuator acceleration")
         self.add_input("u_dof", 6, "A", "Control current per DOF X Y Z Rx Ry Rz")
+        self.add_input("u_internal", 8, "A", "Valve current along the internal-force patterns, "
+                       "added to J u_dof (the controller's per-valve dead-zone inverse part "
+                       "that no DOF current can carry); zero when unconnected")
         self.add_output("pose", 6, pose_units(), "Synthesised pose X Y Z Rx Ry Rz",
                         depends_on={"x_act": PAPER_SYNTHESIS != 0})
         self.add_output("vel", 6, pose_units("/s"), "Synthesised velocity",
                         depends_on={"v_act": PAPER_SYNTHESIS != 0})
         self.add_output("acc", 6, pose_units("/s2"), "Synthesised acceleration",
                         depends_on={"a_act": PAPER_SYNTHESIS != 0})
-        self.add_output("u_act", 8, "A", "Valve current per actuator, J u_dof",
-                        depends_on={"u_dof": PAPER_DECOMPOSITION != 0})
+        self.add_output("u_act", 8, "A", "Valve current per actuator, J u_dof + u_internal",
+                        depends_on={"u_dof": PAPER_DECOMPOSITION != 0,
+                                    "u_internal": np.eye(8, dtype=bool)})
         self.synthesis = synthesis_matrix(0.32)
 
     def initialize(self):
@@ -42,6 +46,8 @@ class DofMapping(EhstSlave):
         np.dot(self.synthesis, self.v_act, out=self.vel)
         np.dot(self.synthesis, self.a_act, out=self.acc)
         np.dot(PAPER_DECOMPOSITION, self.u_dof, out=self.u_act)
+        if self.u_internal.any():  # unconnected: J u_dof exactly as before
+            self.u_act += self.u_internal
 
     def advance(self, t, h):
         """Stateless: nothing to integrate."""

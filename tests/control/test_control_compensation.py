@@ -116,3 +116,23 @@ def test_held_feedforward_builds_the_friction_force_in_the_chamber():
         pressure = steady + (pressure - steady) * decay
         built.append(pressure * c["area"])
     assert_allclose(built, friction_force(v, **FRICTION), atol=0.25)
+
+
+def test_internal_current_is_what_j_u_cannot_carry():
+    from ehst.control.compensation import internal_current
+    from ehst.physics.kinematics import PAPER_DECOMPOSITION as J
+    from ehst.physics.kinematics import PAPER_SYNTHESIS as JP
+
+    out = np.full(8, np.nan)
+    internal_current(J @ np.array([1.0, -2.0, 3.0, 0.5, -0.25, 0.125]), J, JP, out)
+    assert_allclose(out, 0.0, atol=1e-15)  # a DOF pattern has no internal part
+    twist = np.array([0, 0, 0, 0, 1.0, -1.0, 1.0, -1.0])
+    scissor = np.array([1.0, -1.0, -1.0, 1.0, 0, 0, 0, 0])
+    internal_current(twist + 2 * scissor, J, JP, out)
+    assert_allclose(out, twist + 2 * scissor, atol=1e-15)  # the patterns pass whole
+    # three vertical valves open one way, one the other: the inverse's +-d has a twist part
+    d = 5e-5
+    mixed = dead_zone_inverse(np.array([0, 0, 0, 0, 2e-6, 3e-6, 1e-6, -1e-6]), d, 1e-7)
+    internal_current(mixed, J, JP, out)
+    assert_allclose(J @ (JP @ mixed) + out, mixed, atol=1e-18)
+    assert abs(out[4] - 0.5 * d) < 1e-6 and abs(out[7] + 0.5 * d) < 1e-6

@@ -278,3 +278,29 @@ def test_friction_lead_is_the_residual_spool_lag():
     bare = Smc(DECOUPLED, SlidingModeGains(valve_compensation=False))
     p = DECOUPLED
     assert_allclose(bare.friction_lead(), 2 * p.valve_damping / p.valve_omega, rtol=1e-12)
+
+
+def test_j_u_plus_internal_current_is_the_per_valve_dead_zone_inverse():
+    # the same controller with and without its dead-zone inverse: J u_dof + internal_current
+    # of the first must equal the per-valve inverse of the second's valve currents, including
+    # steps where the vertical valves want currents of mixed sign (here Rx and Ry dominate Z)
+    from ehst.control.compensation import dead_zone_inverse
+    from ehst.physics.kinematics import PAPER_DECOMPOSITION as J
+
+    params = PlantParameters()
+    with_dz = Aismc(params, SlidingModeGains(dead_zone_smoothing=0.01))
+    without = Aismc(params, SlidingModeGains(dead_zone_compensation=False,
+                                             dead_zone_smoothing=0.01))
+    d = params.dead_zone * params.rated_current
+    rng = np.random.default_rng(5)
+    mixed = 0
+    for _ in range(50):
+        ref = rng.normal(0.0, [1e-6, 1e-6, 2e-7, 2e-6, 2e-6, 1e-6])
+        args = (H, ref, 100 * ref, Z6, Z6, Z6, Z6, Z6)
+        u_on, u_off = with_dz.update(*args), without.update(*args)
+        wanted = J @ u_off
+        mixed += int(len(set(np.sign(wanted[4:]))) > 1)
+        assert_allclose(J @ u_on + with_dz.internal_current,
+                        dead_zone_inverse(wanted, d, 0.01 * d), rtol=1e-9, atol=1e-12)
+    assert mixed > 5  # the case the internal current exists for was exercised
+    assert np.abs(without.internal_current).max() == 0.0

@@ -44,7 +44,7 @@ def test_dependencies_are_exactly_the_nonzero_pattern(built_fmus):
     deps = {o.variable.name: sorted(d.name for d in o.dependencies) for o in md.outputs}
     assert deps["pose[1]"] == ["x_act[1]", "x_act[2]"]
     assert deps["acc[6]"] == ["a_act[1]", "a_act[2]", "a_act[3]", "a_act[4]"]
-    assert deps["u_act[5]"] == ["u_dof[3]", "u_dof[4]", "u_dof[5]"]
+    assert deps["u_act[5]"] == ["u_dof[3]", "u_dof[4]", "u_dof[5]", "u_internal[5]"]
 
 
 def test_nan_input_rejects_the_step_with_a_message(harness):
@@ -87,3 +87,13 @@ def test_state_save_step_restore_step_is_identical(harness):
     fmu.fmu.setFMUstate(state)
     assert_allclose(fmu.get("pose"), first, rtol=0, atol=0)
     fmu.fmu.freeFMUstate(state)
+
+
+def test_internal_currents_are_added_to_the_decomposition(harness):
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    fmu.set("u_dof", [1.0, 2.0, 3.0, 0.5, 0.25, 0.125])
+    twist = np.array([0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 1.0, -1.0]) * 1e-5
+    fmu.set("u_internal", twist)
+    expected = np.array([1.125, 0.875, 2.125, 1.875, 3.25, 2.25, 2.75, 3.75]) + twist
+    assert_allclose(fmu.get("u_act"), expected, rtol=1e-12)  # feedthrough, before a step

@@ -12,6 +12,14 @@ Dead-zone inverse: the valve passes no flow for |i| < d. Adding d tanh(u / w) to
 current u cancels the dead band for |u| >> w; w is a small smoothing width that keeps the
 command continuous through zero.
 
+The dead band is per valve, so its inverse is too: it acts on the eight actuator currents
+J u after the decomposition. Its added part d tanh(u_i / w) generally has a component along
+the two internal-force patterns (x1 - x2 - y1 + y2, z1 - z2 + z3 - z4), which no DOF current
+can make (J J^+ removes it): wherever the valves of a group want currents of mixed sign,
+e.g. the four vertical valves near a vertical velocity reversal, that component is what
+opens the minority valves. ``internal_current`` is that remainder, u_act - J J^+ u_act; the
+loop delivers it next to J u_dof (the decomposition's ``u_internal`` input), or it is lost.
+
 Friction feedforward: the plant's actuator friction beyond the viscous term (which the
 nominal model already holds), F_n(v) = (F_c + F_s exp(-v^2/v_s^2)) tanh(v/v_f), is a force
 the chambers must build. Per actuator, (V_t/4 beta) P_L' = K_q i - C_tl P_L - A x' with
@@ -92,6 +100,20 @@ def dead_zone_inverse(u: np.ndarray, dead_zone: float, width: float) -> np.ndarr
 def dead_zone_added(u, dead_zone, width):
     """u + d tanh(u / w) for an array u (A), d > 0 (the compiled part of dead_zone_inverse)."""
     return u + dead_zone * np.tanh(u / width)
+
+
+@kernel
+def internal_current(u_act, decomposition, synthesis, out):
+    """Write u_act - J (J^+ u_act) (A, (8,)) into ``out``: the part of the actuator currents
+    along the internal-force patterns, which a DOF current J u cannot carry."""
+    for i in range(decomposition.shape[0]):
+        acc = 0.0
+        for dof in range(decomposition.shape[1]):
+            row = 0.0
+            for j in range(synthesis.shape[1]):
+                row += synthesis[dof, j] * u_act[j]
+            acc += decomposition[i, dof] * row
+        out[i] = u_act[i] - acc
 
 
 def friction_force(velocity: np.ndarray, coulomb: float, stribeck: float,

@@ -36,6 +36,7 @@ from .compensation import (
     biquad_step,
     dead_zone_added,
     friction_feedforward_current,
+    internal_current,
     valve_inverse_biquad,
 )
 from .nominal import nominal_model
@@ -105,7 +106,9 @@ class SlidingModeController:
         current), default zeros; the dead-zone inverse and the saturation test use the total.
 
     ``update`` returns u_dof (6,) in A; after it, ``s`` (6,) m/s^2 holds the surface of that
-    step and ``k_hat`` (6,) m/s^3 the (adapted) switching gain of the next (paper units).
+    step, ``k_hat`` (6,) m/s^3 the (adapted) switching gain of the next (paper units) and
+    ``internal_current`` (8,) A the part of the dead-zone inverse that J u_dof cannot carry
+    (add it at the valves: ``J u_dof + internal_current`` is the per-valve inverse).
     """
 
     STATE_SIZE = 43
@@ -138,6 +141,7 @@ class SlidingModeController:
         self._filter_h = None
         self._b = self._a = None
         self._state = np.zeros(self.STATE_SIZE)
+        self._internal = np.zeros(8)  # output of the last update, not state
         self.reset()
 
     # --- state -------------------------------------------------------------------------
@@ -167,6 +171,12 @@ class SlidingModeController:
     def k_hat(self) -> np.ndarray:
         """Switching gain for the next update (6,), m/s^3: k0 after reset, then adapted."""
         return self._state[self._SLICES["k_hat"]].copy()
+
+    @property
+    def internal_current(self) -> np.ndarray:
+        """Valve currents (8,) A of the last update along the internal-force patterns: the
+        per-valve dead-zone inverse's part that J u_dof cannot make (zeros without it)."""
+        return self._internal.copy()
 
     @property
     def integral_of_error(self) -> np.ndarray:
@@ -251,7 +261,7 @@ class SlidingModeController:
                            g.c1, g.c2, self._c3, g.gamma, g.eps, g.adapt_rate, g.adapt_exponent,
                            g.leakage, g.k_floor, g.k_max, dead_zone,
                            g.dead_zone_smoothing * dead_zone, self._limit)),
-                       self.integral, self.adaptive, valve, friction)
+                       self.integral, self.adaptive, valve, friction, self._internal)
 
 
 _NO_FILTER = np.zeros(3)
@@ -281,10 +291,12 @@ def _equivalent_current(e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat, a2, a3, g0_i
 @kernel
 def _update(st, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc, sc, a2, a3, g0_inv,
             fb, fa, bias, effective_bias, decomposition, synthesis, gains, integral, adaptive,
-            valve, friction):
+            valve, friction, internal):
     """One step of the law on the state st (43,) in place (layout: _SLICES); returns u_dof.
 
     friction (6,) A: the friction feedforward added to the equivalent control (zeros if off).
+    internal (8,) A: written with the dead-zone inverse's part along the internal-force
+    patterns (zeros without the inverse).
 
     gains = (c1, c2, c3 (0 unless integral), Gamma, eps, kbar, gamma, sigma, beta, k_max,
     dead zone d (0: no dead-zone inverse), smoothing width w (A), current limit (A)).
@@ -315,6 +327,9 @@ def _update(st, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc, sc, a2,
         # the plant's dead band acts on the total current bias + J u: invert it there
         u_act = dead_zone_added(effective_bias + u_act, dead_zone, width) - bias
         u = _matvec(synthesis, u_act)
+        internal_current(u_act, decomposition, synthesis, internal)
+    else:
+        internal[:] = 0.0
     act_saturated = np.abs(bias + u_act) >= limit
     for dof in range(6):  # a DOF saturates when any actuator it drives does
         hit = 0.0

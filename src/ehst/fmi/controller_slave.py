@@ -47,6 +47,10 @@ class ControllerSlave(EhstSlave):
                            "X Y Z Rx Ry Rz")
         self.add_output("u_dof", 6, "A", "Control current per DOF (decomposed by J into the "
                         "valve currents)", depends_on=REFERENCE_INPUTS + MEASURED_INPUTS)
+        self.add_output("u_internal", 8, "A", "Valve current along the internal-force "
+                        "patterns that u_dof cannot carry: the per-valve dead-zone inverse's "
+                        "part (wire to mapping.u_internal; zeros without that inverse)",
+                        depends_on=REFERENCE_INPUTS + MEASURED_INPUTS)
         self.controller = None
         self._state_now = None  # state_k while the controller object is ahead (pending)
 
@@ -144,3 +148,4 @@ class SlidingModeSlave(ControllerSlave):
     def publish_diagnostics(self):
         self.s[:] = self.controller.s
         self.k_hat[:] = self.controller.k_hat
+        self.u_internal[:] = self.controller.internal_current
