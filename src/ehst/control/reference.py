@@ -276,6 +276,7 @@ class ReferenceSignal:
         p = params if params is not None else ReferenceParameters()
         self.params = p
         self.peak_stroke = None  # (6,) m|rad, only for records
+        self.record_step = None  # s, the records' sample step, only for records
         if p.signal == "random":
             self._active = [DOFS.index(d) for d in p.dofs]
             self._source = _random_multisine(p, self._active)
@@ -301,6 +302,7 @@ class ReferenceSignal:
             raise ReferenceSignalError(f"parameter 'fade' = {p.fade!r}: the signal lasts "
                                        f"{self.duration:.6g} s, fade must be at most half")
         if p.signal == "record":
+            self.record_step = sample_dt
             self.peak_stroke = self.peak_pose(self.duration, dt=0.25 * sample_dt)
         if p.signal == "random" and self.duration is not None:
             self._normalise_rms(p.rms)
