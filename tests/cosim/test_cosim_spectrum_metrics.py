@@ -90,3 +90,20 @@ def test_spectrum_figure_is_written_per_axis(tmp_path):
     assert [p.name for p in paths] == [f"response_spectrum_{a}.png" for a in "XYZ"]
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10_000
+
+
+def test_compare_tables_give_pass_fail_and_worst_deviation_per_axis():
+    from ehst.cosim.report import markdown_tables
+
+    comparison = {"Good": run_metrics(shaking_run(), SPEC),
+                  "Low on Z": run_metrics(shaking_run((1.0, 1.2, 0.8)), SPEC)}
+    text = markdown_tables(comparison)
+    lines = {line.split("|")[1].strip(): line for line in text.splitlines()
+             if line.startswith("| ") and ("pass" in line or "FAIL" in line)}
+    good = [c.strip() for c in lines["Good"].split("|")[2:-1]]
+    low = [c.strip() for c in lines["Low on Z"].split("|")[2:-1]]
+    assert good[0::3] == ["pass", "pass", "pass"] and good[1] == "+0.0"
+    assert low[0::3] == ["pass", "pass", "FAIL"] and low[4] == "+20.0" and low[7] == "-20.0"
+    assert "-10 % / +30 %" in text
+    assert "Response spectra" not in markdown_tables(
+        {"Good": run_metrics(shaking_run(), MetricsSpec(enabled=True))})

@@ -46,7 +46,35 @@ def markdown_tables(comparison: Mapping[str, dict]) -> str:
         rows += [_row(label, metrics[key], axes, scale) for label, metrics in comparison.items()]
         blocks.append("\n".join([f"{title} ({t_unit})", "", header, rule, *rows]))
     blocks.append(_frf_table(comparison, axes))
+    if any(m.get("response_spectrum") for m in comparison.values()):
+        blocks.append(spectrum_table(comparison))
     return "\n\n".join(blocks) + "\n"
+
+
+def spectrum_table(comparison: Mapping[str, dict]) -> str:
+    """Pass/fail and worst deviation (TRS/RRS - 1, %, at which frequency) per axis and run."""
+    runs = {label: m["response_spectrum"] for label, m in comparison.items()
+            if m.get("response_spectrum")}
+    axes = [a for a in AXES[:3] if any(s.get(a) for s in runs.values())]
+    settings = next(m for m in comparison.values()
+                    if m.get("response_spectrum"))["settings"]["response_spectrum"]
+    header = "| Control type | " + " | ".join(
+        f"{a} TRS/RRS | {a} worst dev. (%) | {a} at (Hz)" for a in axes) + " |"
+    rule = "|---|" + ":---:|---:|---:|" * len(axes)
+    rows = []
+    for label, spectra in runs.items():
+        cells = []
+        for axis in axes:
+            s = spectra.get(axis)
+            cells += (["-", "-", "-"] if s is None else
+                      ["pass" if s["passed"] else "FAIL", f"{s['worst_pct']:+.1f}",
+                       f"{s['worst_frequency_hz']:.3g}"])
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    low, high = settings["band_pct"]
+    f_min, f_max = settings["frequencies_hz"]
+    title = (f"Response spectra ({100 * settings['damping']:g} % damping, {f_min:g}-{f_max:g} Hz"
+             f" at 1/12 octave; pass: TRS within {low:+g} % / {high:+g} % of RRS)")
+    return "\n".join([title, "", header, rule, *rows])
 
 
 def _row(label: str, stats: dict, axes: list[str], scale: float) -> str:
