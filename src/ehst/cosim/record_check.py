@@ -1,0 +1,84 @@
+"""Before a record is played: what it needs of the table, against the table's limits.
+
+:func:`record_check` finds the scenario's built-in ``Reference`` component playing a record
+and the built-in ``EhstPlant`` it drives, builds the same drive signal the FMU will (from
+the component parameters, defaults as the FMU's) and the plant's parameters, and returns
+the :class:`~ehst.control.record_demand.RecordDemand`. :func:`demand_lines` words it for
+the terminal; :func:`refusal` is the one-line reason not to start, or None.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from ..control.record_demand import RecordDemand, record_demand
+from ..control.reference import ReferenceParameters, ReferenceSignal
+from ..physics.parameters import PlantParameters
+
+_UNITS = {"stroke": ("mm", 1e3), "velocity": ("m/s", 1.0), "force": ("kN", 1e-3),
+          "valve flow": ("L/min", 6e4)}
+_LIMIT_TEXT = {"stroke": "end stops at +-{limit}",
+               "velocity": "no-load valve limit {limit}",
+               "force": "stall force A Ps {limit}",
+               "valve flow": "fully open valve at that load {limit}"}
+
+
+def reference_parameters(values) -> ReferenceParameters:
+    """ReferenceParameters from a Reference component's parameter values (as the FMU reads
+    them: ``dofs`` a comma-separated string, ``duration`` 0 for none, empty record paths)."""
+    names = {f.name for f in dataclasses.fields(ReferenceParameters)}
+    kwargs = {k: v for k, v in values.items() if k in names}
+    if isinstance(kwargs.get("dofs"), str):
+        kwargs["dofs"] = tuple(d.strip() for d in kwargs["dofs"].split(",") if d.strip())
+    if kwargs.get("duration") is not None and float(kwargs["duration"]) <= 0:
+        kwargs["duration"] = None
+    for axis in "xyz":
+        key = f"record_{axis}"
+        if key in kwargs:
+            kwargs[key] = str(kwargs[key]) or None
+    return ReferenceParameters(**kwargs)
+
+
+def record_check(scenario) -> RecordDemand | None:
+    """The demand of the scenario's record on its plant, or None without a played record.
+
+    Raises the reference's or the plant's ValueError (a bad parameter, an unreadable record)
+    as the FMU would.
+    """
+    reference = next((c for c in scenario.components if c.builtin == "Reference"
+                      and c.parameters.get("signal") == "record"), None)
+    if reference is None:
+        return None
+    plant = next((c for c in scenario.components if c.builtin == "EhstPlant"), None)
+    fields = {f.name for f in dataclasses.fields(PlantParameters)}
+    params = PlantParameters().with_values(**{
+        k: float(v) for k, v in (plant.parameters.items() if plant else ()) if k in fields})
+    return record_demand(ReferenceSignal(reference_parameters(reference.parameters)), params)
+
+
+def demand_lines(demand: RecordDemand) -> list[str]:
+    """What the record needs at its scale against each limit, and the largest scale."""
+    lines = [f"record at scale {demand.scale:g} needs (limits from the plant parameters):"]
+    for d in demand.demands:
+        unit, k = _UNITS[d.name]
+        limit = _LIMIT_TEXT[d.name].format(limit=f"{k * d.limit:.4g} {unit}")
+        verdict = "ok" if d.fits else "TOO MUCH"
+        lines.append(f"  {d.name:11s} {k * d.peak:10.4g} {unit:6s} on {d.actuator}  "
+                     f"({limit}: {100 * d.peak / d.limit:.0f} %, {verdict})")
+    acc = ", ".join(f"{a} {v:.3g}" for a, v in zip("XYZ", demand.peak_acceleration[:3],
+                                                   strict=True))
+    lines.append(f"  acceleration {acc} m/s2 peak (limited by the force)")
+    lines.append(f"  largest scale that fits: {demand.largest_scale:.4g} ({demand.limiting})")
+    return lines
+
+
+def refusal(demand: RecordDemand) -> str | None:
+    """One line naming the limit the record exceeds at its scale and the scale that fits."""
+    worst = demand.first_exceeded()
+    if worst is None:
+        return None
+    unit, k = _UNITS[worst.name]
+    return (f"the record at scale {demand.scale:g} needs {k * worst.peak:.4g} {unit} of "
+            f"{worst.name} on {worst.actuator}, beyond the table's {k * worst.limit:.4g} "
+            f"{unit}: the largest scale that fits is {demand.largest_scale:.4g} "
+            f"(set reference.scale)")
