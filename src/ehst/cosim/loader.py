@@ -35,6 +35,7 @@ from .model import (
 )
 from .overrides import apply_overrides, is_fmu_path, no_component, parse_override, parse_swap
 from .scenario_limits import raw_problems, read_scenario_text, steps_problem
+from .spectrum_keys import SPECTRUM_KEYS, spectrum_fields
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -51,7 +52,7 @@ _COMPONENT_KEYS = ("fmu", "parameters")
 _CONNECTION_KEYS = ("from", "to", "check_units")
 _RECORD_KEYS = ("variables", "interval")
 _METRICS_KEYS = ("enabled", "reference_pose", "pose", "reference_acc", "acc", "band_hz",
-                 "start_time")
+                 "start_time") + SPECTRUM_KEYS
 _INTERLOCK_KEYS = ("enabled", "pose_error_max", "hold_time", "limit")
 _LIMIT_KEYS = ("variable", "max_abs", "min", "max", "hold_time")
 _GRID_TOLERANCE = 1e-9  # relative: a time that is a whole number of steps up to rounding
@@ -365,8 +366,10 @@ class _Checker:
                          f"got {start!r}")
         if None in refs.values():
             return MetricsSpec(enabled=False)
+        spectra = spectrum_fields(table, self.problem,
+                                  simulation.step_size if simulation is not None else None)
         return MetricsSpec(enabled, band_hz=(float(band[0]), float(band[1])),
-                           start_time=start if start is not None else 0.0, **refs)
+                           start_time=start if start is not None else 0.0, **refs, **spectra)
 
 
     def interlocks(self, table, components: dict, metrics: MetricsSpec) -> InterlockSpec:

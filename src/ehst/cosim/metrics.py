@@ -150,6 +150,7 @@ def axis_response_spectra(time, load, spec, active_axes) -> dict:
     keep = time >= spec.start_time - 1e-12
     dt = float(np.median(np.diff(time[keep])))
     frequencies = octave_frequencies(*spec.response_spectrum_frequencies)
+    frequencies = frequencies[frequencies < 0.5 / dt]  # rows recorded coarser than the step
     out = {}
     for i, axis in enumerate(AXES[:3]):
         out[axis] = (response_spectra(load(2, i)[keep], load(3, i)[keep], dt, frequencies,
