@@ -1,7 +1,11 @@
-"""Make the figure of the README from an ``ehst compare`` output folder.
+"""Make the figures of the docs from an ``ehst compare`` output folder.
 
     ehst compare scenarios/paper_random.toml --controllers smc,asmc,ismc,aismc --out out/paper
     python docs/figures.py out/paper docs/img/pose_error_z.png
+
+    ehst compare scenarios/elcentro.toml --controllers smc,asmc,ismc,aismc,threestate \
+        --jobs 2 --out out/elcentro
+    python docs/figures.py --spectra out/elcentro docs/img/elcentro_response_spectrum_z.png
 """
 
 from __future__ import annotations
@@ -45,5 +49,27 @@ def pose_error_figure(compare_dir: Path, out: Path, axis: int = 3, t_end: float 
     return out
 
 
+def spectrum_figure(compare_dir: Path, out: Path, axis: str = "Z") -> Path:
+    """TRS of every compared controller against the RRS and its band on ``axis``."""
+    import json
+    import shutil
+    import tempfile
+
+    from ehst.cosim.plots import save_spectrum_plots
+
+    comparison = json.loads((compare_dir / "comparison.json").read_text())
+    spectra = {name.upper() if name != "threestate" else "ThreeState": m["response_spectrum"]
+               for name, m in comparison.items()}
+    settings = next(iter(comparison.values()))["settings"]["response_spectrum"]
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = save_spectrum_plots(Path(tmp), spectra, settings["band_pct"],
+                                    settings["damping"])
+        shutil.copy(next(p for p in paths if p.stem.endswith(f"_{axis}")), out)
+    return out
+
+
 if __name__ == "__main__":
-    print(pose_error_figure(Path(sys.argv[1]), Path(sys.argv[2])))
+    if sys.argv[1] == "--spectra":
+        print(spectrum_figure(Path(sys.argv[2]), Path(sys.argv[3])))
+    else:
+        print(pose_error_figure(Path(sys.argv[1]), Path(sys.argv[2])))
