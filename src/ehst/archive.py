@@ -17,6 +17,7 @@ import zlib
 from pathlib import Path, PurePosixPath
 
 from . import limits
+from .errors import EhstError
 
 MAX_NAME_CHARS = 1024  # a member name longer than this is refused
 _CHUNK = 1 << 20  # bytes copied at a time
@@ -24,7 +25,7 @@ _CORRUPT = (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, zlib.error, OSEr
             NotImplementedError, RuntimeError, ValueError)
 
 
-class ArchiveError(ValueError):
+class ArchiveError(ValueError, EhstError):
     """An archive that is refused (unsafe, too large, corrupt): ``str()`` is one line
     ``'<path>': <detail>``; ``path`` and ``detail`` are also kept apart."""
 

@@ -38,6 +38,7 @@ from .cosim.master import RunResult, plan_order, simulate
 from .cosim.report import markdown_tables
 from .cosim.stopping import SignalStop
 from .cosim.system import builtin_or_file, resolve_system
+from .files import write_json
 from .process import print_error, report_input_error
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
@@ -298,7 +299,7 @@ def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: b
         from .cosim.metrics import run_metrics
 
         metrics = run_metrics(result, spec)
-        _write_json(out / "metrics.json", metrics)
+        write_json(out / "metrics.json", metrics)
         written.append(out / "metrics.json")
         if plot:
             from .cosim.plots import save_run_plots
@@ -325,7 +326,7 @@ def _simulate(system, out: Path, label: str, progress: bool = True, options=None
                 if progress and sys.stderr.isatty() else None)
     spool = checkpointing.folder / "rows" if checkpointing is not None else None
     if checkpointing is not None:  # what --resume needs, even if this process is killed
-        _write_json(out / "run.json", {"status": "running", "scenario": system.scenario.source,
+        write_json(out / "run.json", {"status": "running", "scenario": system.scenario.source,
                                        "options": options})
     try:
         with SignalStop() as signals:
@@ -341,7 +342,7 @@ def _simulate(system, out: Path, label: str, progress: bool = True, options=None
         outcome["options"] = options
     if resume is not None:
         outcome["resumed_at"] = sim.start_time + resume.step * sim.step_size
-    _write_json(out / "run.json", outcome)
+    write_json(out / "run.json", outcome)
     if result.interlock is not None:
         detail = _write_incomplete_metrics(system, result, out)
         raise _InterlockTripped(f"{result.interlock.describe()}; {out / 'results.csv'} keeps "
@@ -372,7 +373,7 @@ def _write_incomplete_metrics(system, result: RunResult, out: Path) -> str:
         metrics = run_metrics(result, spec) if result.row_count > 1 else {}
     except (ValueError, IndexError):  # too few rows for the spectral estimates
         metrics = {}
-    _write_json(out / "metrics.json", {**marks, **metrics})
+    write_json(out / "metrics.json", {**marks, **metrics})
     return f", {out / 'metrics.json'} is marked incomplete"
 
 
@@ -407,10 +408,6 @@ def _trip_json(result: RunResult) -> dict | None:
     return None if trip is None else {**dataclasses.asdict(trip), "message": trip.describe()}
 
 
-def _write_json(path: Path, data) -> None:
-    partial = path.with_suffix(path.suffix + ".part")
-    partial.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n", encoding="utf-8")
-    partial.replace(path)
 
 
 def _compare(args) -> int:
@@ -451,7 +448,7 @@ def _compare(args) -> int:
             continue
         comparison[name], labels[name], runs[label] = metrics, label, result
     if comparison:
-        _write_json(out / "comparison.json", comparison)
+        write_json(out / "comparison.json", comparison)
         print(markdown_tables({labels[k]: v for k, v in comparison.items()}))
         from .cosim.plots import save_run_plots
 
@@ -555,7 +552,7 @@ def _score(system, result: RunResult, out: Path):
     from .cosim.metrics import run_metrics
 
     metrics = run_metrics(result, system.scenario.metrics)
-    _write_json(out / "metrics.json", metrics)
+    write_json(out / "metrics.json", metrics)
     return "completed", "", metrics
 
 

@@ -50,12 +50,12 @@ _PROBE = """
 import json, sys
 import numpy as np
 from ehst.physics.plant import PlantModel
-from ehst.physics import _jit, _plant_kernel
+from ehst.physics import _plant_kernel, jit
 model = PlantModel()
 x = np.array(json.loads(sys.argv[1]))
 y = model.step(x, model.holding_current() + 0.01, 5e-4)
-stats = _plant_kernel.integrate.stats if _jit.compiled() else None
-print(json.dumps({"compiled": _jit.compiled(), "dx": model.derivatives(x, 0.0).tolist(),
+stats = _plant_kernel.integrate.stats if jit.compiled() else None
+print(json.dumps({"compiled": jit.compiled(), "dx": model.derivatives(x, 0.0).tolist(),
                   "y": y.tolist(), "a": model.outputs(x).a_act.tolist(),
                   "hits": sum(stats.cache_hits.values()) if stats else 0,
                   "misses": sum(stats.cache_misses.values()) if stats else 0}))

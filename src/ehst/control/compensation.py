@@ -33,7 +33,7 @@ import math
 
 import numpy as np
 
-from ..physics._jit import kernel
+from ..physics.jit import kernel
 
 
 def bilinear_biquad(num: tuple[float, float, float], den: tuple[float, float, float],

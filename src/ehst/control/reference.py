@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics._jit import kernel
+from ..physics.jit import kernel
 from ..physics.kinematics import DOFS
 from .records import quintic_pieces, read_record, shaped_displacement
 from .validation import RecordError, ReferenceSignalError, check_range

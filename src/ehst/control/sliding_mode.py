@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics._jit import kernel
+from ..physics.jit import kernel
 from ..physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS
 from ..physics.parameters import PlantParameters
 from .compensation import (

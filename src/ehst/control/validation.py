@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import math
 
+from ..errors import EhstError
 
-class ControlParameterError(ValueError):
+
+class ControlParameterError(ValueError, EhstError):
     """A controller or reference parameter outside its allowed range (the message names it)."""
 
 

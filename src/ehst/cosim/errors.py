@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..errors import EhstError
+
 
 @dataclass(frozen=True)
 class Problem:
@@ -30,7 +32,7 @@ def one_line(text: str, limit: int = _LINE_CHARS) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
-class ScenarioError(ValueError):
+class ScenarioError(ValueError, EhstError):
     """A scenario that cannot be run; ``problems`` lists every problem found, not only the first.
 
     ``str(error)`` gives one line per problem: ``<file>: <key>: <what was expected>``.
@@ -45,7 +47,7 @@ class ScenarioError(ValueError):
         super().__init__("\n".join(lines))
 
 
-class CosimError(ValueError):
+class CosimError(ValueError, EhstError):
     """A co-simulation that cannot be set up (e.g. an algebraic loop)."""
 
 

@@ -15,8 +15,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 
+from ..errors import EhstError
 
-class CycleError(ValueError):
+
+class CycleError(ValueError, EhstError):
     """The graph has a cycle; ``cycle`` lists its nodes, first node repeated at the end."""
 
     def __init__(self, cycle):

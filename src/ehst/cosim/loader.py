@@ -14,10 +14,10 @@ from __future__ import annotations
 import copy
 import math
 import re
-import sys
 from pathlib import Path
 from types import MappingProxyType
 
+from ..files import tomllib
 from .errors import Problem, ScenarioError
 from .model import (
     ALGORITHMS,
@@ -35,11 +35,6 @@ from .model import (
 )
 from .overrides import apply_overrides, is_fmu_path, no_component, parse_override, parse_swap
 from .scenario_limits import raw_problems, read_scenario_text, steps_problem
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["is_fmu_path", "load_scenario", "parse_override", "parse_swap",
            "scenario_from_dict"]

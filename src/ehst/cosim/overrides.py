@@ -4,15 +4,10 @@ and problems name the option they came from)."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
+from ..files import tomllib
 from .errors import Problem, ScenarioError
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 
 def parse_override(text: str) -> tuple[str, object]:

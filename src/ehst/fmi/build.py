@@ -25,18 +25,20 @@ import uuid
 import zipfile
 from pathlib import Path
 
+from ..errors import EhstError
+from ..files import write_reproducible_zip
+
 SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
 FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
-VENDORED = ("physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/units.py",
+VENDORED = ("errors.py", "physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/units.py",
             "fmi/controller_slave.py")
 REQUIREMENTS = "numpy\nscipy\nnumba\n"
 GUID_NAMESPACE = uuid.UUID("6f1c1d2e-5b0a-4c39-9a53-0e55b1a1e457")
 _IMPORT = re.compile(r"^(\s*from\s+)ehst(\.)", re.MULTILINE)
 _CLASS = re.compile(r"^class\s+(\w+)\s*\(\s*\w*Slave\s*\)", re.MULTILINE)
-_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 
-class BuildError(ValueError):
+class BuildError(ValueError, EhstError):
     """An FMU that cannot be built (unknown name, missing script, broken slave)."""
 
 
@@ -177,12 +179,8 @@ def _make_reproducible(raw: Path, out: Path) -> None:
     guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest())) + "}"
     description = description.replace('guid="{GUID}"', f'guid="{guid}"')
     entries["modelDescription.xml"] = description.encode()
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name in sorted(entries):
-            info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            archive.writestr(info, entries[name])
+    write_reproducible_zip(out, [(name, entries[name], zipfile.ZIP_DEFLATED)
+                                 for name in sorted(entries)])
 
 
 def build_all(out_dir: Path) -> list[Path]:

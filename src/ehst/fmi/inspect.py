@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..archive import ArchiveError, check_fmu
+from ..errors import EhstError
 from ..ssp.units import fmu_unit_definitions, unit_definition
 
 _ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
@@ -65,7 +66,7 @@ ROLES = {"EhstPlant": "plant", "DofMapping": "mapping", "Reference": "reference"
          "Sensor": "sensor"}
 
 
-class NotAnFmuError(ValueError):
+class NotAnFmuError(ValueError, EhstError):
     """A file that is not an FMU (the one-line message says why)."""
 
 

@@ -30,7 +30,8 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Intege
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from ..physics._jit import kernel
+from ..errors import EhstError
+from ..physics.jit import kernel
 from ..physics.parameters import PARAMETER_SPECS, PlantParameters, validate
 from .units import BASE, base_exponents
 
@@ -43,7 +44,7 @@ def pose_units(suffix: str = "") -> tuple[str, ...]:
     return tuple(u + suffix for u in POSE_UNITS)
 
 
-class SlaveParameterError(ValueError):
+class SlaveParameterError(ValueError, EhstError):
     """A parameter value outside its declared range (the message names it)."""
 
 

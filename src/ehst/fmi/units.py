@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import re
 
+from ..errors import EhstError
+
 BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 # derived unit -> base exponents
@@ -26,7 +28,7 @@ _SYMBOLS: dict[str, dict[str, int]] = {
 _TOKEN = re.compile(r"^([A-Za-z]+)(-?\d+)?$")
 
 
-class UnitError(ValueError):
+class UnitError(ValueError, EhstError):
     """A unit string this module cannot parse."""
 
 

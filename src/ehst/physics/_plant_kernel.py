@@ -2,7 +2,7 @@
 
 The only implementation of the plant equations (docs/model.md); PlantModel in plant.py
 prepares the arguments and calls these. Written in the numba-compatible subset: scalar loops
-over the 8 actuators, so the same source runs compiled (``_jit.kernel``) or, with
+over the 8 actuators, so the same source runs compiled (``jit.kernel``) or, with
 ``NUMBA_DISABLE_JIT=1``, as plain Python for debugging.
 
 Everything that may change at run time is an argument, read at every call:
@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ._jit import kernel
+from .jit import kernel
 
 #: order of the arrays in ``c`` (the fields of _plant_constants.Constants)
 CONSTANT_FIELDS = ("minus_one", "one", "supply", "laminar2", "gain_full", "gain_slope",

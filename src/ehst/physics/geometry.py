@@ -27,11 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import EhstError
 from . import _plant_kernel
 from .parameters import PlantParameters
 
 
-class KinematicsError(ValueError):
+class KinematicsError(ValueError, EhstError):
     """Forward kinematics did not converge or a pose is outside the reachable set."""
 
 

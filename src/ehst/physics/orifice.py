@@ -16,11 +16,13 @@ import math
 
 import numpy as np
 
+from ..errors import EhstError
+
 #: max over dp of the slope of g times sqrt(p_l) (reached at dp = 0)
 LAMINAR_SLOPE_FACTOR = 1.25
 
 
-class OrificeError(ValueError):
+class OrificeError(ValueError, EhstError):
     """A flow that the valve cannot deliver at the given load pressure."""
 
 

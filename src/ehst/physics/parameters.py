@@ -10,10 +10,12 @@ import math
 from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
+from ..errors import EhstError
+
 LITRE_PER_MIN = 1e-3 / 60.0  # m^3/s per L/min
 
 
-class ParameterError(ValueError):
+class ParameterError(ValueError, EhstError):
     """A physical parameter outside its allowed range (the message names it)."""
 
 

@@ -24,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import EhstError
 from . import _plant_kernel as _kernel
 from ._plant_constants import (
     POSE,
@@ -61,7 +62,7 @@ RK4_STABLE_STEP = 2.5
 _FAULTED_CONSTANTS = ("gain_full", "gain_slope", "gain_cap", "omega2_per_amp")
 
 
-class IntegrationError(ValueError):
+class IntegrationError(ValueError, EhstError):
     """A step request that the explicit integrator cannot carry out stably."""
 
 

@@ -28,7 +28,6 @@ record, metrics), so that ``ehst run system.ssp`` gives the same results as the 
 
 from __future__ import annotations
 
-import os
 import zipfile
 from pathlib import Path
 from xml.etree.ElementTree import Element, SubElement, indent, tostring
@@ -38,18 +37,19 @@ from fmpy import read_model_description
 from .. import __version__
 from ..cosim.model import Scenario
 from ..cosim.system import System, resolve_system
+from ..errors import EhstError
+from ..files import write_reproducible_zip
 from .units import UnitDefinition, fmu_unit_definitions, unit_definition
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, fmt, q
 
 SSD_NAME = "SystemStructure.ssd"
-_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 _KINDS = {"input": "input", "output": "output", "parameter": "parameter",
           "calculatedParameter": "calculatedParameter"}
 _TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String",
           "Enumeration": "Integer"}
 
 
-class SspExportError(ValueError):
+class SspExportError(ValueError, EhstError):
     """A scenario that cannot be written as SSP (the message says why)."""
 
 
@@ -77,22 +77,11 @@ def export_ssp(scenario: Scenario, out_path, system: System | None = None) -> Pa
     indent(root, space="  ")
     ssd = b'<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="utf-8") + b"\n"
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    partial = out_path.with_name(out_path.name + ".part")
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
-        _write(archive, SSD_NAME, ssd)
-        for fmu, name in sorted(sources.items(), key=lambda item: item[1]):
-            # FMUs are zip files already: stored, not compressed again
-            _write(archive, name, Path(fmu).read_bytes(), zipfile.ZIP_STORED)
-    os.replace(partial, out_path)
-    return out_path
-
-
-def _write(archive: zipfile.ZipFile, name: str, data: bytes,
-           compression: int = zipfile.ZIP_DEFLATED) -> None:
-    info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
-    info.compress_type = compression
-    info.external_attr = 0o644 << 16
-    archive.writestr(info, data)
+    entries = [(SSD_NAME, ssd, zipfile.ZIP_DEFLATED)]
+    for fmu, name in sorted(sources.items(), key=lambda item: item[1]):
+        # FMUs are zip files already: stored, not compressed again
+        entries.append((name, Path(fmu).read_bytes(), zipfile.ZIP_STORED))
+    return write_reproducible_zip(out_path, entries)
 
 
 def resource_names(system: System) -> dict[Path, str]:

@@ -37,12 +37,13 @@ from xml.etree import ElementTree
 import numpy as np
 
 from ..archive import ArchiveError, read_member
+from ..errors import EhstError
 from .xmlns import q
 
 NANOSECONDS = 1_000_000_000
 
 
-class LibcosimError(RuntimeError):
+class LibcosimError(RuntimeError, EhstError):
     """libcosim could not load or run the system (the message is libcosim's)."""
 
 

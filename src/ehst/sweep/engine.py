@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..cosim.errors import CosimError, ScenarioError
+from ..files import write_json
 from .runner import finished_row, prepare_system, run_one
 from .spec import (
     RunSpec,
@@ -21,7 +22,7 @@ from .spec import (
     parse_vary,
     run_table,
 )
-from .table import SweepTable, make_table, write_csv, write_json
+from .table import SweepTable, make_table, write_csv
 
 Progress = Callable[[int, int, dict], None]
 

@@ -8,6 +8,8 @@ import time as _time
 import traceback
 from pathlib import Path
 
+from ..files import write_json
+
 ROW_FILE = "row.json"
 
 
@@ -79,13 +81,13 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
         else:
             if system.scenario.metrics.enabled:
                 row["metrics"] = run_metrics(result, system.scenario.metrics)
-                _write_json(out / "metrics.json", row["metrics"])
+                write_json(out / "metrics.json", row["metrics"])
             row["status"] = "completed"
     except Exception as error:  # noqa: BLE001 - see the comment above the try
         row["error"] = f"{type(error).__name__}: {error}".strip()
         (out / "traceback.txt").write_text(traceback.format_exc(), encoding="utf-8")
     row["wall_time_s"] = _time.perf_counter() - started
-    _write_json(out / ROW_FILE, row)
+    write_json(out / ROW_FILE, row)
     return row
 
 
@@ -98,7 +100,3 @@ def finished_row(run_dir: Path) -> dict | None:
     return row if isinstance(row, dict) and row.get("status") == "completed" else None
 
 
-def _write_json(path: Path, data) -> None:
-    partial = path.with_suffix(path.suffix + ".part")
-    partial.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n", encoding="utf-8")
-    partial.replace(path)

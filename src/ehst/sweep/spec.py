@@ -13,10 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cosim.overrides import parse_override
+from ..errors import EhstError
 from ..limits import SWEEP_RUNS
 
 
-class SweepError(ValueError):
+class SweepError(ValueError, EhstError):
     """A sweep that cannot start: bad option, parameter, distribution or scheduler."""
 
 

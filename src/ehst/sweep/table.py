@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,10 +70,6 @@ def _cell(value) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def write_json(path: Path, data) -> None:
-    partial = path.with_suffix(".json.part")
-    partial.write_text(json.dumps(data, indent=2, allow_nan=True) + "\n", encoding="utf-8")
-    partial.replace(path)
 
 
 def read_csv(path) -> SweepTable:
