@@ -31,10 +31,10 @@ from pathlib import Path
 import numpy as np
 from fmpy import extract
 
-import ehst.cosim.master as master_module
 from ehst.cosim import load_scenario, resolve_system
 from ehst.cosim.instance import FmuInstance
 from ehst.cosim.plan import Plan
+from ehst.cosim.stepping import initialize
 from ehst.process import exit_without_teardown
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_random.toml"
@@ -50,7 +50,7 @@ def _setup(workdir: str):
         folder = extract(str(comp.interface.path), unzipdir=f"{workdir}/{i}")
         instances.append(FmuInstance(i, comp.name, comp.interface, folder, messages))
     plan.bind(instances)
-    master_module._initialize(system, instances, plan, 0.0, 10.0, messages)
+    initialize(system, instances, plan, 0.0, 10.0, messages)
     return system, plan, instances
 
 

@@ -68,12 +68,10 @@ class _NoInterlocks:
     """Stand-in for the master without interlocks: ``stop()`` asked as before."""
 
     trip = None
+    watching = False
 
     def __init__(self, system, plan):
         pass
-
-    def asking(self, stop):
-        return lambda k: stop()
 
     def check(self, k):
         return None

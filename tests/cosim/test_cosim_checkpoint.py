@@ -69,7 +69,7 @@ def test_resume_from_a_checkpoint_gives_the_uninterrupted_rows(scenario_file, tm
     policy = Checkpointing(folder, 10, fingerprint(system))
     csv = tmp_path / "results.csv"
     stopped = simulate(system, csv_path=csv, stop=StopAt(17), spool_dir=folder / "rows",
-                       checkpoint=policy)
+                       checkpoint_policy=policy)
     assert stopped.stopped_by == "test" and stopped.steps == 17
     checkpoint = latest_checkpoint(folder)
     assert checkpoint.step == 10 and len(list(folder.glob("checkpoint-*.npz"))) == 1
@@ -77,7 +77,7 @@ def test_resume_from_a_checkpoint_gives_the_uninterrupted_rows(scenario_file, tm
     # t_0..t_10 (jacobi's checkpoint comes after the transfer and row of t_10)
     assert checkpoint.rows == (5 if algorithm == "gauss-seidel" else 6)
 
-    resumed = simulate(system, csv_path=csv, spool_dir=folder / "rows", checkpoint=policy,
+    resumed = simulate(system, csv_path=csv, spool_dir=folder / "rows", checkpoint_policy=policy,
                        resume=checkpoint)
     assert resumed.complete and resumed.steps == 50
     assert_array_equal(resumed.rows, expected)

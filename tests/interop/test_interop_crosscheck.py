@@ -14,7 +14,7 @@ from numpy.testing import assert_allclose
 
 from ehst.fmi.build import build_all, fmu_scripts
 from ehst.fmi.crosscheck import model_dir
-from ehst.interop_cli import main
+from ehst.cli import main
 from ehst.physics.kinematics import PAPER_DECOMPOSITION, synthesis_matrix
 
 MODELS = sorted(fmu_scripts())
@@ -98,7 +98,7 @@ def test_mapping_reference_matches_the_dof_matrices(vendor_dir):
 
 def test_cross_check_of_given_fmus_only(tmp_path):
     built = {p.stem: p for p in build_all(tmp_path / "fmus")}
-    from ehst.interop_cli import cross_check
+    from ehst.cli.interop import cross_check
 
     folders = cross_check(tmp_path / "xc", [built["PressureStabilizer"]])
     assert folders == [model_dir(tmp_path / "xc", "PressureStabilizer")]

@@ -32,7 +32,7 @@ def ehst_prelude() -> str:
 
     if "export-ssp" in build_parser().format_help():
         return ""
-    return f'ehst() {{ "{sys.executable}" -m ehst.interop_cli "$@"; }}\n'
+    return f'ehst() {{ "{sys.executable}" -m ehst.cli "$@"; }}\n'
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ import pytest
 
 from ehst.fmi.build import builtin_fmu, fmu_scripts
 from ehst.fmi.inspect import CONTRACTS, ROLES, contract_problems, read_info
-from ehst.interop_cli import register
+from ehst.cli.interop import register
 
 
 def run(argv: list[str]) -> int:
@@ -24,7 +24,7 @@ def run(argv: list[str]) -> int:
 
 
 def child(*argv: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "ehst.interop_cli", *argv],
+    return subprocess.run([sys.executable, "-m", "ehst.cli", *argv],
                           capture_output=True, text=True, timeout=120)
 
 

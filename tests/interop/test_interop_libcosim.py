@@ -21,7 +21,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 
 from ehst.cosim import load_scenario, resolve_system, simulate
 from ehst.fmi.build import fmu_scripts
-from ehst.interop_cli import main
+from ehst.cli import main
 from ehst.ssp import export_ssp, load_system
 from ehst.ssp.libcosim import LibcosimError, run_libcosim
 

@@ -117,7 +117,7 @@ def test_cli_refuses_a_bad_system_in_lines_naming_it(tmp_path, test_fmus):
     folder = tmp_path / "sys"
     make_folder(folder, test_fmus, ssd_text(end="nope", gain_source="resources/CosimGain.fmu"))
     archive = zip_folder(folder, tmp_path / "bad.ssp")
-    done = subprocess.run([sys.executable, "-m", "ehst.interop_cli", "run", str(archive),
+    done = subprocess.run([sys.executable, "-m", "ehst.cli", "run", str(archive),
                            "--out", str(tmp_path / "out")], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 2

@@ -93,6 +93,7 @@ def test_a_vendored_copy_in_a_fresh_folder_finds_the_compiled_code(tmp_path):
         shutil.copytree(PHYSICS, package / "physics",
                         ignore=shutil.ignore_patterns("__pycache__"))
         (package / "__init__.py").write_text("")
+        shutil.copyfile(PHYSICS.parent / "errors.py", package / "errors.py")  # vendored too
         code = _PROBE.replace("from ehst.", "from vendored.")
         run = subprocess.run([sys.executable, "-c", code, json.dumps(x.tolist())],
                              capture_output=True, text=True, check=True, cwd=tmp_path / copy,

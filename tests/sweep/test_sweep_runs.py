@@ -27,7 +27,7 @@ def _direct_metrics(overrides):
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "ehst.sweep_cli", str(PAPER), *args],
+    return subprocess.run([sys.executable, "-m", "ehst.cli", "sweep", str(PAPER), *args],
                           capture_output=True, text=True, timeout=300)
 
 

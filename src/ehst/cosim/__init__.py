@@ -7,11 +7,15 @@ Typical use::
     result = simulate(system, csv_path=Path("out/results.csv"))
     result.raise_for_failure()
 
-Modules: ``model`` (frozen scenario objects), ``loader`` (TOML -> model), ``interface``
-(model description -> ports), ``system`` (checks against the FMUs), ``graph`` (evaluation
-order, algebraic loops), ``master`` (the run), ``recorder`` (CSV and row spool), ``spool``
-(recorded rows on disk, read lazily), ``checkpoint`` (checkpoint/resume), ``metrics``,
-``plots``.
+Modules: ``model`` (frozen scenario objects), ``loader`` (TOML -> model), ``overrides``
+(``--set``/``--swap``), ``scenario_limits`` (size limits of a scenario), ``interface`` (model
+description -> ports), ``system`` (checks against the FMUs), ``graph`` and ``plan``
+(evaluation order, algebraic loops, the value buffer), ``instance`` (one loaded FMU),
+``master`` (a run: :func:`simulate`), ``stepping`` (initialization and the step loops),
+``result`` (:class:`RunResult`, :class:`RunFailure`), ``interlocks`` (trips), ``stopping``
+(signals), ``checkpoint`` and ``checkpoint_taker`` (checkpoint/resume), ``recorder`` (CSV and
+row spool), ``spool`` (recorded rows on disk, read lazily), ``metrics``, ``report``, ``plots``,
+``errors``.
 """
 
 from .errors import AlgebraicLoopError, CosimError, Problem, ScenarioError, SimulationError

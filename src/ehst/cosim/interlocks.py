@@ -25,7 +25,6 @@ before the run: a few numpy calls, no allocation, as long as nothing is beyond a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,16 +151,6 @@ class Interlocks:
     def watching(self) -> bool:
         """True if there is anything to check (a connection, a bound or a limit)."""
         return bool(len(self._index))
-
-    def asking(self, stop: Callable[[], str | None]) -> Callable[[int], str | None]:
-        """``ask(k)``: the reason to stop at step ``k``, an interlock's or ``stop()``'s."""
-        if not self.watching:
-            return lambda k: stop()
-        check = self.check
-
-        def ask(k: int) -> str | None:
-            return check(k) or stop()
-        return ask
 
     def check(self, k: int) -> str | None:
         """Check the values at ``t_k``; ``'interlock'`` (and :attr:`trip` set) if one trips."""

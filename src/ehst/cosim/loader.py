@@ -58,8 +58,8 @@ def load_scenario(path, overrides=(), swaps=()) -> Scenario:
     Parameters
     ----------
     path : str or Path
-        The TOML file (relative .fmu paths in it are relative to its folder), or an SSP
-        archive ``.ssp`` / system description ``.ssd`` (read by ``ehst.ssp.load_system``).
+        The TOML file (relative .fmu paths in it are relative to its folder); SSP archives
+        and system descriptions are read by :func:`ehst.scenarios.load_any`.
     overrides : iterable of str or (str, value)
         ``"NAME.KEY=VALUE"`` (as ``--set``): ``simulation.KEY``, ``record.KEY``,
         ``metrics.KEY``, or ``COMPONENT.PARAMETER``.
@@ -73,10 +73,6 @@ def load_scenario(path, overrides=(), swaps=()) -> Scenario:
         With every problem found.
     """
     path = Path(path)
-    if path.suffix.lower() in (".ssp", ".ssd"):
-        from ..ssp import load_system  # lazy: ehst.ssp imports this module
-
-        return load_system(path, overrides, swaps)
     source = str(path)
     text = read_scenario_text(path, source)  # bounded size, UTF-8
     try:

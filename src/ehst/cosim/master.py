@@ -54,20 +54,18 @@ import shutil
 import tempfile
 import time as _time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-from fmpy.fmi1 import FMICallException
-
 from ..archive import safe_extract
-from .checkpoint import Checkpoint, Checkpointing, write_checkpoint
-from .errors import InterlockError, SimulationError
-from .instance import STATUS_NAMES, FmuInstance, LogMessage
+from .checkpoint import Checkpoint, Checkpointing
+from .checkpoint_taker import CheckpointTaker, restore
+from .instance import FmuInstance, LogMessage
 from .interlocks import Interlocks, InterlockTrip
 from .plan import Plan, plan_order
 from .recorder import Recorder
-from .spool import ArrayRows, ColumnSpool, TemporaryFolder
+from .result import RunFailure, RunResult
+from .spool import ColumnSpool, TemporaryFolder
+from .stepping import StepFailed, failure_of, initialize, run_gauss_seidel, run_jacobi
 from .stopping import SignalStop
 from .system import System
 
@@ -75,147 +73,12 @@ __all__ = ["InterlockTrip", "LogMessage", "RunFailure", "RunResult", "SignalStop
            "simulate"]
 
 
-@dataclass(frozen=True)
-class RunFailure:
-    """Where a run stopped: the time, the component, the FMI call, its status, its log."""
-
-    time: float
-    component: str
-    model: str
-    function: str
-    status: str
-    messages: tuple[str, ...]
-
-    def describe(self) -> str:
-        """One line: when, who, which call, which status, and what the FMU said about it."""
-        said = f": {self.reason}" if self.messages else " (the FMU logged nothing)"
-        return (f"at t = {self.time:.6g} s, component '{self.component}' ({self.model}) "
-                f"{self.function} returned {self.status}{said}")
-
-
-    @property
-    def reason(self) -> str:
-        """The FMU's own last message, on one line (pythonfmu's generic 'Fatal py exception'
-        wrapper is skipped when the slave logged its reason before it)."""
-        own = [m for m in self.messages if not m.startswith("Fatal py exception")]
-        return " ".join((own or list(self.messages) or [""])[-1].split())
-
-
-class RunResult:
-    """Recorded rows and the outcome of a run.
-
-    The rows live in a row spool on disk (:mod:`ehst.cosim.spool`) and are read lazily, one
-    column at a time: :attr:`time`, :meth:`column` and :meth:`vector` load only what they
-    return, so a long run's result costs no memory until asked. :attr:`rows` loads every row
-    at once (for small runs and tests). A spool that belongs to the result (a temporary
-    folder) is removed by :meth:`close` (``with simulate(...) as result:``), when the result
-    is garbage-collected, or at exit.
-
-    Parameters
-    ----------
-    columns : tuple of str
-        Recorded scalars, without ``time``.
-    rows : ndarray or ColumnSpool
-        (rows, 1 + len(columns)) in memory (column 0: time), or a spool on disk.
-    """
-
-    def __init__(self, columns, rows, steps: int, wall_time: float,
-                 failure: RunFailure | None = None, messages: tuple[LogMessage, ...] = (),
-                 stopped_by: str | None = None, interlock: InterlockTrip | None = None):
-        self.columns = tuple(columns)
-        self._store = rows if hasattr(rows, "read") else ArrayRows(rows)
-        self.steps = steps  # communication steps completed
-        self.wall_time = wall_time  # s
-        self.failure = failure
-        self.messages = tuple(messages)
-        self.stopped_by = stopped_by  # why a stop was requested (e.g. "SIGINT"), if it was
-        self.interlock = interlock  # the interlock that stopped the run, if one did
-
-    def __enter__(self) -> RunResult:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def close(self) -> None:
-        """Remove the result's temporary row spool (the rows can no longer be read)."""
-        self._store.close()
-
-    @property
-    def ok(self) -> bool:
-        """True if no FMU failed and no interlock tripped (a stop request is ok)."""
-        return self.failure is None and self.interlock is None
-
-    @property
-    def complete(self) -> bool:
-        """True if the run reached its stop time (no failure, no trip, no stop request)."""
-        return self.ok and self.stopped_by is None
-
-    @property
-    def row_count(self) -> int:
-        """Rows recorded."""
-        return self._store.row_count
-
-    @property
-    def rows(self) -> np.ndarray:
-        """Every row as one (rows, 1 + columns) array: loads the whole run into memory."""
-        return self._store.read(range(1 + len(self.columns)))
-
-    @property
-    def time(self) -> np.ndarray:
-        """The recorded times (s), loaded from the spool."""
-        return self._store.read_column(0)
-
-    def column(self, name: str) -> np.ndarray:
-        """One recorded scalar, e.g. ``'plant.x_act[3]'`` (loaded from the spool)."""
-        return self._store.read_column(1 + self._index(name))
-
-    def columns_of(self, ref: str) -> tuple[str, ...]:
-        """The column names of ``'component.port'``: itself for a scalar, else its elements
-        ``ref[1]``, ``ref[2]``, ...; KeyError if it was not recorded."""
-        if ref in self.columns:
-            return (ref,)
-        names, k = [], 1
-        while f"{ref}[{k}]" in self.columns:
-            names.append(f"{ref}[{k}]")
-            k += 1
-        if not names:
-            raise KeyError(f"'{ref}' was not recorded")
-        return tuple(names)
-
-    def vector(self, ref: str) -> np.ndarray:
-        """A recorded vector ``'component.port'`` as (rows, n), or a scalar as (rows, 1)."""
-        return self._store.read([1 + self._index(name) for name in self.columns_of(ref)])
-
-    def _index(self, name: str) -> int:
-        try:
-            return self.columns.index(name)
-        except ValueError:
-            raise KeyError(f"'{name}' was not recorded") from None
-
-    def raise_for_failure(self) -> None:
-        """Raise :class:`SimulationError` if the run failed, :class:`InterlockError` (one)
-        if an interlock tripped."""
-        if self.failure is not None:
-            raise SimulationError(self.failure)
-        if self.interlock is not None:
-            raise InterlockError(self.interlock)
-
-
-class _StepFailed(Exception):
-    """Internal: an FMI call returned Discard, Error or Fatal."""
-
-    def __init__(self, instance: int, function: str, status: int, step: int = 0):
-        super().__init__(function)
-        self.instance, self.function, self.status, self.step = instance, function, status, step
-
-
 def simulate(system: System, csv_path: Path | None = None,
              progress: Callable[[int, int], None] | None = None,
              flush_seconds: float = 1.0,
              stop: Callable[[], str | None] | None = None,
              spool_dir: Path | None = None,
-             checkpoint: Checkpointing | None = None,
+             checkpoint_policy: Checkpointing | None = None,
              resume: Checkpoint | None = None) -> RunResult:
     """Run ``system`` to its stop time (or to the first FMU failure).
 
@@ -236,8 +99,9 @@ def simulate(system: System, csv_path: Path | None = None,
         Folder for the recorded rows (see :mod:`ehst.cosim.spool`), kept after the run and
         owned by the caller. By default a temporary folder owned by the result: removed by
         ``RunResult.close()``, when the result is garbage-collected, or at exit.
-    checkpoint : Checkpointing, optional
-        Write a checkpoint (:mod:`ehst.cosim.checkpoint`) every ``every_steps`` steps.
+    checkpoint_policy : Checkpointing, optional
+        Where and how often to write checkpoints (:mod:`ehst.cosim.checkpoint`): one every
+        ``every_steps`` steps.
     resume : Checkpoint, optional
         Go on from this checkpoint of the same system: the FMUs are initialised as usual,
         then get their serialised states back; the master resumes at its step, and the CSV
@@ -284,22 +148,23 @@ def simulate(system: System, csv_path: Path | None = None,
                             if resume is None else (resume.rows, resume.csv_bytes))
         now = t0
         try:
-            _initialize(system, instances, plan, t0, sim.stop_time, messages)
-            start = 0 if resume is None else _restore(instances, plan, resume)
-            taker = None if checkpoint is None else _CheckpointTaker(
-                checkpoint, instances, plan, recorder, start)
-            run = _run_jacobi if sim.algorithm == "jacobi" else _run_gauss_seidel
+            initialize(system, instances, plan, t0, sim.stop_time, messages)
+            start = 0 if resume is None else restore(instances, plan, resume)
+            taker = None if checkpoint_policy is None else CheckpointTaker(
+                checkpoint_policy, instances, plan, recorder, start)
+            run = run_jacobi if sim.algorithm == "jacobi" else run_gauss_seidel
+            interlock = interlocks.check if interlocks.watching else _never_at
             done = run(instances, plan, recorder, t0, h, n_steps, every, progress,
-                       interlocks.asking(stop or _never), start, taker)
+                       interlock, stop or _never, start, taker)
             if done == n_steps:
                 interlocks.check(n_steps)  # the last point, where no stop is asked
-        except _StepFailed as failed:
+        except StepFailed as failed:
             done = failed.step
             now = t0 + done * h
             inst = instances[failed.instance]
             inst.failed = True
             inst.failed_status = failed.status
-            failure = _failure(inst, failed, now, messages)
+            failure = failure_of(inst, failed, now, messages)
     except BaseException:
         if owner is not None:
             owner.remove()
@@ -324,182 +189,5 @@ def _never() -> None:
     return None
 
 
-def _failure(inst: FmuInstance, failed: _StepFailed, now: float, messages) -> RunFailure:
-    said = tuple(m.message for m in messages if m.component == inst.name and m.status >= 1)
-    status = STATUS_NAMES[failed.status] if 0 <= failed.status < len(STATUS_NAMES) else str(
-        failed.status)
-    return RunFailure(now, inst.name, inst.interface.model_name, failed.function, status,
-                      said[-5:])
-
-
-def _initialize(system: System, instances: list[FmuInstance], plan: Plan, t0: float,
-                t_stop: float, messages: list[LogMessage]) -> None:
-    """Instantiate, set parameters, propagate in initialization mode, exit it.
-
-    An FMU that logs an fmi2Error-level message while initializing is refused here even when
-    the call returned fmi2OK: that is how our PythonFMU slaves refuse bad parameters (see
-    ``ehst.fmi.slave``), and it stops the run before its first step.
-    """
-    def checked(inst: FmuInstance, function: str, call):
-        try:
-            call()
-        except FMICallException as error:
-            raise _StepFailed(inst.index, function, int(error.status)) from None
-
-    for inst in instances:
-        try:
-            inst.instantiate()
-        except Exception:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
-            raise _StepFailed(inst.index, "fmi2Instantiate", 3) from None
-    for inst in instances:
-        comp = system.components[inst.index]
-        checked(inst, "fmi2SetupExperiment",
-                lambda inst=inst: inst.fmu.setupExperiment(startTime=t0, stopTime=t_stop))
-        for assignment in comp.parameters:
-            setter = {"Real": inst.fmu.setReal, "Integer": inst.fmu.setInteger,
-                      "Enumeration": inst.fmu.setInteger, "Boolean": inst.fmu.setBoolean,
-                      "String": inst.fmu.setString}[assignment.type]
-            checked(inst, f"fmi2Set{assignment.type} ({assignment.name})",
-                    lambda s=setter, a=assignment: s(list(a.vrs), list(a.values)))
-    for inst in instances:
-        checked(inst, "fmi2EnterInitializationMode", inst.fmu.enterInitializationMode)
-    _run_calls(plan.propagate)
-    for inst in instances:
-        checked(inst, "fmi2ExitInitializationMode", inst.fmu.exitInitializationMode)
-        inst.initialized = True
-        if any(m.component == inst.name and m.status >= 3 for m in messages):
-            raise _StepFailed(inst.index, "fmi2ExitInitializationMode", 3)
-
-
-def _restore(instances: list[FmuInstance], plan: Plan, resume: Checkpoint) -> int:
-    """Give every (initialised) FMU its checkpointed state and the master its value buffer;
-    return the step to go on from."""
-    if len(resume.states) != len(instances) or resume.values.shape != plan.values.shape:
-        raise ValueError("the checkpoint does not fit this system")  # the fingerprint said so
-    for inst, blob in zip(instances, resume.states, strict=True):
-        try:
-            state = inst.fmu.deSerializeFMUstate(blob)
-            inst.fmu.setFMUstate(state)
-            inst.fmu.freeFMUstate(state)
-        except FMICallException as error:
-            raise _StepFailed(inst.index, "fmi2SetFMUstate", int(error.status),
-                              resume.step) from None
-    plan.values[:] = resume.values
-    return resume.step
-
-
-class _CheckpointTaker:
-    """``take(k)`` writes a checkpoint at communication point t_k, returns the next due k."""
-
-    def __init__(self, checkpointing: Checkpointing, instances, plan, recorder, start: int):
-        self.checkpointing, self.instances = checkpointing, instances
-        self.plan, self.recorder = plan, recorder
-        self.first_due = start + checkpointing.every_steps
-
-    def __call__(self, k: int) -> int:
-        states = []
-        for inst in self.instances:
-            try:
-                state = inst.fmu.getFMUstate()
-                states.append(bytes(inst.fmu.serializeFMUstate(state)))
-                inst.fmu.freeFMUstate(state)
-            except FMICallException as error:
-                raise _StepFailed(inst.index, "fmi2SerializeFMUstate", int(error.status),
-                                  k) from None
-        self.recorder.sync()
-        rows, csv_bytes = self.recorder.position()
-        write_checkpoint(self.checkpointing.folder,
-                         Checkpoint(k, rows, csv_bytes, self.plan.values.copy(), tuple(states),
-                                    self.checkpointing.fingerprint))
-        return k + self.checkpointing.every_steps
-
-
-def _run_calls(calls) -> None:
-    for call, index, name in calls:
-        status = call()
-        if status > 1:
-            raise _StepFailed(index, name, status)
-
-
-def _step_all(steppers, t: float, h: float) -> None:
-    for do_step, handle, index in steppers:
-        status = do_step(handle, t, h, 1)
-        if status > 1:
-            raise _StepFailed(index, "fmi2DoStep", status)
-
-
-def _steppers(instances):
-    return [(inst.do_step, inst.handle, inst.index) for inst in instances]
-
-
-def _progress_every(n_steps: int) -> int:
-    return max(1, n_steps // 100)
-
-
-def _run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress, stop,
-                      start=0, checkpoint=None) -> int:
-    steppers = _steppers(instances)
-    propagate, extra = plan.propagate, plan.record_extra
-    values, index = plan.values, plan.record_index
-    report = _progress_every(n_steps)
-    due = checkpoint.first_due if checkpoint is not None else -1
-    k = start
-    try:
-        for k in range(start, n_steps + 1):
-            if k == due and k < n_steps:
-                due = checkpoint(k)
-            t = t0 + k * h
-            _run_calls(propagate)
-            if k % every == 0:
-                if extra:
-                    _run_calls(extra)
-                recorder.append(t, values, index)
-            if k == n_steps:
-                break
-            if stop(k):
-                return k
-            _step_all(steppers, t, h)
-            if progress is not None and k % report == 0:
-                progress(k, n_steps)
-    except _StepFailed as failed:
-        failed.step = k
-        raise
-    if progress is not None:
-        progress(n_steps, n_steps)
-    return n_steps
-
-
-def _run_jacobi(instances, plan, recorder, t0, h, n_steps, every, progress, stop,
-                start=0, checkpoint=None) -> int:
-    steppers = _steppers(instances)
-    transfer, extra = plan.jacobi_transfer, plan.record_extra
-    values, index = plan.values, plan.record_index
-    report = _progress_every(n_steps)
-    due = checkpoint.first_due if checkpoint is not None else -1
-    at = start  # the communication point the master is at: a failure happens at t_at
-    try:
-        if start == 0:
-            _run_calls(plan.propagate)  # consistent values at t0 after initialization
-            if extra:
-                _run_calls(extra)
-            recorder.append(t0, values, index)
-        for k in range(start, n_steps):
-            if k == due:
-                due = checkpoint(k)
-            if stop(k):
-                return k
-            _step_all(steppers, t0 + k * h, h)
-            at = k + 1
-            _run_calls(transfer)
-            if at % every == 0:
-                if extra:
-                    _run_calls(extra)
-                recorder.append(t0 + at * h, values, index)
-            if progress is not None and k % report == 0:
-                progress(k, n_steps)
-    except _StepFailed as failed:
-        failed.step = at
-        raise
-    if progress is not None:
-        progress(n_steps, n_steps)
-    return n_steps
+def _never_at(k: int) -> None:
+    return None

@@ -116,7 +116,7 @@ def tracking_metrics(time: np.ndarray, reference_pose: np.ndarray, pose: np.ndar
 
 
 def run_metrics(result, spec) -> dict:
-    """:func:`tracking_metrics` of a :class:`~ehst.cosim.master.RunResult` per a
+    """:func:`tracking_metrics` of a :class:`~ehst.cosim.result.RunResult` per a
     :class:`~ehst.cosim.model.MetricsSpec`, loading two recorded columns at a time (the
     memory needed does not grow with the number of axes; a 600-s run at 2 kHz needs a few
     columns of 9.6 MB each)."""

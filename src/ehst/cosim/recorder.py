@@ -3,7 +3,7 @@
 Memory stays flat whatever the run's length: rows are gathered in a chunk buffer of
 ``chunk_rows`` rows, then appended to the column files of a spool folder
 (:mod:`ehst.cosim.spool`: raw float64, read back lazily by
-:class:`~ehst.cosim.master.RunResult`) and, if asked, to the CSV.
+:class:`~ehst.cosim.result.RunResult`) and, if asked, to the CSV.
 
 The CSV has a header ``time,<column>,...`` with columns ``component.variable`` (vector
 elements as ``component.port[i]``), one row per recorded communication point, numbers with 15

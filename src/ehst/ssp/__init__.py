@@ -2,11 +2,11 @@
 
 ``export_ssp(scenario, "system.ssp")`` writes an archive any SSP tool opens (OMSimulator,
 libcosim); ``load_system("system.ssp")`` reads one (ours or another tool's) into the same
-:class:`~ehst.cosim.model.Scenario` the TOML loader returns.
+:class:`~ehst.cosim.model.Scenario` the TOML loader returns; ``ehst.scenarios.load_any``
+reads either.
 """
 
 from .export import SspExportError, export_ssp
-from .importer import SSP_SUFFIXES, is_ssp_path, load_any, load_system
+from .importer import SSP_SUFFIXES, is_ssp_path, load_system
 
-__all__ = ["SSP_SUFFIXES", "SspExportError", "export_ssp", "is_ssp_path", "load_any",
-           "load_system"]
+__all__ = ["SSP_SUFFIXES", "SspExportError", "export_ssp", "is_ssp_path", "load_system"]

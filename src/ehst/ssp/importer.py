@@ -58,16 +58,6 @@ def is_ssp_path(path) -> bool:
     return Path(path).suffix.lower() in SSP_SUFFIXES
 
 
-def load_any(path, overrides=(), swaps=()) -> Scenario:
-    """:func:`load_system` for an ``.ssp``/``.ssd`` path, else the TOML loader
-    :func:`ehst.cosim.load_scenario` (the dispatch ``ehst run`` needs)."""
-    if is_ssp_path(path):
-        return load_system(path, overrides, swaps)
-    from ..cosim.loader import load_scenario
-
-    return load_scenario(path, overrides, swaps)
-
-
 def load_system(path, overrides=(), swaps=(), extract_dir=None) -> Scenario:
     """Read and check an ``.ssp`` archive or ``.ssd`` file.
 

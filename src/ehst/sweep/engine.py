@@ -147,12 +147,13 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
 
 def pinned_fmus(scenario: Path, overrides, alternatives) -> dict:
     """``(component, built-in name) -> .fmu path`` of every built-in FMU a run may use."""
-    from ..cosim.loader import is_fmu_path, load_scenario
+    from ..cosim.loader import is_fmu_path
     from ..cosim.system import builtin_or_file
     from ..fmi.build import BuildError, builtin_fmu
+    from ..scenarios import load_any
 
     try:
-        base = load_scenario(scenario, list(overrides))
+        base = load_any(scenario, list(overrides))
         pins = {(c.name, c.builtin): str(builtin_or_file(c)) for c in base.components
                 if c.builtin is not None}
         for component, fmus in alternatives:

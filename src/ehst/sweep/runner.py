@@ -29,11 +29,11 @@ def flatten(data, prefix: str = "") -> dict:
 
 def prepare_system(scenario_path, overrides, swaps):
     """The checked :class:`~ehst.cosim.system.System` of one run (raises ScenarioError)."""
-    from ..cosim.loader import load_scenario
     from ..cosim.master import plan_order
     from ..cosim.system import resolve_system
+    from ..scenarios import load_any
 
-    system = resolve_system(load_scenario(scenario_path, list(overrides), list(swaps)))
+    system = resolve_system(load_any(scenario_path, list(overrides), list(swaps)))
     plan_order(system)
     return system
 

@@ -1,21 +1,19 @@
-"""``ehst sweep``: a parameter grid or Monte Carlo study of a scenario on Dask.
-
-Wire into ``ehst.cli.build_parser`` with ``sweep_cli.register(sub)``: it sets
-``handler=handle`` on the parsed arguments. ``python -m ehst.sweep_cli`` runs
-it alone. Exit codes: 0 every run completed; 1 some run failed (its row holds the error);
-2 a usage or input error (reported before any run starts); 130 interrupted.
+"""``ehst sweep``: a parameter grid or Monte Carlo study of a scenario on Dask
+(:mod:`ehst.sweep`). Exit codes: 0 every run completed; 1 some run failed (its row holds the
+error); 2 a usage or input error (reported before any run starts); 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-import time as _time
 from pathlib import Path
 
-from .cosim.errors import CosimError, ScenarioError
-from .process import print_error, report_input_error
-from .sweep import SweepError, sweep
+from ..errors import EhstError
+from ..process import print_error, report_input_error
+from ..sweep import sweep
+from .errors import EXIT_FAILED, EXIT_OK
+from .progress import ProgressBar, SweepProgress
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -48,13 +46,13 @@ def register(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--no-results", action="store_true",
                         help="do not keep each run's results.csv (metrics only)")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
-    parser.set_defaults(handler=handle)  # ehst.cli dispatches on args.handler
+    parser.set_defaults(handler=handle)
     return parser
 
 
 def handle(args) -> int:
     """Run ``ehst sweep`` with parsed ``args``; return the exit code."""
-    bar = _Bar(sys.stderr)
+    bar = SweepProgress(ProgressBar(sys.stderr))
     try:
         table = sweep(args.scenario, args.out, params=args.param, vary=args.vary,
                       samples=args.samples, seed=args.seed, swaps=args.swap,
@@ -65,7 +63,7 @@ def handle(args) -> int:
     except KeyboardInterrupt:
         print_error(f"interrupted; {args.out / 'runs'} keeps the completed runs (re-run to resume)")
         return 130
-    except (SweepError, ScenarioError, CosimError, OSError) as error:
+    except (EhstError, OSError) as error:
         return report_input_error(error)
     finally:
         bar.close()
@@ -73,50 +71,4 @@ def handle(args) -> int:
         print_error(f"run {row['run']} failed: {row['error']}")
     print(args.out / "sweep.csv")
     print(args.out / "sweep.json")
-    return 1 if table.failed else 0
-
-
-def main(argv=None) -> int:
-    """``python -m ehst.sweep_cli SCENARIO ...`` (the ``sweep`` subcommand alone)."""
-    parser = argparse.ArgumentParser(prog="ehst")
-    subparsers = parser.add_subparsers(dest="command", required=True)
-    register(subparsers)
-    try:
-        args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
-    except SystemExit as done:
-        return int(done.code or 0)
-    return handle(args)
-
-
-class _Bar:
-    """Progress on stderr: a redrawn bar on a terminal, one line per run otherwise."""
-
-    def __init__(self, stream, width: int = 30):
-        self.stream, self.width = stream, width
-        self.started = _time.monotonic()
-        self.failed = 0
-        self.drawn = False
-
-    def __call__(self, done: int, total: int, row: dict) -> None:
-        self.failed += row.get("status") != "completed"
-        elapsed = _time.monotonic() - self.started
-        text = f"sweep {done}/{total} runs, {self.failed} failed, {elapsed:.0f} s"
-        if self.stream.isatty():
-            filled = "#" * int(self.width * done / max(total, 1))
-            self.stream.write(f"\r[{filled:<{self.width}}] {text}")
-            self.drawn = True
-        else:
-            state = "skipped (done before)" if row.get("skipped") else row.get("status")
-            self.stream.write(f"ehst: {text}: run {row['run']} {state}\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if self.drawn:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
-if __name__ == "__main__":  # pragma: no cover
-    from .process import exit_without_teardown
-
-    exit_without_teardown(main())
+    return EXIT_FAILED if table.failed else EXIT_OK

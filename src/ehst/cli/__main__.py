@@ -1,0 +1,5 @@
+"""``python -m ehst.cli``: the ``ehst`` command."""
+
+from . import entry_point
+
+entry_point()

@@ -1,0 +1,75 @@
+"""``ehst compare SCENARIO --controllers a,b,...``: one run per controller (the runs are made by
+:mod:`ehst.compare`), the paper's tables on stdout, ``comparison.json`` and the figures."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..compare import Controller, check_comparable, controller_system, run_controllers
+from ..cosim.loader import is_fmu_path
+from ..cosim.report import markdown_tables
+from ..files import write_json
+from ..process import print_error
+from ..scenarios import load_any
+from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, UsageError
+from .progress import run_progress
+from .run import add_scenario_options, out_dir
+
+PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
+
+
+def register(subparsers) -> None:
+    """Add ``compare`` to an argparse subparsers object."""
+    compare = subparsers.add_parser("compare", help="run a scenario once per controller")
+    add_scenario_options(compare)
+    compare.add_argument("--jobs", type=int, default=1, help="runs in parallel processes "
+                         "(default 1; FMU calls hold the GIL, so threads would not help)")
+    compare.add_argument("--controllers", required=True,
+                         help="comma-separated built-in controllers (e.g. smc,asmc,ismc,aismc)"
+                              " or .fmu paths, swapped into the 'controller' component")
+    compare.set_defaults(handler=compare_command)
+
+
+def compare_command(args) -> int:
+    """The exit code: 1 if a run failed, 3 if none failed and one tripped an interlock."""
+    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+    if not names:
+        raise UsageError("--controllers: expected a comma-separated list such as "
+                         + ",".join(PAPER_CONTROLLERS))
+    if args.jobs < 1:
+        raise UsageError(f"--jobs: expected a positive number of processes, got {args.jobs}")
+    check_comparable(load_any(args.scenario, args.overrides))
+    controllers: dict[str, Controller] = {}
+    for given in names:  # check every controller before the first run
+        name = Path(given).stem if is_fmu_path(given) else given
+        if name in controllers:
+            raise UsageError(f"--controllers: '{given}' appears twice")
+        system, dropped = controller_system(args.scenario, args.overrides, given)
+        label = system.components[system.index("controller")].interface.model_name
+        if dropped:
+            print(f"ehst: note: {label} does not declare controller parameter(s) "
+                  f"{', '.join(dropped)}: not applied", file=sys.stderr)
+        controllers[name] = Controller(given, system, label)
+    out = out_dir(args)
+    runs = run_controllers(args.scenario, args.overrides, controllers, out, args.jobs,
+                           progress_for=run_progress)
+    comparison, results, labels, failed, tripped = {}, {}, {}, [], []
+    for name, run in runs.items():
+        label = controllers[name].label
+        if run.status != "completed":  # failed, interlock, or a worker stopped by a signal
+            print_error(f"{label}: run failed {run.message}" if run.status == "failed"
+                        else f"{label}: {run.message}")
+            (tripped if run.status == "interlock" else failed).append(name)
+            continue
+        comparison[name], labels[name], results[label] = run.metrics, label, run.result
+    if comparison:
+        write_json(out / "comparison.json", comparison)
+        print(markdown_tables({labels[k]: v for k, v in comparison.items()}))
+        from ..cosim.plots import save_run_plots
+
+        spec = next(iter(controllers.values())).system.scenario.metrics
+        for path in save_run_plots(out, results, spec):
+            print(path, file=sys.stderr)
+        print(out / "comparison.json", file=sys.stderr)
+    return EXIT_FAILED if failed else EXIT_INTERLOCK if tripped else EXIT_OK

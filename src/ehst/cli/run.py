@@ -1,0 +1,188 @@
+"""``ehst run``: one scenario into ``--out`` (results.csv, run.json, metrics.json, figures),
+with checkpoints every ``--checkpoint-every`` T, or ``--resume DIR`` from the last one."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+from pathlib import Path
+
+from ..cosim.plan import plan_order
+from ..cosim.result import RunResult
+from ..cosim.system import resolve_system
+from ..files import write_json
+from ..process import print_error
+from ..runs import run_into
+from ..scenarios import load_any
+from .errors import EXIT_FAILED, EXIT_OK, UsageError
+from .progress import run_progress
+
+CHECKPOINTS = "checkpoints"  # folder of --out holding the checkpoints and the row spool
+
+
+def add_scenario_options(parser: argparse.ArgumentParser, optional: bool = False) -> None:
+    """SCENARIO, --out and --set (of ``run`` and ``compare``)."""
+    parser.add_argument("scenario", type=Path, nargs="?" if optional else None,
+                        help="scenario TOML file, or an SSP archive (.ssp) or system "
+                        "description (.ssd)")
+    parser.add_argument("--out", default=None, type=Path,
+                        help="output folder (default out/<scenario name>)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
+                        dest="overrides", help="override a value, e.g. plant.mass=3000 or "
+                        "simulation.stop_time=20")
+
+
+def register(subparsers) -> None:
+    """Add ``run`` to an argparse subparsers object."""
+    run = subparsers.add_parser("run", help="run one scenario (or resume an interrupted run)")
+    add_scenario_options(run, optional=True)
+    run.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
+                     help="replace a component's FMU (built-in name or .fmu path)")
+    run.add_argument("--plot", action="store_true", help="write PNG figures")
+    run.add_argument("--checkpoint-every", type=float, default=None, metavar="T",
+                     help="write a checkpoint into OUT/checkpoints every T simulated seconds "
+                          "(a whole number of steps)")
+    run.add_argument("--resume", type=Path, default=None, metavar="DIR",
+                     help="continue the stopped run of DIR from its last checkpoint (scenario "
+                          "and options as recorded in DIR/run.json)")
+    run.set_defaults(handler=run_command)
+
+
+def out_dir(args) -> Path:
+    """``--out``, or ``out/<scenario name>``."""
+    return args.out if args.out is not None else Path("out") / args.scenario.stem
+
+
+def prepare(path: Path, overrides, swaps):
+    """Load and check everything a run needs (algebraic loops too); nothing is written yet."""
+    system = resolve_system(load_any(path, overrides, swaps))
+    plan_order(system)
+    return system
+
+
+def run_command(args) -> int:
+    """``ehst run SCENARIO`` (or ``--resume DIR``); the exit code."""
+    if args.resume is not None:
+        return _resume(args)
+    if args.scenario is None:
+        raise UsageError("expected a SCENARIO file (or --resume DIR) (see 'ehst run --help')")
+    system = prepare(args.scenario, args.overrides, args.swap)
+    out = out_dir(args)
+    options = {"scenario": str(args.scenario.resolve()), "overrides": list(args.overrides),
+               "swaps": list(args.swap), "checkpoint_every": args.checkpoint_every,
+               "plot": bool(args.plot)}
+    checkpointing = None
+    if args.checkpoint_every is not None:
+        checkpointing = _checkpointing(system, args.checkpoint_every, out, options)
+        shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)  # an earlier run's: stale
+    result = run_into(system, out, progress=_progress(system, args.scenario.name),
+                      options=options, checkpointing=checkpointing)
+    return _finish_run(system, out, result, args.plot, checkpointing is not None)
+
+
+def _progress(system, label: str):
+    sim = system.scenario.simulation
+    return run_progress(label, sim.stop_time - sim.start_time)
+
+
+def _checkpointing(system, every: float, out: Path, options: dict):
+    """The checkpoint policy of ``--checkpoint-every`` (checked: UsageError if unusable)."""
+    from ..cosim.checkpoint import Checkpointing, fingerprint
+
+    h = system.scenario.simulation.step_size
+    if not math.isfinite(every) or every <= 0:
+        raise UsageError(f"--checkpoint-every: expected a positive time in s, got {every:g}")
+    steps = round(every / h)
+    if steps < 1 or abs(steps * h - every) > 1e-9 * max(every, h):
+        raise UsageError(f"--checkpoint-every: {every:g} s is not a whole number of steps of "
+                         f"{h:g} s (e.g. {max(steps, 1) * h:g})")
+    for comp in system.components:
+        if not comp.interface.can_serialize_state:
+            raise UsageError(
+                f"--checkpoint-every: component '{comp.name}' ({comp.interface.model_name}) "
+                "cannot serialize its state: its modelDescription.xml does not declare "
+                "canGetAndSetFMUstate and canSerializeFMUstate")
+    return Checkpointing(out / CHECKPOINTS, steps,
+                         fingerprint(system, options["overrides"], options["swaps"]))
+
+
+def _resume(args) -> int:
+    """``ehst run --resume DIR``: go on from DIR's last checkpoint with DIR's options."""
+    from ..cosim.checkpoint import differences, fingerprint, latest_checkpoint
+
+    out = args.resume
+    if args.scenario is not None or args.overrides or args.swap or args.out is not None \
+            or args.checkpoint_every is not None:
+        raise UsageError(f"--resume {out}: the scenario and its options come from "
+                         f"{out / 'run.json'}: give no SCENARIO, --out, --set, --swap or "
+                         "--checkpoint-every")
+    try:
+        recorded = json.loads((out / "run.json").read_text(encoding="utf-8"))
+        options = recorded["options"]
+        every = options["checkpoint_every"]
+    except FileNotFoundError:
+        raise UsageError(f"--resume {out}: no run.json there: expected the --out folder of an "
+                         "'ehst run --checkpoint-every'") from None
+    except (ValueError, KeyError, TypeError):
+        raise UsageError(f"--resume {out}: {out / 'run.json'} is not the run.json of an "
+                         "'ehst run' of this version") from None
+    if recorded.get("status") == "completed":
+        raise UsageError(f"--resume {out}: the run completed: nothing to resume")
+    if every is None:
+        raise UsageError(f"--resume {out}: the run was made without --checkpoint-every: "
+                         "no checkpoint to resume from")
+    try:
+        checkpoint = latest_checkpoint(out / CHECKPOINTS)
+    except ValueError as error:
+        raise UsageError(f"--resume {out}: {error}") from None
+    if checkpoint is None:
+        raise UsageError(f"--resume {out}: no checkpoint in {out / CHECKPOINTS} (the run "
+                         f"stopped before its first one, at t = {every:g} s)")
+    system = prepare(Path(options["scenario"]), options["overrides"], options["swaps"])
+    sim = system.scenario.simulation
+    at = sim.start_time + checkpoint.step * sim.step_size
+    changes = differences(checkpoint.fingerprint,
+                          fingerprint(system, options["overrides"], options["swaps"]))
+    if changes:
+        raise UsageError(f"--resume {out}: cannot resume the checkpoint at t = {at:.6g} s: "
+                         f"{'; '.join(changes)} since")
+    csv = out / "results.csv"
+    if not csv.is_file() or csv.stat().st_size < checkpoint.csv_bytes:
+        raise UsageError(f"--resume {out}: {csv} is missing or shorter than the "
+                         f"{checkpoint.csv_bytes} bytes it had at the checkpoint")
+    checkpointing = _checkpointing(system, every, out, options)
+    result = run_into(system, out, progress=_progress(system, Path(options["scenario"]).name),
+                      options=options, checkpointing=checkpointing, resume=checkpoint)
+    return _finish_run(system, out, result, args.plot or options.get("plot", False), True)
+
+
+def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: bool) -> int:
+    """After a run that ended (completed or failed): metrics, figures, the list of files."""
+    if not result.ok:
+        print_error(f"run failed {result.failure.describe()}; {out / 'results.csv'} keeps "
+                    f"{result.row_count} rows up to t = {result.time[-1]:.6g} s"
+                    if result.row_count else f"run failed {result.failure.describe()}")
+        return EXIT_FAILED
+    written = [out / "results.csv", out / "run.json"]
+    spec = system.scenario.metrics
+    if spec.enabled:
+        from ..cosim.metrics import run_metrics
+
+        metrics = run_metrics(result, spec)
+        write_json(out / "metrics.json", metrics)
+        written.append(out / "metrics.json")
+        if plot:
+            from ..cosim.plots import save_run_plots
+
+            written += save_run_plots(out, {"Response": result}, spec)
+    elif plot:
+        print("ehst: note: no [metrics] table in the scenario: no figures", file=sys.stderr)
+    result.close()
+    if checkpoints:  # the run is complete: its checkpoints and row spool are of no more use
+        shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
+    for path in written:
+        print(path)
+    return EXIT_OK

@@ -1,0 +1,177 @@
+"""Comparing controllers on one scenario: each controller is swapped into the scenario's
+``controller`` component and run into ``OUT/<name>/`` (in this process, or in ``jobs`` spawned
+processes), then scored with the scenario's ``[metrics]``.
+
+A signal stops every run at its next communication point (each keeps its files) and raises
+:class:`~ehst.runs.RunInterrupted` once all have ended.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from types import MappingProxyType
+from typing import NamedTuple
+
+from .cosim.errors import Problem, ScenarioError
+from .cosim.interface import FmuInterface
+from .cosim.plan import plan_order
+from .cosim.result import RunResult
+from .cosim.system import builtin_or_file, resolve_system
+from .files import write_json
+from .runs import InterlockTripped, RunInterrupted, run_into
+from .scenarios import load_any
+
+__all__ = ["Controller", "ControllerRun", "check_comparable", "controller_system",
+           "run_controllers"]
+
+
+class Controller(NamedTuple):
+    """A controller to compare: as given (built-in name or .fmu path), its checked system and
+    its label (the FMU's model name)."""
+
+    given: str
+    system: object
+    label: str
+
+
+class ControllerRun(NamedTuple):
+    """How one controller's run ended: ``status`` "completed", "failed", "interlock",
+    "interrupted" or "not started"; ``message`` why; ``metrics`` of a completed run; its
+    ``result`` (rows) if it completed."""
+
+    status: str
+    message: str
+    metrics: dict | None
+    result: RunResult | None = None
+
+
+def check_comparable(scenario) -> None:
+    """ScenarioError unless ``scenario`` has a 'controller' component and a [metrics] table."""
+    if not any(c.name == "controller" for c in scenario.components):
+        raise ScenarioError([Problem(scenario.source, "components.controller",
+                                     "compare swaps each controller into the component "
+                                     "'controller': expected one in the scenario")])
+    if not scenario.metrics.enabled:
+        raise ScenarioError([Problem(scenario.source, "metrics", "compare needs a [metrics] "
+                                     "table (which signals to score)")])
+
+
+def controller_system(scenario_path: Path, overrides, given: str):
+    """The scenario with ``given`` swapped into 'controller', checked; and the controller
+    parameters the swapped-in FMU does not declare (dropped)."""
+    scenario = load_any(scenario_path, overrides, [("controller", given)])
+    scenario, dropped = _keep_declared_parameters(scenario, "controller")
+    system = resolve_system(scenario)
+    plan_order(system)
+    return system, dropped
+
+
+def run_controllers(scenario_path: Path, overrides, controllers: dict[str, Controller],
+                    out: Path, jobs: int = 1, progress_for=None) -> dict[str, ControllerRun]:
+    """name -> :class:`ControllerRun`, each run into ``out/<name>``; in ``jobs`` processes if
+    more than 1. ``progress_for(label, duration)``: a progress callable (or None) per run in
+    this process."""
+    jobs = min(jobs, len(controllers))
+    if jobs == 1:
+        runs = {}
+        for name, (_given, system, label) in controllers.items():
+            sim = system.scenario.simulation
+            progress = (progress_for(f"{Path(scenario_path).name} [{label}]",
+                                     sim.stop_time - sim.start_time)
+                        if progress_for is not None else None)
+            try:
+                result = run_into(system, out / name, progress=progress)
+            except InterlockTripped as trip:
+                runs[name] = ControllerRun("interlock", trip.message, None)
+                continue
+            runs[name] = _score(system, result, out / name)._replace(result=result)
+        return runs
+    return _run_in_processes(scenario_path, overrides, controllers, out, jobs)
+
+
+def _run_in_processes(scenario_path, overrides, controllers, out: Path, jobs: int) -> dict:
+    import multiprocessing
+    import sys
+    from concurrent.futures import CancelledError, ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .cosim.recorder import read_results_csv
+    from .cosim.stopping import SignalRelay, start_relayed_worker
+
+    context = multiprocessing.get_context("spawn")
+    relay = SignalRelay(context)
+    runs = {}
+    with relay, ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                    initializer=start_relayed_worker,
+                                    initargs=(relay.shared,)) as pool:
+        with relay.spawning():  # the workers start with SIGINT and SIGTERM ignored
+            futures = {name: pool.submit(_controller_worker, str(scenario_path),
+                                         list(overrides), given, str(out / name))
+                       for name, (given, _system, _label) in controllers.items()}
+        for name, future in futures.items():
+            try:
+                run = future.result()
+            except CancelledError:  # not started when a signal came
+                run = ControllerRun("not started", "", None)
+            except BrokenProcessPool as error:
+                run = ControllerRun("failed", f"(its worker process died: {error})", None)
+            if relay() is not None:  # no new run after a signal
+                for waiting in futures.values():
+                    waiting.cancel()
+            if run.status == "completed":
+                columns, rows = read_results_csv(out / name / "results.csv")
+                run = run._replace(result=RunResult(columns, rows, 0, 0.0))
+            runs[name] = run
+            if relay() is None:
+                print(f"ehst: {controllers[name].label}: "
+                      f"{'done' if run.status == 'completed' else run.status}", file=sys.stderr)
+    if relay() is not None:
+        stopped = sum(r.status == "interrupted" for r in runs.values())
+        raise RunInterrupted(relay(), f": {stopped} of {len(controllers)} runs stopped early, "
+                             "each keeping its results.csv, run.json and metrics.json (marked "
+                             f"incomplete) in {out}/<controller>")
+    return runs
+
+
+def _controller_worker(scenario_path: str, overrides: list, given: str,
+                       out_dir: str) -> ControllerRun:
+    """One controller's run in a worker process (``result`` None: the parent reads the CSV)."""
+    from .cosim.stopping import relayed_signal
+
+    system, _ = controller_system(Path(scenario_path), overrides, given)
+    try:
+        result = run_into(system, Path(out_dir), relayed=relayed_signal)
+    except InterlockTripped as trip:
+        return ControllerRun("interlock", trip.message, None)
+    except RunInterrupted as stopped:
+        return ControllerRun("interrupted", f"stopped by {stopped.name}{stopped.detail}", None)
+    return _score(system, result, Path(out_dir))
+
+
+def _score(system, result: RunResult, out: Path) -> ControllerRun:
+    """The run's status and metrics; metrics.json written for a completed run."""
+    if not result.ok:
+        return ControllerRun("failed", result.failure.describe(), None)
+    from .cosim.metrics import run_metrics
+
+    metrics = run_metrics(result, system.scenario.metrics)
+    write_json(out / "metrics.json", metrics)
+    return ControllerRun("completed", "", metrics)
+
+
+def _keep_declared_parameters(scenario, name: str):
+    """Drop the parameters of component ``name`` its (swapped-in) FMU does not declare."""
+    spec = scenario.component(name)
+    try:
+        interface = FmuInterface.read(builtin_or_file(spec))
+    except ValueError:
+        return scenario, []  # resolve_system reports it with the key
+    declared = {p.name for p in interface.ports_of("parameter")}
+    kept = {k: v for k, v in spec.parameters.items() if k in declared}
+    dropped = sorted(set(spec.parameters) - set(kept))
+    if not dropped:
+        return scenario, []
+    spec = dataclasses.replace(spec, parameters=MappingProxyType(kept))
+    components = tuple(spec if c.name == name else c for c in scenario.components)
+    return dataclasses.replace(scenario, components=components), dropped
