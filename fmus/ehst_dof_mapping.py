@@ -6,7 +6,8 @@ block adds no communication-step delay.
 
 import numpy as np
 
-from ehst.fmi.slave import EhstSlave, pose_units
+from ehst.fmi.slave import EhstSlave
+from ehst.fmi.units import pose_units
 from ehst.physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS, synthesis_matrix
 
 

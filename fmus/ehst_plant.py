@@ -12,7 +12,9 @@ import math
 import numpy as np
 from pythonfmu.enums import Fmi2Status
 
-from ehst.fmi.slave import EhstSlave, all_finite, pose_units
+from ehst.fmi.ports import all_finite
+from ehst.fmi.slave import EhstSlave
+from ehst.fmi.units import pose_units
 from ehst.physics.actuator import beyond_stroke
 from ehst.physics.faults import FAULT_SPECS, FaultSettings
 from ehst.physics.kinematics import ACTUATORS

@@ -7,7 +7,8 @@ another. They are functions of time only (no inputs).
 import dataclasses
 
 from ehst.control.reference import ReferenceParameters, ReferenceSignal
-from ehst.fmi.slave import EhstSlave, pose_units
+from ehst.fmi.slave import EhstSlave
+from ehst.fmi.units import pose_units
 
 _DEFAULTS = ReferenceParameters()
 

@@ -12,9 +12,9 @@ from fmpy.cross_check.validate_vendor_repo import validate_repo
 from fmpy.util import read_csv, read_ref_opt_file, validate_result
 from numpy.testing import assert_allclose
 
+from ehst.cli import main
 from ehst.fmi.build import build_all, fmu_scripts
 from ehst.fmi.crosscheck import model_dir
-from ehst.cli import main
 from ehst.physics.kinematics import PAPER_DECOMPOSITION, synthesis_matrix
 
 MODELS = sorted(fmu_scripts())

@@ -11,9 +11,9 @@ import zipfile
 
 import pytest
 
+from ehst.cli.interop import register
 from ehst.fmi.build import builtin_fmu, fmu_scripts
 from ehst.fmi.inspect import CONTRACTS, ROLES, contract_problems, read_info
-from ehst.cli.interop import register
 
 
 def run(argv: list[str]) -> int:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.jit import kernel
-from ..physics.kinematics import DOFS
+from ..physics.kinematics import AXES
 from .records import quintic_pieces, read_record, shaped_displacement
 from .validation import RecordError, ReferenceSignalError, check_range
 
@@ -79,10 +79,10 @@ def _validate(p: ReferenceParameters) -> None:
     if p.signal not in SIGNALS:
         raise ReferenceSignalError(f"parameter 'signal' = {p.signal!r}: expected one of "
                                    f"{', '.join(SIGNALS)}")
-    unknown = [d for d in p.dofs if d not in DOFS]
+    unknown = [d for d in p.dofs if d not in AXES]
     if unknown or len(set(p.dofs)) != len(p.dofs) or (not p.dofs and p.signal != "record"):
         raise ReferenceSignalError(f"parameter 'dofs' = {p.dofs!r}: expected distinct names "
-                                   f"from {', '.join(DOFS)} (at least one)")
+                                   f"from {', '.join(AXES)} (at least one)")
     _check("fade", p.fade, 0.0, low_inclusive=True, unit="s")
     if p.duration is not None:
         _check("duration", p.duration, 2.0 * p.fade, low_inclusive=p.fade > 0, unit="s "
@@ -277,16 +277,16 @@ class ReferenceSignal:
         self.params = p
         self.peak_stroke = None  # (6,) m|rad, only for records
         if p.signal == "random":
-            self._active = [DOFS.index(d) for d in p.dofs]
+            self._active = [AXES.index(d) for d in p.dofs]
             self._source = _random_multisine(p, self._active)
             natural = None
         elif p.signal == "sine":
-            self._active = [DOFS.index(d) for d in p.dofs]
+            self._active = [AXES.index(d) for d in p.dofs]
             coeffs = np.full((len(self._active), 1), -1j * p.amplitude)  # a sin = Re(-i a e^iwt)
             self._source = _GridMultisine(coeffs, 2.0 * math.pi * p.frequency, 0.0)
             natural = None
         elif p.signal == "sweep":
-            self._active = [DOFS.index(d) for d in p.dofs]
+            self._active = [AXES.index(d) for d in p.dofs]
             self._source = _Sweep(p.amplitude, p.f_start, p.f_stop, p.sweep_rate,
                                   len(self._active))
             natural = self._source.length
@@ -367,7 +367,7 @@ def _record_pieces(p: ReferenceParameters):
     for dof, path in zip(("X", "Y", "Z"), (p.record_x, p.record_y, p.record_z), strict=True):
         if path:
             accel, dt = read_record(path)
-            records.append((DOFS.index(dof), accel, dt, path))
+            records.append((AXES.index(dof), accel, dt, path))
     dt = records[0][2]
     for _, _, other, path in records[1:]:
         if abs(other - dt) > 1e-9 * dt:

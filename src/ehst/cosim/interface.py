@@ -7,16 +7,14 @@ port ``name``; a single element stays addressable as ``name[k]``.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
 from fmpy import read_model_description
 
 from ..archive import ArchiveError, check_fmu
+from ..fmi.ports import VECTOR_ELEMENT
 from .errors import CosimError
-
-_ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
 
 
 class FmuLoadError(CosimError):
@@ -144,7 +142,7 @@ def _group_ports(scalars: list[Scalar]) -> dict:
     groups: dict[str, list[tuple[int, Scalar]]] = {}
     for s in scalars:
         ports[s.name] = Port(s.name, s.causality, s.type, (s,), vector=False)
-        match = _ELEMENT.match(s.name)
+        match = VECTOR_ELEMENT.match(s.name)
         if match:
             groups.setdefault(match.group(1), []).append((int(match.group(2)), s))
     for base, members in groups.items():

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import AXES
+from ..physics.kinematics import AXES
 from .plan import Plan
 from .system import System, Watched
 

@@ -18,10 +18,10 @@ from pathlib import Path
 from types import MappingProxyType
 
 from ..files import tomllib
+from ..physics.kinematics import AXES
 from .errors import Problem, ScenarioError
 from .model import (
     ALGORITHMS,
-    AXES,
     RESERVED_NAMES,
     ComponentSpec,
     ConnectionSpec,

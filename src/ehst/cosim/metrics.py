@@ -24,7 +24,7 @@ import math
 import numpy as np
 from scipy import signal
 
-from .model import AXES
+from ..physics.kinematics import AXES
 
 _QUIET = 1e-9  # an axis with less reference RMS than this fraction of the largest is idle
 

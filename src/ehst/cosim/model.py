@@ -15,8 +15,6 @@ from types import MappingProxyType
 ParameterValue = bool | int | float | str | tuple
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
-#: The six DOFs, in port order (translations in m, rotations in rad).
-AXES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
 #: Top-level names that ``--set NAME.KEY=VALUE`` reads as scenario sections, not components.
 RESERVED_NAMES = ("simulation", "record", "metrics", "interlocks", "components", "connections")
 

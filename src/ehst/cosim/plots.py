@@ -17,8 +17,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from scipy import signal
 
+from ..physics.kinematics import AXES
 from .metrics import segment_length
-from .model import AXES
 
 WINDOW = (0.0, 2.0)  # s, as Figs. 5-16
 ZOOM = (0.3, 0.4)  # s, the paper's insets

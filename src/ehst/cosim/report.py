@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from .model import AXES
+from ..physics.kinematics import AXES
 
 #: (title, metrics key, reference key or None, translation unit, rotation unit, scale)
 TABLES = (

@@ -1,5 +1,10 @@
-"""FMI layer: the pythonfmu slave base class, units, and the FMU build pipeline.
+"""FMI layer: the pythonfmu slave base class and what it is made of, the FMU build pipeline,
+and FMU inspection.
 
-``slave`` and ``units`` are vendored into every FMU (they import nothing from ``ehst`` but
-relatively); ``build`` runs only on the build machine.
+Vendored into every FMU (they import nothing from ``ehst`` but relatively): ``slave`` (the
+base class :class:`~ehst.fmi.slave.EhstSlave`), ``controller_slave`` (the controllers' common
+slave), ``ports`` (ports, their storage, vector-element names), ``description`` (the model
+description), ``units``. On the build machine and the host only: ``build`` (the build
+pipeline), ``crosscheck`` (FMI cross-check references), ``inspect`` (``ehst info`` and
+``ehst validate``).
 """

@@ -22,7 +22,8 @@ from dataclasses import fields
 import numpy as np
 
 from ..control.sliding_mode import SlidingModeController, SlidingModeGains
-from .slave import EhstSlave, pose_units
+from .slave import EhstSlave
+from .units import pose_units
 
 REFERENCE_INPUTS = ("pose_ref", "vel_ref", "acc_ref", "jerk_ref")
 MEASURED_INPUTS = ("pose", "vel", "acc")

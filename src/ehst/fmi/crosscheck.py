@@ -37,6 +37,7 @@ import numpy as np
 from .. import __version__
 from ..archive import safe_extract
 from .build import BuildError, builtin_fmu, fmu_scripts
+from .ports import VECTOR_ELEMENT
 
 START_TIME = 0.0
 STOP_TIME = 0.25  # s
@@ -46,7 +47,6 @@ REL_TOL = 1e-6
 #: amplitude of an input sine per base unit (derivatives scale by omega^n)
 AMPLITUDES = {"m": 1e-3, "rad": 1e-3, "A": 2e-3, "N": 2e4, "Pa": 1e6}
 _DERIVATIVE = re.compile(r"^(.*?)/s(\d?)$")
-_ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
 
 
 class CrossCheckError(BuildError):
@@ -72,7 +72,7 @@ def input_values(name: str, unit: str | None, t: np.ndarray) -> np.ndarray:
     if match:
         base, order = match.group(1), int(match.group(2) or 1)
     amplitude = AMPLITUDES.get(base, 1e-3)
-    element = _ELEMENT.match(name)
+    element = VECTOR_ELEMENT.match(name)
     k = int(element.group(2)) if element else 1
     port = element.group(1) if element else name
     phase = 0.5 * (k - 1) + (0.0 if port.endswith("_ref") else 0.2)

@@ -26,15 +26,9 @@ from pathlib import Path
 
 from ..archive import ArchiveError, check_fmu
 from ..errors import EhstError
-from ..ssp.units import fmu_unit_definitions, unit_definition
-
-_ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
-_POSE = ("m", "m", "m", "rad", "rad", "rad")
-
-
-def _pose(suffix: str = "") -> tuple[str, ...]:
-    return tuple(u + suffix for u in _POSE)
-
+from .ports import VECTOR_ELEMENT
+from .units import fmu_unit_definitions, unit_definition
+from .units import pose_units as _pose
 
 _CONTROLLER_INPUTS = {"pose_ref": _pose(), "vel_ref": _pose("/s"), "acc_ref": _pose("/s2"),
                       "jerk_ref": _pose("/s3"), "pose": _pose(), "vel": _pose("/s"),
@@ -160,7 +154,7 @@ def read_info(path) -> FmuInfo:
     groups: dict[tuple, list] = {}
     order: list[tuple] = []
     for variable in md.modelVariables:
-        match = _ELEMENT.match(variable.name)
+        match = VECTOR_ELEMENT.match(variable.name)
         base = match.group(1) if match else variable.name
         key = (base, variable.causality or "local", variable.type) if match else (
             variable.name, None, None)

@@ -6,7 +6,7 @@ A slave script subclasses :class:`EhstSlave`, declares its ports in ``__init__``
 current inputs), ``advance(t, h)`` (one communication step) and ``get_internal_state`` /
 ``set_internal_state`` (everything that is not a registered variable).
 
-What this adds to pythonfmu 0.7 (measured facts in DESIGN.md):
+What this adds to pythonfmu 0.7 (measured facts in docs/architecture.md):
 
 * the model description gets units with UnitDefinitions, descriptions, ModelStructure outputs
   with true ``dependencies``, InitialUnknowns and a DefaultExperiment (:meth:`to_xml`);
@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
-from xml.etree.ElementTree import Element, SubElement
 
 import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
@@ -31,42 +29,13 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from ..errors import EhstError
-from ..physics.jit import kernel
 from ..physics.parameters import PARAMETER_SPECS, PlantParameters, validate
-from .units import BASE, base_exponents
-
-#: Units of a pose-like vector X Y Z Rx Ry Rz (rotations in rad).
-POSE_UNITS = ("m", "m", "m", "rad", "rad", "rad")
-
-
-def pose_units(suffix: str = "") -> tuple[str, ...]:
-    """Units of a 6-DOF vector and its time derivatives: suffix '/s', '/s2' or '/s3'."""
-    return tuple(u + suffix for u in POSE_UNITS)
+from .description import complete_model_description
+from .ports import Pool, Port
 
 
 class SlaveParameterError(ValueError, EhstError):
     """A parameter value outside its declared range (the message names it)."""
-
-
-@dataclass
-class Port:
-    """One declared port: an input, output or parameter, scalar (size None) or vector."""
-
-    name: str
-    causality: str  # "parameter", "input", "output"
-    size: int | None
-    units: tuple[str, ...]
-    description: str
-    depends_on: tuple[str, ...] = ()
-    low: float | None = None
-    high: float | None = None
-    pattern: dict | None = None  # outputs: input name -> bool matrix, or None for "all"
-
-    def scalar_names(self) -> list[str]:
-        """FMI names: ``name`` for a scalar, ``name[1]``..``name[n]`` for a vector."""
-        if self.size is None:
-            return [self.name]
-        return [f"{self.name}[{k + 1}]" for k in range(self.size)]
 
 
 class EhstSlave(Fmi2Slave):
@@ -89,7 +58,7 @@ class EhstSlave(Fmi2Slave):
         # Real port values live in three pools (inputs, outputs computed by advance, and
         # feedthrough outputs): consecutive ports of one pool are consecutive slices of one
         # array, so a request for several ports is one slice and a finite check is one call.
-        self._pools = {"input": _Pool(), "output": _Pool(), "feedthrough": _Pool()}
+        self._pools = {"input": Pool(), "output": Pool(), "feedthrough": Pool()}
         # value reference -> (pool array, index in it, is an input, is a feedthrough output)
         self._real_slots: dict[int, tuple] = {}
         self._get_plans: dict[tuple, tuple | None] = {}
@@ -408,95 +377,5 @@ class EhstSlave(Fmi2Slave):
     # ------------------------------------------------------------------ model description
     def to_xml(self, model_options=None):
         """pythonfmu's description plus units, ModelStructure dependencies, InitialUnknowns."""
-        root = super().to_xml(model_options or {})
-        unit_by_scalar: dict[str, str] = {}
-        for port in self.ports.values():
-            for scalar, unit in zip(port.scalar_names(), port.units, strict=True):
-                unit_by_scalar[scalar] = unit
-        variables = root.find("ModelVariables")
-        index_by_name: dict[str, int] = {}
-        used_units: list[str] = []
-        for index, scalar_variable in enumerate(variables, start=1):
-            name = scalar_variable.get("name")
-            index_by_name[name] = index
-            real = scalar_variable.find("Real")
-            if real is not None and name in unit_by_scalar:
-                real.set("unit", unit_by_scalar[name])
-                if unit_by_scalar[name] not in used_units:
-                    used_units.append(unit_by_scalar[name])
-        _insert_unit_definitions(root, used_units)
-        structure = root.find("ModelStructure")
-        for child in list(structure):
-            structure.remove(child)
-        outputs = SubElement(structure, "Outputs")
-        initial = SubElement(structure, "InitialUnknowns")
-        for port in self._outputs:
-            for k, scalar in enumerate(port.scalar_names()):
-                deps = []
-                for dep, matrix in port.pattern.items():
-                    names = self.ports[dep].scalar_names()
-                    deps += [index_by_name[n] for j, n in enumerate(names)
-                             if matrix is None or matrix[k, j]]
-                attrib = {"dependencies": " ".join(map(str, sorted(deps)))}
-                if deps:
-                    attrib["dependenciesKind"] = " ".join(["dependent"] * len(deps))
-                for parent in (outputs, initial):
-                    SubElement(parent, "Unknown", {"index": str(index_by_name[scalar]), **attrib})
-        if not len(outputs):
-            structure.remove(outputs)
-            structure.remove(initial)
-        return root
-
-
-class _Pool:
-    """Float64 storage of one kind of Real port: each port a slice of a shared array, in
-    declaration order (a new array of at least ``CHUNK`` values when one is full)."""
-
-    CHUNK = 256
-
-    def __init__(self):
-        self._arrays: list[np.ndarray] = []
-        self._used = 0
-        self._filled: list[np.ndarray] = []  # the used part of each array
-
-    def take(self, n: int) -> tuple[np.ndarray, np.ndarray, int]:
-        """(a view of n values, the array it is in, its offset there)."""
-        if not self._arrays or self._used + n > len(self._arrays[-1]):
-            self._arrays.append(np.zeros(max(self.CHUNK, n)))
-            self._filled.append(self._arrays[-1][:0])
-            self._used = 0
-        store, offset = self._arrays[-1], self._used
-        self._used += n
-        self._filled[-1] = store[:self._used]
-        return store[offset:self._used], store, offset
-
-    def all_finite(self) -> bool:
-        """True if every value taken is finite (one compiled loop per array)."""
-        for values in self._filled:
-            if not all_finite(values):
-                return False
-        return True
-
-
-@kernel
-def all_finite(values) -> bool:
-    """True if every value of the float array is finite: a compiled loop, 0.2 us for a port
-    pool (numpy's isfinite().all() costs 1 us; a v.v shortcut would warn on overflow, which
-    a host running with warnings as errors would turn into an exception in a callback)."""
-    for value in values.flat:
-        if not math.isfinite(value):
-            return False
-    return True
-
-
-def _insert_unit_definitions(root: Element, units: list[str]) -> None:
-    """Insert <UnitDefinitions> right after <CoSimulation>, as the FMI 2.0 schema orders it."""
-    if not units:
-        return
-    definitions = Element("UnitDefinitions")
-    for unit in units:
-        node = SubElement(definitions, "Unit", {"name": unit})
-        exponents = base_exponents(unit)
-        SubElement(node, "BaseUnit", {k: str(exponents[k]) for k in BASE if k in exponents})
-    position = list(root).index(root.find("CoSimulation")) + 1
-    root.insert(position, definitions)
+        return complete_model_description(super().to_xml(model_options or {}), self.ports,
+                                          self._outputs)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 ACTUATORS = ("x1", "x2", "y1", "y2", "z1", "z2", "z3", "z4")
-DOFS = ("X", "Y", "Z", "Rx", "Ry", "Rz")
+AXES = ("X", "Y", "Z", "Rx", "Ry", "Rz")
 
 #: J_t of Eq. 6: actuator strokes (m) -> pose with rotations as equivalent stroke (m).
 PAPER_SYNTHESIS = np.array(

@@ -39,7 +39,7 @@ from ..cosim.model import Scenario
 from ..cosim.system import System, resolve_system
 from ..errors import EhstError
 from ..files import write_reproducible_zip
-from .units import UnitDefinition, fmu_unit_definitions, unit_definition
+from ..fmi.units import UnitDefinition, fmu_unit_definitions, unit_definition
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, fmt, q
 
 SSD_NAME = "SystemStructure.ssd"

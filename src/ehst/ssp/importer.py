@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import re
 import shutil
 import tempfile
 import zipfile
@@ -42,13 +41,13 @@ from ..cosim.errors import Problem, ScenarioError
 from ..cosim.interface import FmuInterface, FmuLoadError
 from ..cosim.loader import scenario_from_dict
 from ..cosim.model import Scenario
+from ..fmi.ports import VECTOR_ELEMENT
+from ..fmi.units import UnitDefinition, fmu_unit_definitions, unit_definition
 from .reader import SsdComponent, SsdSystem, read_ssd
-from .units import UnitDefinition, fmu_unit_definitions, unit_definition
 from .xmlns import q
 
 SSD_NAME = "SystemStructure.ssd"
 SSP_SUFFIXES = (".ssp", ".ssd")
-_ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
 _CAUSALITY = {"input": "input", "output": "output", "parameter": "parameter",
               "calculatedParameter": "calculatedParameter"}
 
@@ -330,7 +329,8 @@ class _Translator:
     def group_connections(self, pairs) -> list[dict]:
         groups: dict[tuple, list] = {}
         for conn, check_units in pairs:
-            a, b = _ELEMENT.match(conn.start_connector), _ELEMENT.match(conn.end_connector)
+            a = VECTOR_ELEMENT.match(conn.start_connector)
+            b = VECTOR_ELEMENT.match(conn.end_connector)
             if a and b and a.group(2) == b.group(2):
                 key = (conn.start_element, a.group(1), conn.end_element, b.group(1),
                        check_units)
@@ -345,7 +345,8 @@ class _Translator:
                 whole.add(key)
         result, emitted = [], set()
         for conn, check_units in pairs:
-            a, b = _ELEMENT.match(conn.start_connector), _ELEMENT.match(conn.end_connector)
+            a = VECTOR_ELEMENT.match(conn.start_connector)
+            b = VECTOR_ELEMENT.match(conn.end_connector)
             key = (conn.start_element, a.group(1), conn.end_element, b.group(1),
                    check_units) if a and b else None
             if key in whole:
@@ -408,7 +409,7 @@ def _group_vectors(values: dict, interface: FmuInterface) -> dict:
     """Replace ``p[1]``..``p[n]`` of a vector parameter by ``p = [..]`` when all are set."""
     result, done = {}, set()
     for name, value in values.items():
-        match = _ELEMENT.match(name)
+        match = VECTOR_ELEMENT.match(name)
         port = interface.port(match.group(1)) if match else None
         if port is not None and port.vector and port.causality == "parameter":
             names = [s.name for s in port.scalars]

@@ -17,7 +17,7 @@ from xml.etree import ElementTree
 
 from .. import limits
 from ..cosim.errors import Problem
-from .units import UnitDefinition
+from ..fmi.units import UnitDefinition
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, local, q
 
 _CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")

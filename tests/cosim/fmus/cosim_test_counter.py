@@ -1,6 +1,7 @@
 """Test source: y(t_k) = scale * (k + offset_steps), exactly, in four variants of unit/size."""
 
-from ehst.fmi.slave import EhstSlave, pose_units
+from ehst.fmi.slave import EhstSlave
+from ehst.fmi.units import pose_units
 
 
 class CosimCounter(EhstSlave):

@@ -1,6 +1,7 @@
 """Test state block: a unit delay y(t_k+1) = u(t_k), and y6 likewise (no feedthrough)."""
 
-from ehst.fmi.slave import EhstSlave, pose_units
+from ehst.fmi.slave import EhstSlave
+from ehst.fmi.units import pose_units
 
 
 class CosimDelay(EhstSlave):

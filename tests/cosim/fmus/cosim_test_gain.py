@@ -1,6 +1,7 @@
 """Test feedthrough block: y = k * u and y6 = k * u6, computed when read (no delay)."""
 
-from ehst.fmi.slave import EhstSlave, pose_units
+from ehst.fmi.slave import EhstSlave
+from ehst.fmi.units import pose_units
 
 
 class CosimGain(EhstSlave):
