@@ -18,16 +18,12 @@ from pathlib import Path
 from types import MappingProxyType
 
 from ..files import tomllib
-from ..physics.kinematics import AXES
 from .errors import Problem, ScenarioError
 from .model import (
     ALGORITHMS,
     RESERVED_NAMES,
     ComponentSpec,
     ConnectionSpec,
-    InterlockSpec,
-    LimitSpec,
-    MetricsSpec,
     RecordSpec,
     Scenario,
     SimulationSettings,
@@ -35,6 +31,7 @@ from .model import (
 )
 from .overrides import apply_overrides, is_fmu_path, no_component, parse_override, parse_swap
 from .scenario_limits import raw_problems, read_scenario_text, steps_problem
+from .scenario_sections import SectionChecks, kind_of, whole_steps
 
 __all__ = ["is_fmu_path", "load_scenario", "parse_override", "parse_swap",
            "scenario_from_dict"]
@@ -45,11 +42,6 @@ _SIMULATION_KEYS = ("start_time", "stop_time", "step_size", "algorithm")
 _COMPONENT_KEYS = ("fmu", "parameters")
 _CONNECTION_KEYS = ("from", "to", "check_units")
 _RECORD_KEYS = ("variables", "interval")
-_METRICS_KEYS = ("enabled", "reference_pose", "pose", "reference_acc", "acc", "band_hz",
-                 "start_time")
-_INTERLOCK_KEYS = ("enabled", "pose_error_max", "hold_time", "limit")
-_LIMIT_KEYS = ("variable", "max_abs", "min", "max", "hold_time")
-_GRID_TOLERANCE = 1e-9  # relative: a time that is a whole number of steps up to rounding
 
 
 def load_scenario(path, overrides=(), swaps=()) -> Scenario:
@@ -101,7 +93,7 @@ def scenario_from_dict(raw: dict, source: str = "<scenario>", base_dir: Path | N
     return scenario
 
 
-class _Checker:
+class _Checker(SectionChecks):
     """Collects problems while reading the raw dict; each problem names its source and key."""
 
     def __init__(self, source: str):
@@ -120,7 +112,7 @@ class _Checker:
                 self.problem(key, "missing: expected a table")
             return None
         if not isinstance(value, dict):
-            self.problem(key, f"expected a table, got {_kind(value)}")
+            self.problem(key, f"expected a table, got {kind_of(value)}")
             return None
         return value
 
@@ -138,7 +130,7 @@ class _Checker:
             return default
         value = table[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            self.problem(full, f"expected a number, got {_kind(value)} {value!r}")
+            self.problem(full, f"expected a number, got {kind_of(value)} {value!r}")
             return None
         if not math.isfinite(value):
             self.problem(full, f"expected a finite number, got {value!r}")
@@ -147,7 +139,7 @@ class _Checker:
 
     def ref(self, value, key: str, components: dict, allow_star: bool = False):
         if not isinstance(value, str):
-            self.problem(key, f"expected a string 'component.variable', got {_kind(value)}")
+            self.problem(key, f"expected a string 'component.variable', got {kind_of(value)}")
             return None
         try:
             ref = VariableRef.parse(value)
@@ -207,7 +199,7 @@ class _Checker:
         if too_many:
             self.problem("simulation.step_size", too_many)
             ok = False
-        if ok and not _whole_steps(stop - start, step):
+        if ok and not whole_steps(stop - start, step):
             self.problem("simulation.stop_time", f"expected stop_time - start_time to be a whole "
                          f"number of step_size = {step!r} s, got {stop - start!r} s")
             ok = False
@@ -224,7 +216,7 @@ class _Checker:
                              f"starting with a digit, none of {', '.join(RESERVED_NAMES)})")
                 continue
             if not isinstance(body, dict):
-                self.problem(prefix, f"expected a table with 'fmu', got {_kind(body)}")
+                self.problem(prefix, f"expected a table with 'fmu', got {kind_of(body)}")
                 continue
             self.unknown_keys(body, prefix + ".", _COMPONENT_KEYS)
             spec = self.component(name, body, prefix, base_dir)
@@ -235,7 +227,7 @@ class _Checker:
     def component(self, name: str, body: dict, prefix: str, base_dir: Path):
         fmu = body.get("fmu")
         if not isinstance(fmu, str) or not fmu.strip():
-            got = "nothing" if fmu is None else f"{_kind(fmu)} {fmu!r}"
+            got = "nothing" if fmu is None else f"{kind_of(fmu)} {fmu!r}"
             self.problem(prefix + ".fmu", "expected a built-in FMU name (e.g. 'EhstPlant') or "
                          f"a path to an .fmu file, got {got}")
             return None
@@ -248,7 +240,7 @@ class _Checker:
         parameters = body.get("parameters", {})
         if not isinstance(parameters, dict):
             self.problem(prefix + ".parameters",
-                         f"expected a table of name = value, got {_kind(parameters)}")
+                         f"expected a table of name = value, got {kind_of(parameters)}")
             parameters = {}
         values = {}
         for key, value in parameters.items():
@@ -267,19 +259,19 @@ class _Checker:
             if len(kinds) == 1:
                 return tuple(value)
         self.problem(key, "expected a number, boolean, string, or a non-empty array of one of "
-                     f"them, got {_kind(value)} {value!r}")
+                     f"them, got {kind_of(value)} {value!r}")
         return None
 
     def connections(self, items, components: dict) -> list[ConnectionSpec]:
         if not isinstance(items, list):
             self.problem("connections", "expected an array of tables [[connections]] with "
-                         f"'from' and 'to', got {_kind(items)}")
+                         f"'from' and 'to', got {kind_of(items)}")
             return []
         result = []
         for index, item in enumerate(items):
             prefix = f"connections[{index}]"
             if not isinstance(item, dict):
-                self.problem(prefix, f"expected a table with 'from' and 'to', got {_kind(item)}")
+                self.problem(prefix, f"expected a table with 'from' and 'to', got {kind_of(item)}")
                 continue
             self.unknown_keys(item, prefix + ".", _CONNECTION_KEYS)
             ends = []
@@ -292,7 +284,7 @@ class _Checker:
             check_units = item.get("check_units", True)
             if not isinstance(check_units, bool):
                 self.problem(f"{prefix}.check_units", f"expected true or false, got "
-                             f"{_kind(check_units)}")
+                             f"{kind_of(check_units)}")
                 continue
             if None not in ends:
                 result.append(ConnectionSpec(ends[0], ends[1], check_units))
@@ -304,7 +296,7 @@ class _Checker:
         refs: list[VariableRef] = []
         if not isinstance(items, list):
             self.problem("record.variables", "expected an array of 'component.variable' "
-                         f"strings, got {_kind(items)}")
+                         f"strings, got {kind_of(items)}")
             items = []
         for index, item in enumerate(items):
             ref = self.ref(item, f"record.variables[{index}]", components, allow_star=True)
@@ -312,150 +304,12 @@ class _Checker:
                 refs.append(ref)
         interval = self.number(table, "record", "interval", required=False)
         if interval is not None and simulation is not None:
-            if interval <= 0 or not _whole_steps(interval, simulation.step_size):
+            if interval <= 0 or not whole_steps(interval, simulation.step_size):
                 self.problem("record.interval", "expected a positive whole multiple of "
                              f"simulation.step_size = {simulation.step_size!r} s, "
                              f"got {interval!r}")
                 interval = None
         return RecordSpec(tuple(refs), interval)
-
-    def metrics(self, table, components: dict, simulation) -> MetricsSpec:
-        if table is None:
-            return MetricsSpec(enabled=False)
-        if not isinstance(table, dict):
-            self.problem("metrics", f"expected a table, got {_kind(table)}")
-            return MetricsSpec(enabled=False)
-        self.unknown_keys(table, "metrics.", _METRICS_KEYS)
-        defaults = MetricsSpec()
-        enabled = table.get("enabled", True)
-        if not isinstance(enabled, bool):
-            self.problem("metrics.enabled", f"expected true or false, got {_kind(enabled)}")
-            enabled = False
-        refs = {}
-        for key in ("reference_pose", "pose", "reference_acc", "acc"):
-            if key in table:
-                refs[key] = self.ref(table[key], f"metrics.{key}", components)
-            else:
-                refs[key] = getattr(defaults, key)
-                if enabled and refs[key].component not in components:
-                    self.problem(f"metrics.{key}", f"the default {refs[key]} names "
-                                 + no_component(refs[key].component, components)
-                                 + ": set it, or set metrics.enabled = false")
-        band = table.get("band_hz", list(defaults.band_hz))
-        if (not isinstance(band, list) or len(band) != 2
-                or any(isinstance(b, bool) or not isinstance(b, (int, float)) for b in band)
-                or not 0 < band[0] < band[1] or not math.isfinite(band[1])):
-            self.problem("metrics.band_hz", f"expected [low, high] in Hz with 0 < low < high, "
-                         f"got {band!r}")
-            band = list(defaults.band_hz)
-        start = self.number(table, "metrics", "start_time", default=0.0)
-        if simulation is not None and start is not None and not (
-                simulation.start_time <= start < simulation.stop_time):
-            self.problem("metrics.start_time", "expected a time in [start_time, stop_time) = "
-                         f"[{simulation.start_time!r}, {simulation.stop_time!r}) s, "
-                         f"got {start!r}")
-        if None in refs.values():
-            return MetricsSpec(enabled=False)
-        return MetricsSpec(enabled, band_hz=(float(band[0]), float(band[1])),
-                           start_time=start if start is not None else 0.0, **refs)
-
-
-    def interlocks(self, table, components: dict, metrics: MetricsSpec) -> InterlockSpec:
-        if table is None:
-            return InterlockSpec()
-        if not isinstance(table, dict):
-            self.problem("interlocks", f"expected a table, got {_kind(table)}")
-            return InterlockSpec()
-        self.unknown_keys(table, "interlocks.", _INTERLOCK_KEYS)
-        enabled = table.get("enabled", True)
-        if not isinstance(enabled, bool):
-            self.problem("interlocks.enabled", f"expected true or false, got {_kind(enabled)}")
-            enabled = True
-        bound = None
-        if "pose_error_max" in table:
-            bound = self.pose_error_bound(table["pose_error_max"])
-            if bound is not None and not metrics.enabled:
-                self.problem("interlocks.pose_error_max", "bounds |reference_pose - pose| of "
-                             "the [metrics] signals: expected a [metrics] table naming them")
-        hold = self.hold_time(table, "interlocks")
-        items = table.get("limit", [])
-        if not isinstance(items, list):
-            self.problem("interlocks.limit", "expected an array of tables [[interlocks.limit]] "
-                         f"with 'variable' and 'max_abs' (or 'min'/'max'), got {_kind(items)}")
-            items = []
-        limits = []
-        for index, item in enumerate(items):
-            limit = self.limit(item, f"interlocks.limit[{index}]", components)
-            if limit is not None:
-                limits.append(limit)
-        return InterlockSpec(enabled, bound, hold, tuple(limits))
-
-    def pose_error_bound(self, value) -> tuple[float, ...] | None:
-        key = "interlocks.pose_error_max"
-        values = value if isinstance(value, list) else [value]
-        if isinstance(value, list) and len(values) != len(AXES):
-            values = []
-        if not values or any(isinstance(v, bool) or not isinstance(v, (int, float))
-                             or not math.isfinite(v) or v <= 0 for v in values):
-            self.problem(key, "expected a positive number (m for X Y Z, rad for Rx Ry Rz) or "
-                         f"an array of {len(AXES)} ({' '.join(AXES)}), got {_kind(value)} "
-                         f"{value!r}")
-            return None
-        return tuple(float(v) for v in values) * (len(AXES) if len(values) == 1 else 1)
-
-    def hold_time(self, table: dict, prefix: str) -> float:
-        hold = self.number(table, prefix, "hold_time", default=0.0)
-        if hold is not None and hold < 0:
-            self.problem(f"{prefix}.hold_time", f"expected a time >= 0 (s), got {hold!r}")
-            hold = None
-        return 0.0 if hold is None else hold
-
-    def limit(self, item, prefix: str, components: dict) -> LimitSpec | None:
-        if not isinstance(item, dict):
-            self.problem(prefix, "expected a table with 'variable' and 'max_abs' (or 'min'/"
-                         f"'max'), got {_kind(item)}")
-            return None
-        self.unknown_keys(item, prefix + ".", _LIMIT_KEYS)
-        if "variable" not in item:
-            self.problem(f"{prefix}.variable", "missing: expected 'component.variable'")
-            ref = None
-        else:
-            ref = self.ref(item["variable"], f"{prefix}.variable", components)
-        hold = self.hold_time(item, prefix)
-        bounds = {}
-        for key in ("max_abs", "min", "max"):
-            if key in item:
-                bounds[key] = self.number(item, prefix, key)
-        if None in bounds.values() or ref is None:
-            return None
-        if not bounds or ("max_abs" in bounds and len(bounds) > 1):
-            self.problem(prefix, "expected either 'max_abs' or one or both of 'min' and 'max', "
-                         f"got {', '.join(bounds) or 'none of them'}")
-            return None
-        if "max_abs" in bounds:
-            if bounds["max_abs"] <= 0:
-                self.problem(f"{prefix}.max_abs", "expected a positive number, got "
-                             f"{bounds['max_abs']!r}")
-                return None
-            low, high = -bounds["max_abs"], bounds["max_abs"]
-        else:
-            low, high = bounds.get("min", -math.inf), bounds.get("max", math.inf)
-            if not low < high:
-                self.problem(f"{prefix}.max", f"expected max > min = {low!r}, got {high!r}")
-                return None
-        return LimitSpec(ref, low, high, hold, prefix)
-
-
-def _whole_steps(duration: float, step: float) -> bool:
-    ratio = duration / step
-    if not math.isfinite(ratio):  # e.g. 1e300 / 1e-300
-        return False
-    return abs(ratio - round(ratio)) <= _GRID_TOLERANCE * max(1.0, abs(ratio))
-
-
-def _kind(value) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
-            list: "an array", dict: "a table"}.get(type(value), type(value).__name__)
 
 
 def _resolve_file(value, base_dir: Path):

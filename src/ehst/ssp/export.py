@@ -40,9 +40,9 @@ from ..cosim.system import System, resolve_system
 from ..errors import EhstError
 from ..files import write_reproducible_zip
 from ..fmi.units import UnitDefinition, fmu_unit_definitions, unit_definition
+from .unpack import SSD_NAME
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, fmt, q
 
-SSD_NAME = "SystemStructure.ssd"
 _KINDS = {"input": "input", "output": "output", "parameter": "parameter",
           "calculatedParameter": "calculatedParameter"}
 _TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String",

@@ -26,17 +26,11 @@ Mapping SSP -> scenario:
 
 from __future__ import annotations
 
-import hashlib
-import os
-import shutil
-import tempfile
-import zipfile
 from pathlib import Path
 from urllib.parse import unquote, urlparse
 
 from fmpy import read_model_description
 
-from ..archive import ArchiveError, check_archive, safe_extract
 from ..cosim.errors import Problem, ScenarioError
 from ..cosim.interface import FmuInterface, FmuLoadError
 from ..cosim.loader import scenario_from_dict
@@ -44,9 +38,9 @@ from ..cosim.model import Scenario
 from ..fmi.ports import VECTOR_ELEMENT
 from ..fmi.units import UnitDefinition, fmu_unit_definitions, unit_definition
 from .reader import SsdComponent, SsdSystem, read_ssd
+from .unpack import unpack_ssp
 from .xmlns import q
 
-SSD_NAME = "SystemStructure.ssd"
 SSP_SUFFIXES = (".ssp", ".ssd")
 _CAUSALITY = {"input": "input", "output": "output", "parameter": "parameter",
               "calculatedParameter": "calculatedParameter"}
@@ -78,7 +72,7 @@ def load_system(path, overrides=(), swaps=(), extract_dir=None) -> Scenario:
     source = str(path)
     suffix = path.suffix.lower()
     if suffix == ".ssp":
-        ssd_path = _extract(path, source, extract_dir)
+        ssd_path = unpack_ssp(path, source, extract_dir)
     elif suffix == ".ssd":
         if not path.is_file():
             raise ScenarioError([Problem(source, "(file)", "no such SSD file")])
@@ -96,44 +90,6 @@ def load_system(path, overrides=(), swaps=(), extract_dir=None) -> Scenario:
         raise ScenarioError(problems)
     return scenario_from_dict(raw, source=source, base_dir=ssd_path.parent,
                               overrides=overrides, swaps=swaps, path=path)
-
-
-def _extract(path: Path, source: str, extract_dir) -> Path:
-    """Unpack the archive (once per content) and return its SystemStructure.ssd."""
-    try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise ScenarioError([Problem(source, "(file)", f"cannot read the archive: "
-                                     f"{error.strerror or error}")]) from None
-    if extract_dir is None:
-        from ..fmi.build import cache_dir
-
-        extract_dir = cache_dir() / "ssp" / hashlib.sha256(data).hexdigest()[:16]
-    target = Path(extract_dir)
-    if (target / SSD_NAME).is_file():
-        return target / SSD_NAME
-    if not zipfile.is_zipfile(path):
-        raise ScenarioError([Problem(source, "(file)", "not an SSP archive (not a zip "
-                                     "file)")])
-    try:
-        names = [info.filename for info in check_archive(path)]
-        if SSD_NAME not in names:
-            raise ScenarioError([Problem(source, SSD_NAME, "missing: an SSP archive "
-                                         f"holds its system in {SSD_NAME} at its root")])
-        target.parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=".ssp_", dir=target.parent))
-        try:
-            safe_extract(path, staging)
-        except ArchiveError:
-            shutil.rmtree(staging, ignore_errors=True)
-            raise
-    except ArchiveError as error:
-        raise ScenarioError([Problem(source, "(file)", error.detail)]) from None
-    try:
-        os.replace(staging, target)
-    except OSError:  # another process unpacked the same archive meanwhile
-        shutil.rmtree(staging, ignore_errors=True)
-    return target / SSD_NAME
 
 
 class _Translator:
