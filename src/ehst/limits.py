@@ -72,7 +72,7 @@ STRING_LENGTH = Limit("string_length", 4096, "characters")
 ARRAY_LENGTH = Limit("array_length", 100_000, "array elements")
 #: Communication steps of one run, (stop_time - start_time) / step_size.
 STEPS = Limit("steps", 10_000_000, "communication steps")
-#: Values the recorder keeps in memory, rows x (1 + columns) (8 bytes each).
+#: Values a run records, rows x (1 + columns), 8 bytes each in its row spool on disk.
 RECORD_VALUES = Limit("record_values", 100_000_000, "recorded values (rows x columns)")
 #: Members of one zip archive (FMU or SSP).
 ARCHIVE_MEMBERS = Limit("archive_members", 10_000, "archive members")

@@ -57,7 +57,7 @@ def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
     error = lib.vector("reference.pose_ref")[:, :3] - lib.vector("mapping.pose")[:, :3]
     rms = np.sqrt(np.mean(error ** 2, axis=0))
     ours = [metrics["pose_error"][axis]["rms"] for axis in AXES]
-    # the brief's criterion: pose-error RMS on X, Y, Z within 1 % of ehst's jacobi run
+    # the agreement asked of libcosim: pose-error RMS on X, Y, Z within 1 % of ehst's jacobi run
     assert_allclose(rms, ours, rtol=0.01)
     # and, stronger: the same trajectories (same FMUs, same transfer order; the measured
     # difference is 0; 1e-12 m allows for floating-point reordering only)

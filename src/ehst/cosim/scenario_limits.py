@@ -70,7 +70,8 @@ def steps_problem(start: float, stop: float, step: float) -> str | None:
 
 def record_size_problem(scenario, recorded) -> str | None:
     """None if the recorder's rows x (1 + columns) values fit the limit, else the message
-    (the recorder keeps them all in memory, 8 bytes each)."""
+    (the recorder writes them to a row spool on disk, 8 bytes each: the limit bounds that
+    file and what reading a whole result back into memory costs)."""
     interval = scenario.record.interval
     every = 1 if interval is None else max(1, round(interval / scenario.simulation.step_size))
     rows = scenario.simulation.n_steps // every + 1

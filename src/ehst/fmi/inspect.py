@@ -10,7 +10,7 @@ start values, units) and ehst's own checks:
 * dependencies: every output is listed in ModelStructure/Outputs with its ``dependencies``
   given (an absent attribute means "every input": a master that trusts it sees false
   algebraic loops) and in InitialUnknowns;
-* port contract (DESIGN.md): the ports of the model's role (plant, mapping, reference,
+* port contract (docs/architecture.md): the ports of the model's role (plant, mapping, reference,
   controller, stabilizer, sensor) with their sizes, causalities and units; a plant and a reference
   have no direct feedthrough.
 
@@ -33,7 +33,7 @@ from .units import pose_units as _pose
 _CONTROLLER_INPUTS = {"pose_ref": _pose(), "vel_ref": _pose("/s"), "acc_ref": _pose("/s2"),
                       "jerk_ref": _pose("/s3"), "pose": _pose(), "vel": _pose("/s"),
                       "acc": _pose("/s2")}
-#: role -> causality -> port -> units (one per element); DESIGN.md's port table
+#: role -> causality -> port -> units (one per element); the port table of docs/architecture.md
 CONTRACTS = {
     "plant": {"input": {"i_valve": ("A",) * 8, "i_offset": ("A",) * 8},
               "output": {"x_act": ("m",) * 8, "v_act": ("m/s",) * 8, "a_act": ("m/s2",) * 8,
@@ -332,7 +332,7 @@ def _dependency_problems(info: FmuInfo) -> list[str]:
 
 
 def contract_problems(info: FmuInfo, role: str) -> list[str]:
-    """Ports of ``role`` (DESIGN.md's table) that the FMU lacks or declares differently."""
+    """Ports of ``role`` (docs/architecture.md's table) that the FMU lacks or declares differently."""
     if role not in CONTRACTS:
         raise ValueError(f"unknown role '{role}': expected one of {', '.join(CONTRACTS)}")
     ports = {(p.name, p.causality): p for p in info.ports}
