@@ -33,6 +33,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from fmpy.util import write_csv  # quoted names, floats that read back exactly
 
 from .. import __version__
 from ..archive import safe_extract
@@ -143,14 +144,6 @@ def input_table(fmu, stop_time: float = STOP_TIME,
     return _structured(time, {v.name: input_values(v.name, v.unit or (
         v.declaredType.unit if v.declaredType is not None else None), time)
         for v in variables})
-
-
-def write_csv(path: Path, table: np.ndarray) -> None:
-    """Cross-check CSV: quoted names, then one row per time, floats that read back exactly."""
-    names = table.dtype.names
-    lines = [",".join(f'"{n}"' for n in names)]
-    lines += [",".join(repr(float(row[n])) for n in names) for row in table]
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def write_opt(path: Path, stop_time: float = STOP_TIME, step_size: float = STEP_SIZE) -> None:

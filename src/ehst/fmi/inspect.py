@@ -332,7 +332,8 @@ def _dependency_problems(info: FmuInfo) -> list[str]:
 
 
 def contract_problems(info: FmuInfo, role: str) -> list[str]:
-    """Ports of ``role`` (docs/architecture.md's table) that the FMU lacks or declares differently."""
+    """Ports of ``role`` (the table of docs/architecture.md) the FMU lacks or declares
+    differently."""
     if role not in CONTRACTS:
         raise ValueError(f"unknown role '{role}': expected one of {', '.join(CONTRACTS)}")
     ports = {(p.name, p.causality): p for p in info.ports}
