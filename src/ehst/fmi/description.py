@@ -9,9 +9,9 @@ from xml.etree.ElementTree import Element, SubElement
 from .units import BASE, base_exponents
 
 
-def complete_model_description(root: Element, ports: dict, outputs: list) -> Element:
+def complete_model_description(root: Element, ports: dict, output_ports: list) -> Element:
     """Add to pythonfmu's ``root`` the units of every port (``ports``: name -> Port) and the
-    ModelStructure of ``outputs`` (Ports with a dependency ``pattern``); return ``root``."""
+    ModelStructure of ``output_ports`` (Ports with a dependency ``pattern``); return ``root``."""
     unit_by_scalar: dict[str, str] = {}
     for port in ports.values():
         for scalar, unit in zip(port.scalar_names(), port.units, strict=True):
@@ -33,7 +33,7 @@ def complete_model_description(root: Element, ports: dict, outputs: list) -> Ele
         structure.remove(child)
     outputs = SubElement(structure, "Outputs")
     initial = SubElement(structure, "InitialUnknowns")
-    for port in outputs:
+    for port in output_ports:
         for k, scalar in enumerate(port.scalar_names()):
             deps = []
             for dep, matrix in port.pattern.items():
