@@ -6,7 +6,7 @@
    connections) and for (c) + a pose-error bound on 6 axes + a limit on the 8 actuator
    strokes. No FMU runs: this is the check's own cost.
 2. Per step of ``simulate`` on the chain of 5 trivial test FMUs of
-   ``tests/cosim/bench_master_overhead.py`` (20 000 steps, as 10 s at 0.5 ms), where the
+   ``benchmarks/master_overhead.py`` (20 000 steps, as 10 s at 0.5 ms), where the
    master's own cost is the largest share of a step: without any check (the interlocks
    replaced by a stub, as the master was before them), with (c) alone, and with (c) plus two
    limits. Each figure is the fastest of 5 runs (the machine is shared).
@@ -22,11 +22,11 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "tests" / "cosim"))
+sys.path.insert(0, str(REPO / "tests"))
 
 import numpy as np  # noqa: E402
-from bench_master_overhead import SCENARIO as CHAIN  # noqa: E402
 from cosim_testkit import build_test_fmus, write_scenario  # noqa: E402
+from master_overhead import SCENARIO as CHAIN  # noqa: E402
 
 from ehst.cosim import load_scenario, resolve_system, simulate  # noqa: E402
 from ehst.cosim import master as master_module  # noqa: E402

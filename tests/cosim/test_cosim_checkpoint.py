@@ -16,34 +16,6 @@ from numpy.testing import assert_array_equal
 from ehst.cosim import load_scenario, resolve_system, simulate
 from ehst.cosim.checkpoint import Checkpointing, fingerprint, latest_checkpoint
 
-SCENARIO = """
-[simulation]
-stop_time = 0.05
-step_size = 0.001
-algorithm = "{algorithm}"
-[components.src]
-fmu = "{{CosimCounter}}"
-[components.d1]
-fmu = "{{CosimDelay}}"
-[components.g]
-fmu = "{{CosimGain}}"
-parameters = {{ k = 0.5 }}
-[components.i]
-fmu = "{{CosimIntegrator}}"
-[[connections]]
-from = "src.y"
-to = "d1.u"
-[[connections]]
-from = "d1.y"
-to = "g.u"
-[[connections]]
-from = "g.y"
-to = "i.u"
-[record]
-variables = ["d1.y", "g.y", "i.x"]
-interval = 0.002
-"""
-
 
 class StopAt:
     """A stop request at step ``k`` (asked once per communication point)."""
@@ -59,7 +31,8 @@ class StopAt:
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 def test_resume_from_a_checkpoint_gives_the_uninterrupted_rows(scenario_file, tmp_path,
                                                                algorithm):
-    system = resolve_system(load_scenario(scenario_file(SCENARIO.format(algorithm=algorithm))))
+    path = scenario_file("delay_gain_integrator", [f"simulation.algorithm={algorithm}"])
+    system = resolve_system(load_scenario(path))
     with simulate(system, csv_path=tmp_path / "full.csv") as full:
         assert full.complete
         expected = full.rows

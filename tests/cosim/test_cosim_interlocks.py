@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from cosim_testkit import template_text
 from numpy.testing import assert_array_equal
 
 from ehst.cosim.errors import InterlockError, ScenarioError
@@ -24,42 +25,18 @@ from ehst.cosim.system import resolve_system
 H = 0.001  # s
 N = 10  # steps
 
-BASE = """
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-algorithm = "{algorithm}"
-[components.src]
-fmu = "{{CosimCounter}}"
-[components.g]
-fmu = "{{CosimGain}}"
-parameters = {{ k = {gain} }}
-[[connections]]
-from = "src.y"
-to = "g.u"
-[[connections]]
-from = "src.y6"
-to = "g.u6"
-[record]
-variables = ["src.y", "g.y"]
-"""
-
-METRICS = """
-[metrics]
-reference_pose = "src.y6"
-pose = "g.y6"
-reference_acc = "src.y6"
-acc = "g.y6"
-"""
+METRICS = ['metrics.reference_pose="src.y6"', 'metrics.pose="g.y6"',
+           'metrics.reference_acc="src.y6"', 'metrics.acc="g.y6"']
 
 
-def system_of(scenario_file, text, overrides=()):
-    return resolve_system(load_scenario(scenario_file(text), overrides))
+def system_of(scenario_file, template, overrides=()):
+    return resolve_system(load_scenario(scenario_file(template, overrides)))
 
 
-def run(scenario_file, text, algorithm="gauss-seidel", gain=2.0, **kwargs):
-    return simulate(system_of(scenario_file, BASE.format(algorithm=algorithm, gain=gain)
-                              + text), **kwargs)
+def run(run_scenario, overrides=(), algorithm="gauss-seidel", gain=2.0, **kwargs):
+    """The counter into a gain (tests/scenarios/counter_gain_pair.toml) with ``overrides``."""
+    return run_scenario("counter_gain_pair", [f"simulation.algorithm={algorithm}",
+                                              f"g.k={gain}", *overrides], **kwargs)
 
 
 def assert_stopped_at(result, k: int) -> None:
@@ -72,14 +49,11 @@ def assert_stopped_at(result, k: int) -> None:
 
 # ---------------------------------------------------------------------------- (b) limits
 @pytest.mark.parametrize("algorithm,step", [("gauss-seidel", 4), ("jacobi", 5)])
-def test_limit_on_an_output_trips_at_the_first_point_beyond_it(scenario_file, tmp_path,
+def test_limit_on_an_output_trips_at_the_first_point_beyond_it(run_scenario, tmp_path,
                                                                 algorithm, step):
     # g.y = 2 k under gauss-seidel (first beyond 7.5 at k = 4), 2 (k - 1) under jacobi (k = 5)
-    result = run(scenario_file, """
-    [[interlocks.limit]]
-    variable = "g.y"
-    max_abs = 7.5
-    """, algorithm=algorithm, csv_path=tmp_path / "results.csv")
+    result = run(run_scenario, ['interlocks.limit=[{variable = "g.y", max_abs = 7.5}]'],
+                 algorithm=algorithm, csv_path=tmp_path / "results.csv")
     assert_stopped_at(result, step)
     trip = result.interlock
     assert (trip.interlock, trip.key, trip.variable) == ("limit", "interlocks.limit[0]", "g.y")
@@ -96,41 +70,33 @@ def test_limit_on_an_output_trips_at_the_first_point_beyond_it(scenario_file, tm
 
 @pytest.mark.parametrize("limit,step,variable,value", [
     # a vector element, one-sided: src.y6[3] = 3 k > 10 first at k = 4
-    ('variable = "src.y6[3]"\nmax = 10.0', 4, "src.y6[3]", 12.0),
+    ('{variable = "src.y6[3]", max = 10.0}', 4, "src.y6[3]", 12.0),
     # a whole vector: the largest element y6[6] = 6 k > 20 first at k = 4, before y6[5] (k=5)
-    ('variable = "src.y6"\nmin = -1.0\nmax = 20.0', 4, "src.y6[6]", 24.0),
+    ('{variable = "src.y6", min = -1.0, max = 20.0}', 4, "src.y6[6]", 24.0),
     # an input driven by a connection is read as its source: g.u = k > 2.5 first at k = 3
-    ('variable = "g.u"\nmax_abs = 2.5', 3, "g.u", 3.0),
+    ('{variable = "g.u", max_abs = 2.5}', 3, "g.u", 3.0),
     # a lower bound: src.y = k is below min = 0.5 at k = 0 already
-    ('variable = "src.y"\nmin = 0.5', 0, "src.y", 0.0),
+    ('{variable = "src.y", min = 0.5}', 0, "src.y", 0.0),
 ])
-def test_limits_on_elements_vectors_inputs_and_lower_bounds(scenario_file, limit, step,
+def test_limits_on_elements_vectors_inputs_and_lower_bounds(run_scenario, limit, step,
                                                             variable, value):
-    result = run(scenario_file, "[[interlocks.limit]]\n" + limit + "\n")
+    result = run(run_scenario, [f"interlocks.limit=[{limit}]"])
     assert_stopped_at(result, step)
     assert (result.interlock.variable, result.interlock.value) == (variable, value)
 
 
 def test_a_limit_on_a_variable_neither_connected_nor_recorded_is_read_every_step(
-        scenario_file):
+        run_scenario):
     # g.y6 = 2 k (1..6) is not connected and not recorded: the plan reads it for the interlock
-    result = run(scenario_file, """
-    [[interlocks.limit]]
-    variable = "g.y6[1]"
-    max_abs = 5.0
-    """)
+    result = run(run_scenario, ['interlocks.limit=[{variable = "g.y6[1]", max_abs = 5.0}]'])
     assert_stopped_at(result, 3)
     assert (result.interlock.variable, result.interlock.value) == ("g.y6[1]", 6.0)
 
 
-def test_hold_time_delays_the_trip_by_whole_steps(scenario_file):
+def test_hold_time_delays_the_trip_by_whole_steps(run_scenario):
     # src.y = k is beyond 2.5 from k = 3 on; hold_time 3 ms = 3 steps: trip at k = 6
-    result = run(scenario_file, """
-    [[interlocks.limit]]
-    variable = "src.y"
-    max_abs = 2.5
-    hold_time = 0.003
-    """)
+    result = run(run_scenario, ['interlocks.limit=[{variable = "src.y", max_abs = 2.5, '
+                                'hold_time = 0.003}]'])
     assert_stopped_at(result, 6)
     trip = result.interlock
     assert (trip.value, trip.hold_time) == (6.0, 0.003)
@@ -138,27 +104,20 @@ def test_hold_time_delays_the_trip_by_whole_steps(scenario_file):
     assert "(beyond it for 0.003 s, hold_time 0.003 s)" in trip.describe()
 
 
-def test_the_last_point_is_checked_too(scenario_file):
+def test_the_last_point_is_checked_too(run_scenario):
     # src.y = k first exceeds 9.5 at k = 10 = N, the stop time: a trip, not a complete run
-    result = run(scenario_file, """
-    [[interlocks.limit]]
-    variable = "src.y"
-    max_abs = 9.5
-    """)
+    result = run(run_scenario, ['interlocks.limit=[{variable = "src.y", max_abs = 9.5}]'])
     assert_stopped_at(result, N)
 
 
 # ---------------------------------------------------------------------------- (a) pose error
 @pytest.mark.parametrize("hold,step,value", [(0.0, 3, 7.5), (0.002, 5, 12.5)])
-def test_pose_error_trips_on_the_first_axis_beyond_its_bound(scenario_file, hold, step, value):
+def test_pose_error_trips_on_the_first_axis_beyond_its_bound(run_scenario, hold, step, value):
     # pose = 0.5 * reference: error on axis i (1..6) is 0.5 k i; beyond 7 first at k = 3 on
     # Ry (7.5) and Rz (9): Ry is reported (axis order). With hold_time 2 ms (2 steps) the trip
     # comes 2 steps later, k = 5, Ry's error then 0.5 * 5 * 5 = 12.5.
-    result = run(scenario_file, METRICS + f"""
-    [interlocks]
-    pose_error_max = 7.0
-    hold_time = {hold}
-    """, gain=0.5)
+    result = run(run_scenario, METRICS + ["interlocks.pose_error_max=7.0",
+                                          f"interlocks.hold_time={hold}"], gain=0.5)
     assert_stopped_at(result, step)
     trip = result.interlock
     assert (trip.interlock, trip.key, trip.variable, trip.value) == (
@@ -169,38 +128,18 @@ def test_pose_error_trips_on_the_first_axis_beyond_its_bound(scenario_file, hold
         f"src.y6[5] - g.y6[5] = {value:g} rad, beyond +-7 rad")
 
 
-def test_pose_error_bounds_per_axis(scenario_file):
+def test_pose_error_bounds_per_axis(run_scenario):
     # errors 0.5 k (1..6): X's bound 1.2 is passed first, at k = 3 (1.5)
-    result = run(scenario_file, METRICS + """
-    [interlocks]
-    pose_error_max = [1.2, 100, 100, 100, 100, 100]
-    """, gain=0.5)
+    result = run(run_scenario, METRICS + ["interlocks.pose_error_max=[1.2, 100, 100, 100, 100, "
+                                          "100]"], gain=0.5)
     assert_stopped_at(result, 3)
     assert (result.interlock.variable, result.interlock.value) == ("pose_error[X]", 1.5)
 
 
 # ---------------------------------------------------------------------------- (c) non-finite
-SPIKE = """
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-algorithm = "{algorithm}"
-[components.src]
-fmu = "{{CosimCounter}}"
-[components.spike]
-fmu = "{{CosimSpike}}"
-parameters = {{ at_time = 0.004, kind = "{kind}" }}
-[components.d]
-fmu = "{{CosimDelay}}"
-[[connections]]
-from = "src.y"
-to = "spike.u"
-[[connections]]
-from = "spike.y"
-to = "d.u"
-[record]
-variables = ["src.y", "spike.y", "d.y"]
-"""
+def spike(algorithm: str, kind: str) -> list[str]:
+    """Overrides of tests/scenarios/spike.toml: the algorithm and the spike's kind."""
+    return [f"simulation.algorithm={algorithm}", f'spike.kind="{kind}"']
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
@@ -210,7 +149,7 @@ def test_a_non_finite_value_on_a_connection_trips_naming_the_fmu(scenario_file, 
     # spike.y turns non-finite from t = 4 h on (under jacobi it is read after the step to t_4
     # too: spike.y has no state, the spike depends on time only). Without the interlock the
     # delay would reject its next step (fmi2Discard, naming the delay, not the source).
-    system = system_of(scenario_file, SPIKE.format(algorithm=algorithm, kind=kind))
+    system = system_of(scenario_file, "spike", spike(algorithm, kind))
     result = simulate(system, csv_path=tmp_path / "results.csv")
     assert_stopped_at(result, 4)
     trip = result.interlock
@@ -228,29 +167,20 @@ def test_a_non_finite_value_on_a_connection_trips_naming_the_fmu(scenario_file, 
 
 
 # ---------------------------------------------------------------------------- unaffected
-WITHIN = """
-[interlocks]
-pose_error_max = 1000.0
-hold_time = 0.002
-[[interlocks.limit]]
-variable = "g.y6"
-max_abs = 1000.0
-[[interlocks.limit]]
-variable = "g.u"
-min = -1.0
-"""
+WITHIN = ["interlocks.pose_error_max=1000.0", "interlocks.hold_time=0.002",
+          'interlocks.limit=[{variable = "g.y6", max_abs = 1000.0}, {variable = "g.u", '
+          'min = -1.0}]']
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
-def test_a_run_within_its_limits_is_bit_identical_to_one_without_interlocks(scenario_file,
+def test_a_run_within_its_limits_is_bit_identical_to_one_without_interlocks(run_scenario,
                                                                            algorithm):
     # g.y6 is read only for the interlock (neither connected nor recorded): the plan gains a
     # read, the recorded values must not change at all
-    plain = run(scenario_file, METRICS, algorithm=algorithm, gain=0.5)
-    guarded = run(scenario_file, METRICS + WITHIN, algorithm=algorithm, gain=0.5)
-    off = run(scenario_file, METRICS + WITHIN.replace("[interlocks]\n",
-                                                      "[interlocks]\nenabled = false\n"),
-              algorithm=algorithm, gain=0.5)
+    plain = run(run_scenario, METRICS, algorithm=algorithm, gain=0.5)
+    guarded = run(run_scenario, METRICS + WITHIN, algorithm=algorithm, gain=0.5)
+    off = run(run_scenario, METRICS + WITHIN + ["interlocks.enabled=false"], algorithm=algorithm,
+              gain=0.5)
     for result in (plain, guarded, off):
         assert result.complete and result.interlock is None and result.steps == N
     assert guarded.columns == plain.columns
@@ -258,25 +188,16 @@ def test_a_run_within_its_limits_is_bit_identical_to_one_without_interlocks(scen
     assert_array_equal(off.rows, plain.rows)
 
 
-def test_enabled_false_switches_bounds_and_limits_off(scenario_file):
-    result = run(scenario_file, """
-    [interlocks]
-    enabled = false
-    [[interlocks.limit]]
-    variable = "src.y"
-    max_abs = 0.5
-    """)
+def test_enabled_false_switches_bounds_and_limits_off(run_scenario):
+    result = run(run_scenario, ["interlocks.enabled=false",
+                                'interlocks.limit=[{variable = "src.y", max_abs = 0.5}]'])
     assert result.complete
 
 
 def test_hold_counter_restarts_when_the_quantity_comes_back_within_its_limit(scenario_file):
     # Library level: the checker on a resolved plan, values written by hand
-    system = system_of(scenario_file, BASE.format(algorithm="gauss-seidel", gain=2.0) + """
-    [[interlocks.limit]]
-    variable = "src.y"
-    max_abs = 1.0
-    hold_time = 0.002
-    """)
+    system = system_of(scenario_file, "counter_gain_pair", [
+        'interlocks.limit=[{variable = "src.y", max_abs = 1.0, hold_time = 0.002}]'])
     plan = Plan(system)
     checker = Interlocks(system, plan)
     slot = plan.slot[(system.index("src"), system.watched[0].vrs[0])]
@@ -290,45 +211,46 @@ def test_hold_counter_restarts_when_the_quantity_comes_back_within_its_limit(sce
 
 
 # ---------------------------------------------------------------------------- scenario errors
-@pytest.mark.parametrize("text,expected", [
-    ("[interlocks]\npose_max = 1.0\n",
+@pytest.mark.parametrize("override,expected", [
+    ("interlocks.pose_max=1.0",
      "interlocks.pose_max: unknown key: expected one of enabled, pose_error_max, hold_time, "
      "limit"),
-    ("[interlocks]\npose_error_max = 'big'\n",
+    ("interlocks.pose_error_max='big'",
      "interlocks.pose_error_max: expected a positive number (m for X Y Z, rad for Rx Ry Rz) or "
      "an array of 6 (X Y Z Rx Ry Rz), got a string 'big'"),
-    ("[interlocks]\npose_error_max = [1.0, 2.0]\n",
+    ("interlocks.pose_error_max=[1.0, 2.0]",
      "interlocks.pose_error_max: expected a positive number"),
-    ("[interlocks]\npose_error_max = 1.0\n",
+    ("interlocks.pose_error_max=1.0",
      "interlocks.pose_error_max: bounds |reference_pose - pose| of the [metrics] signals: "
      "expected a [metrics] table naming them"),
-    ("[interlocks]\nhold_time = -1.0\n",
+    ("interlocks.hold_time=-1.0",
      "interlocks.hold_time: expected a time >= 0 (s), got -1.0"),
-    ("[interlocks]\nenabled = 1\n", "interlocks.enabled: expected true or false, got an integer"),
-    ("[interlocks]\nlimit = 3\n", "interlocks.limit: expected an array of tables "
+    ("interlocks.enabled=1", "interlocks.enabled: expected true or false, got an integer"),
+    ("interlocks.limit=3", "interlocks.limit: expected an array of tables "
      "[[interlocks.limit]] with 'variable' and 'max_abs' (or 'min'/'max'), got an integer"),
-    ("[[interlocks.limit]]\nmax_abs = 1.0\n",
+    ("interlocks.limit=[{max_abs = 1.0}]",
      "interlocks.limit[0].variable: missing: expected 'component.variable'"),
-    ("[[interlocks.limit]]\nvariable = 'pump.p'\nmax_abs = 1.0\n",
+    ("interlocks.limit=[{variable = 'pump.p', max_abs = 1.0}]",
      "interlocks.limit[0].variable: no component 'pump' in the scenario (components: src, g)"),
-    ("[[interlocks.limit]]\nvariable = 'src.y'\nmax_abs = 1.0\nmax = 2.0\n",
+    ("interlocks.limit=[{variable = 'src.y', max_abs = 1.0, max = 2.0}]",
      "interlocks.limit[0]: expected either 'max_abs' or one or both of 'min' and 'max', got "
      "max_abs, max"),
-    ("[[interlocks.limit]]\nvariable = 'src.y'\n",
+    ("interlocks.limit=[{variable = 'src.y'}]",
      "interlocks.limit[0]: expected either 'max_abs' or one or both of 'min' and 'max', got "
      "none of them"),
-    ("[[interlocks.limit]]\nvariable = 'src.y'\nmin = 2.0\nmax = 1.0\n",
+    ("interlocks.limit=[{variable = 'src.y', min = 2.0, max = 1.0}]",
      "interlocks.limit[0].max: expected max > min = 2.0, got 1.0"),
-    ("[[interlocks.limit]]\nvariable = 'src.y'\nmax_abs = -1.0\n",
+    ("interlocks.limit=[{variable = 'src.y', max_abs = -1.0}]",
      "interlocks.limit[0].max_abs: expected a positive number, got -1.0"),
-    ("[[interlocks.limit]]\nvariable = 'src.y'\nmax_abs = '1'\n",
+    ("interlocks.limit=[{variable = 'src.y', max_abs = '1'}]",
      "interlocks.limit[0].max_abs: expected a number, got a string '1'"),
-    ("[[interlocks.limit]]\nvariable = 'src.y'\nmax_abs = 1.0\nunit = 'm'\n",
+    ("interlocks.limit=[{variable = 'src.y', max_abs = 1.0, unit = 'm'}]",
      "interlocks.limit[0].unit: unknown key: expected one of variable, max_abs, min, max, "
      "hold_time"),
 ])
-def test_interlock_table_problems_name_file_key_and_expectation(scenario_file, text, expected):
-    path = scenario_file(BASE.format(algorithm="gauss-seidel", gain=2.0) + text)
+def test_interlock_table_problems_name_file_key_and_expectation(scenario_file, override,
+                                                              expected):
+    path = scenario_file("counter_gain_pair", [override])
     with pytest.raises(ScenarioError) as error:
         load_scenario(path)
     assert f"{path}: {expected}" in str(error.value)
@@ -344,23 +266,23 @@ def test_interlock_table_problems_name_file_key_and_expectation(scenario_file, t
      "Real variables only"),
 ])
 def test_interlock_variables_are_checked_against_the_fmus(scenario_file, limit, expected):
-    path = scenario_file(BASE.format(algorithm="gauss-seidel", gain=2.0)
-                         + f"[[interlocks.limit]]\nvariable = '{limit}'\nmax_abs = 1.0\n")
+    path = scenario_file("counter_gain_pair",
+                         [f"interlocks.limit=[{{variable = '{limit}', max_abs = 1.0}}]"])
     with pytest.raises(ScenarioError) as error:
         resolve_system(load_scenario(path))
     assert str(error.value) == f"{path}: {expected}"
 
 
 def test_an_input_no_connection_drives_cannot_be_watched(scenario_file):
-    text = BASE.format(algorithm="gauss-seidel", gain=2.0).replace(
+    text = template_text("counter_gain_pair").replace(
         '[[connections]]\nfrom = "src.y6"\nto = "g.u6"\n', "")
-    path = scenario_file(text + "[[interlocks.limit]]\nvariable = 'g.u6'\nmax_abs = 1.0\n")
+    path = scenario_file(text, ["interlocks.limit=[{variable = 'g.u6', max_abs = 1.0}]"])
     with pytest.raises(ScenarioError, match=r"'g.u6' is an input no connection drives"):
         resolve_system(load_scenario(path))
 
 
 def test_a_set_option_reports_against_itself(scenario_file):
-    path = scenario_file(BASE.format(algorithm="gauss-seidel", gain=2.0) + METRICS)
+    path = scenario_file("counter_gain_pair", METRICS)
     with pytest.raises(ScenarioError) as error:
         load_scenario(path, ["interlocks.pose_error_max=-1"])
     assert str(error.value).startswith("--set interlocks.pose_error_max: "
@@ -377,10 +299,9 @@ def test_a_set_option_reports_against_itself(scenario_file):
 def test_a_non_finite_watched_variable_off_the_connections_trips_its_limit(scenario_file, kind,
                                                                            bounds):
     # spike.y drives nothing: (c) does not see it, its limit does (NaN is beyond any limit)
-    text = SPIKE.format(algorithm="gauss-seidel", kind=kind).replace(
-        '[[connections]]\nfrom = "spike.y"\nto = "d.u"\n', "")
-    result = simulate(system_of(scenario_file, text + "[[interlocks.limit]]\n"
-                                f"variable = 'spike.y'\n{bounds}\n"))
+    text = template_text("spike").replace('[[connections]]\nfrom = "spike.y"\nto = "d.u"\n', "")
+    result = simulate(system_of(scenario_file, text, spike("gauss-seidel", kind) + [
+        f"interlocks.limit=[{{variable = 'spike.y', {bounds}}}]"]))
     assert_stopped_at(result, 4)
     assert (result.interlock.interlock, result.interlock.variable) == ("limit", "spike.y")
     assert str(result.interlock.value) == str(float(kind))

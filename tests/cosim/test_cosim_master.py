@@ -22,40 +22,6 @@ from ehst.cosim.system import resolve_system
 H = 0.001  # s
 N = 10  # steps
 
-CHAIN = """
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-algorithm = "{algorithm}"
-[components.src]
-fmu = "{{CosimCounter}}"
-[components.g1]
-fmu = "{{CosimGain}}"
-parameters = {{ k = 2.0 }}
-[components.g2]
-fmu = "{{CosimGain}}"
-parameters = {{ k = 3.0 }}
-[components.d]
-fmu = "{{CosimDelay}}"
-[[connections]]
-from = "src.{port}"
-to = "g1.{inport}"
-[[connections]]
-from = "g1.{port}"
-to = "g2.{inport}"
-[[connections]]
-from = "g2.{port}"
-to = "d.{inport}"
-[record]
-variables = ["src.{port}", "g1.{port}", "g2.{port}", "d.{port}"]
-"""
-
-
-def run(scenario_file, text, **kwargs):
-    system = resolve_system(load_scenario(scenario_file(text)))
-    return simulate(system, **kwargs)
-
-
 def steps_ago(k: np.ndarray, n: int) -> np.ndarray:
     """The counter's value n steps before step k (it holds 0 before its first step)."""
     return np.maximum(k - n, 0).astype(float)
@@ -64,10 +30,11 @@ def steps_ago(k: np.ndarray, n: int) -> np.ndarray:
 K = np.arange(N + 1)
 
 
-@pytest.mark.parametrize("port,inport,scale", [("y", "u", [1.0]), ("y6", "u6", [1, 2, 3, 4, 5, 6])],
+@pytest.mark.parametrize("template,port,scale", [("chain", "y", [1.0]),
+                                                 ("chain_vector6", "y6", [1, 2, 3, 4, 5, 6])],
                          ids=["scalar", "vector6"])
-def test_gauss_seidel_feedthrough_adds_no_delay(scenario_file, port, inport, scale):
-    result = run(scenario_file, CHAIN.format(algorithm="gauss-seidel", port=port, inport=inport))
+def test_gauss_seidel_feedthrough_adds_no_delay(run_scenario, template, port, scale):
+    result = run_scenario(template)
     assert result.ok and result.steps == N
     assert_array_equal(result.time, K * H)
     scale = np.asarray(scale, dtype=float)
@@ -78,8 +45,8 @@ def test_gauss_seidel_feedthrough_adds_no_delay(scenario_file, port, inport, sca
     assert_array_equal(result.vector(f"d.{port}"), np.outer(6 * steps_ago(K, 1), scale))
 
 
-def test_jacobi_delays_every_feedthrough_link_by_one_step(scenario_file):
-    result = run(scenario_file, CHAIN.format(algorithm="jacobi", port="y", inport="u"))
+def test_jacobi_delays_every_feedthrough_link_by_one_step(run_scenario):
+    result = run_scenario("chain", ["simulation.algorithm=jacobi"])
     assert result.ok
     assert_array_equal(result.time, K * H)
     assert_array_equal(result.column("src.y"), K)
@@ -88,36 +55,9 @@ def test_jacobi_delays_every_feedthrough_link_by_one_step(scenario_file):
     assert_array_equal(result.column("d.y"), 6 * steps_ago(K, 3))
 
 
-DELAYS = """
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-algorithm = "{algorithm}"
-[components.src]
-fmu = "{{CosimCounter}}"
-[components.d1]
-fmu = "{{CosimDelay}}"
-[components.d2]
-fmu = "{{CosimDelay}}"
-[components.i]
-fmu = "{{CosimIntegrator}}"
-[[connections]]
-from = "src.y"
-to = "d1.u"
-[[connections]]
-from = "d1.y"
-to = "d2.u"
-[[connections]]
-from = "src.y"
-to = "i.u"
-[record]
-variables = ["d1.y", "d2.y", "i.x"]
-"""
-
-
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
-def test_chain_of_delays_and_integrator(scenario_file, algorithm):
-    result = run(scenario_file, DELAYS.format(algorithm=algorithm))
+def test_chain_of_delays_and_integrator(run_scenario, algorithm):
+    result = run_scenario("delays", [f"simulation.algorithm={algorithm}"])
     assert result.ok
     # each unit delay holds its input for exactly one step, under both algorithms
     assert_array_equal(result.column("d1.y"), steps_ago(K, 1))
@@ -127,56 +67,15 @@ def test_chain_of_delays_and_integrator(scenario_file, algorithm):
     assert_allclose(result.column("i.x"), H * K * (K - 1) / 2, rtol=1e-12, atol=1e-15)
 
 
-FEEDBACK = """
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-[components.g]
-fmu = "{CosimGain}"
-parameters = { k = 2.0 }
-[components.d]
-fmu = "{CosimDelay}"
-parameters = { initial = 1.0 }
-[[connections]]
-from = "g.y"
-to = "d.u"
-[[connections]]
-from = "d.y"
-to = "g.u"
-[record]
-variables = ["g.y", "d.y"]
-"""
-
-
-def test_feedback_through_a_delay_is_no_algebraic_loop(scenario_file):
-    result = run(scenario_file, FEEDBACK)
+def test_feedback_through_a_delay_is_no_algebraic_loop(run_scenario):
+    result = run_scenario("feedback")
     # d.y(t_k) = 2^k (d starts at 1, g doubles what d outputs at the same time point)
     assert_array_equal(result.column("d.y"), 2.0 ** K)
     assert_array_equal(result.column("g.y"), 2.0 ** (K + 1))
 
 
-LOOP = """
-[simulation]
-stop_time = 0.01
-step_size = 0.001
-algorithm = "{algorithm}"
-[components.g1]
-fmu = "{{CosimGain}}"
-[components.g2]
-fmu = "{{CosimGain}}"
-[[connections]]
-from = "g1.y"
-to = "g2.u"
-[[connections]]
-from = "g2.y"
-to = "g1.u"
-[record]
-variables = ["g1.y"]
-"""
-
-
 def test_algebraic_loop_is_refused_naming_the_cycle(scenario_file):
-    system = resolve_system(load_scenario(scenario_file(LOOP.format(algorithm="gauss-seidel"))))
+    system = resolve_system(load_scenario(scenario_file("gain_loop")))
     with pytest.raises(AlgebraicLoopError) as caught:
         plan_order(system)
     cycle = caught.value.cycle
@@ -189,103 +88,46 @@ def test_algebraic_loop_is_refused_naming_the_cycle(scenario_file):
         simulate(system)
 
 
-def test_jacobi_runs_a_feedthrough_loop_with_one_step_delay(scenario_file):
-    result = run(scenario_file, LOOP.format(algorithm="jacobi"))
+def test_jacobi_runs_a_feedthrough_loop_with_one_step_delay(run_scenario):
+    result = run_scenario("gain_loop", ["simulation.algorithm=jacobi"])
     assert result.ok
     assert_array_equal(result.column("g1.y"), np.zeros(N + 1))  # no source: all stay 0
 
 
-def test_sparse_dependencies_make_no_false_loop(scenario_file):
+def test_sparse_dependencies_make_no_false_loop(run_scenario):
     # g1.y -> g2.u and g2.y6 -> g1.u6: a loop at component level, but y depends only on u
     # and y6 only on u6, so there is no cycle of feedthrough scalars.
-    text = """
-    [simulation]
-    stop_time = 0.002
-    step_size = 0.001
-    [components.src]
-    fmu = "{CosimCounter}"
-    [components.g1]
-    fmu = "{CosimGain}"
-    [components.g2]
-    fmu = "{CosimGain}"
-    [[connections]]
-    from = "src.y"
-    to = "g2.u6[1]"
-    [[connections]]
-    from = "g1.y"
-    to = "g2.u"
-    [[connections]]
-    from = "g2.y6"
-    to = "g1.u6"
-    [record]
-    variables = ["g1.y6[1]"]
-    """
-    result = run(scenario_file, text)
+    result = run_scenario("sparse_loop")
     assert_array_equal(result.column("g1.y6[1]"), 4.0 * np.arange(3))  # 2 * 2 * k
 
 
-def test_parameters_of_every_type_are_applied(scenario_file):
-    text = """
-    [simulation]
-    stop_time = 0.003
-    step_size = 0.001
-    [components.src]
-    fmu = "{CosimCounter}"
-    parameters = { scale = 0.5, offset_steps = 2, negate = true, label = "x" }
-    [record]
-    variables = ["src.y", "src.scale", "src.offset_steps"]
-    """
+def test_parameters_of_every_type_are_applied(run_scenario):
+    parameters = ["src.scale=0.5", "src.offset_steps=2", "src.negate=true", 'src.label="x"']
+    recorded = 'record.variables=["src.y", "src.scale"'
     with pytest.raises(ScenarioError, match="only Real"):  # Integer parameters: not recorded
-        run(scenario_file, text)
-    result = run(scenario_file, text.replace(', "src.offset_steps"', ""))
+        run_scenario("counter", parameters + [recorded + ', "src.offset_steps"]'])
+    result = run_scenario("counter", parameters + [recorded + "]"])
     k = np.arange(4)
     assert_array_equal(result.column("src.y"), -0.5 * (k + 2))
     assert_array_equal(result.column("src.scale"), np.full(4, 0.5))
 
 
-def test_time_grid_is_t0_plus_k_h_and_interval_subsamples(scenario_file):
-    text = """
-    [simulation]
-    start_time = 1.1
-    stop_time = 1.13
-    step_size = 0.001
-    [components.src]
-    fmu = "{CosimCounter}"
-    [record]
-    variables = ["src.y"]
-    interval = 0.003
-    """
-    result = run(scenario_file, text)
+def test_time_grid_is_t0_plus_k_h_and_interval_subsamples(run_scenario):
+    result = run_scenario("counter", ["simulation.start_time=1.1", "simulation.stop_time=1.13",
+                                      "record.interval=0.003"])
     k = np.arange(0, 31, 3)
     # exactly t0 + k*h from the integer k (an accumulated t += h drifts by ulps here)
     assert_array_equal(result.time, 1.1 + k * 0.001)
     assert_array_equal(result.column("src.y"), k)
 
 
-FAILING = """
-[simulation]
-stop_time = 1.0
-step_size = 0.01
-algorithm = "{algorithm}"
-[components.src]
-fmu = "{{CosimCounter}}"
-[components.bad]
-fmu = "{{CosimFailer}}"
-[[connections]]
-from = "src.y"
-to = "bad.u"
-[record]
-variables = ["src.y", "bad.y"]
-"""
-
-
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 def test_discard_at_half_a_second_stops_cleanly_and_keeps_the_rows(
-        scenario_file, tmp_path, monkeypatch, algorithm):
+        run_scenario, tmp_path, monkeypatch, algorithm):
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     (tmp_path / "tmp").mkdir()
     csv = tmp_path / "results.csv"
-    result = run(scenario_file, FAILING.format(algorithm=algorithm), csv_path=csv)
+    result = run_scenario("failing", [f"simulation.algorithm={algorithm}"], csv_path=csv)
     failure = result.failure
     assert failure is not None and not result.ok
     assert (failure.component, failure.model) == ("bad", "CosimFailer")
@@ -307,43 +149,27 @@ def test_discard_at_half_a_second_stops_cleanly_and_keeps_the_rows(
     assert list((tmp_path / "tmp").iterdir()) == []
 
 
-def test_log_messages_are_captured_per_component(scenario_file):
-    result = run(scenario_file, FAILING.format(algorithm="gauss-seidel"))
+def test_log_messages_are_captured_per_component(run_scenario):
+    result = run_scenario("failing")
     errors = [m for m in result.messages if m.status >= 2]
     assert errors and all(m.component == "bad" for m in errors)
 
 
-def test_initialization_propagates_feedthrough_values(scenario_file):
+def test_initialization_propagates_feedthrough_values(run_scenario):
     # the gain reads the counter's initial value (offset 5) before any step
-    text = """
-    [simulation]
-    stop_time = 0.001
-    step_size = 0.001
-    algorithm = "jacobi"
-    [components.src]
-    fmu = "{CosimCounter}"
-    parameters = { offset_steps = 5 }
-    [components.g]
-    fmu = "{CosimGain}"
-    [[connections]]
-    from = "src.y"
-    to = "g.u"
-    [record]
-    variables = ["g.y", "g.u"]
-    """
-    result = run(scenario_file, text)
+    result = run_scenario("counter_gain", ["simulation.stop_time=0.001",
+                                           "simulation.algorithm=jacobi", "src.offset_steps=5",
+                                           'record.variables=["g.y", "g.u"]'])
     assert_array_equal(result.column("g.u"), [5.0, 6.0])
     assert_array_equal(result.column("g.y"), [10.0, 10.0])  # jacobi: one step behind at t_1
 
 
-def test_refusal_at_initialization_is_reported_and_the_process_survives(scenario_file):
+def test_refusal_at_initialization_is_reported_and_the_process_survives(run_scenario):
     # an EhstSlave refuses a bad parameter by logging at fmi2Error level while initializing
     # (never by raising: pythonfmu 0.7's fmi2Fatal path corrupts the heap); the master stops
     # the run at initialization with that message
-    text = FAILING.format(algorithm="gauss-seidel").replace(
-        'fmu = "{CosimFailer}"', 'fmu = "{CosimFailer}"\nparameters = { margin = -1.0 }')
     for _ in range(2):  # a second run in the same process, then a full garbage collection
-        result = run(scenario_file, text)
+        result = run_scenario("failing", ["bad.margin=-1.0"])
         failure = result.failure
         assert (failure.component, failure.status) == ("bad", "fmi2Error")
         assert failure.function == "fmi2ExitInitializationMode"

@@ -1,15 +1,10 @@
-"""Fixtures for the interop tests: a fresh build cache, the master's test FMUs, paths."""
+"""Fixtures for the interop tests: a fresh build cache, a plain pythonfmu FMU."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "cosim"))
-
-from cosim_testkit import build_test_fmus  # noqa: E402
 
 
 @pytest.fixture(scope="package", autouse=True)
@@ -19,12 +14,6 @@ def fmu_cache(tmp_path_factory):
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("EHST_FMU_CACHE", str(tmp_path_factory.mktemp("interop_fmu_cache")))
         yield
-
-
-@pytest.fixture(scope="session")
-def test_fmus(tmp_path_factory):
-    """Model name -> .fmu of the master's small test FMUs (CosimCounter, CosimGain, ...)."""
-    return build_test_fmus(tmp_path_factory.getbasetemp())
 
 
 @pytest.fixture(scope="session")

@@ -155,20 +155,21 @@ def test_fmu_interface_refuses_a_hostile_fmu(tmp_path, test_fmus):
 
 
 def test_ehst_run_refuses_a_hostile_fmu_in_one_line(tmp_path, test_fmus, scenario_file,
-                                                     run_cli):
+                                                     ehst_cli):
     members = {"modelDescription.xml": zipfile.ZipFile(test_fmus["CosimGain"]).read(
         "modelDescription.xml"), "/etc/evil": b"x"}
     make_zip(tmp_path / "Evil.fmu", members)
     path = scenario_file('[simulation]\nstop_time = 0.01\nstep_size = 0.001\n'
                          '[components.g]\nfmu = "Evil.fmu"\n')
-    code, err = run_cli("run", path, "--out", tmp_path / "out")
+    ran = ehst_cli("run", path, "--out", tmp_path / "out")
+    code, err = ran.code, ran.lines
     assert code == 2
     assert err == [f"ehst: error: {path}: components.g.fmu: '{tmp_path / 'Evil.fmu'}' is not a "
                    "readable FMU: member '/etc/evil': an absolute name: refused"]
     assert not (tmp_path / "out").exists()  # refused before anything is written
 
 
-def test_ssp_import_refuses_hostile_archives_in_one_line(tmp_path, run_cli):
+def test_ssp_import_refuses_hostile_archives_in_one_line(tmp_path, ehst_cli):
     cases = {
         "traversal": {SSD: b"<x/>", "../../escaped.ssd": b"x"},
         "symlink": {SSD: b"<x/>", symlink_info("resources/a.fmu"): b"/usr/lib/x.fmu"},
@@ -182,7 +183,8 @@ def test_ssp_import_refuses_hostile_archives_in_one_line(tmp_path, run_cli):
         assert not (tmp_path / f"x_{label}").exists()
     truncated = tmp_path / "truncated.ssp"
     truncated.write_bytes(make_zip(tmp_path / "t.zip", {SSD: b"<x/>" * 1000}).read_bytes()[:-30])
-    code, err = run_cli("run", truncated, "--out", tmp_path / "out")
+    ran = ehst_cli("run", truncated, "--out", tmp_path / "out")
+    code, err = ran.code, ran.lines
     assert code == 2 and len(err) == 1
     assert err[0].startswith(f"ehst: error: {truncated}: (file): not ")
     assert not list(tmp_path.rglob("escaped.ssd"))

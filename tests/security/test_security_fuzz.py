@@ -214,11 +214,11 @@ def assert_refused(code: int, err: str, path: Path) -> None:
 
 @fuzz(30)
 @given(data=st.data())
-def test_ehst_run_on_a_fuzzed_file_exits_2_with_error_lines(tmp_path, test_fmus, run_cli,
+def test_ehst_run_on_a_fuzzed_file_exits_2_with_error_lines(tmp_path, test_fmus, ehst_cli,
                                                             data):
     path = fuzzed_scenario(data, test_fmus, tmp_path)
-    code, err = run_cli("run", path, "--out", tmp_path / "out")
-    assert_refused(code, "\n".join(err), path)
+    ran = ehst_cli("run", path, "--out", tmp_path / "out")
+    assert_refused(ran.code, ran.err, path)
     assert not (tmp_path / "out").exists()
 
 

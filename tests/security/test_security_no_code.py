@@ -21,12 +21,13 @@ def test_a_set_value_that_is_code_stays_a_plain_string():
     assert parse_override("g.k=1+1") == ("g.k", "1+1")  # not 2: nothing is computed
 
 
-def test_ehst_run_refuses_code_as_a_parameter_value(tmp_path, scenario_file, run_cli,
+def test_ehst_run_refuses_code_as_a_parameter_value(tmp_path, scenario_file, ehst_cli,
                                                     monkeypatch):
     monkeypatch.chdir(tmp_path)
     path = scenario_file('[simulation]\nstop_time = 0.01\nstep_size = 0.001\n'
                          '[components.g]\nfmu = "{CosimGain}"\n')
-    code, err = run_cli("run", path, "--set", f"g.k={PAYLOAD}", "--out", tmp_path / "out")
+    ran = ehst_cli("run", path, "--set", f"g.k={PAYLOAD}", "--out", tmp_path / "out")
+    code, err = ran.code, ran.lines
     assert code == 2
     assert len(err) == 1 and err[0].startswith("ehst: error: --set g.k: "
                                                "components.g.parameters.k: ")

@@ -11,7 +11,7 @@ A chain of trivial test FMUs (counter -> gain -> gain -> delay -> gain) runs 20,
 
 The master overhead per step is (1) - (2); each is the fastest of 3 runs.
 
-    python tests/cosim/bench_master_overhead.py
+    python benchmarks/master_overhead.py
 """
 
 from __future__ import annotations
@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "tests"))  # cosim_testkit: the test FMUs
 
 from cosim_testkit import build_test_fmus, write_scenario  # noqa: E402
 
