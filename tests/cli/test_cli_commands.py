@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
 import sys
 
 import numpy as np
 import pytest
+from cosim_testkit import template_text
 from numpy.testing import assert_allclose, assert_array_equal
 
 from ehst.cli import main
@@ -17,28 +17,9 @@ from ehst.cosim.recorder import read_results_csv
 N = 100  # steps of 0.01 s
 SCALE = 1e-3  # m per step of the counter
 # The counter is the "reference" (pose and acc), a gain of 0.5 the "response"; X gets
-# element 1 of y6 = SCALE * k * 1, Y element 2, ... so every axis is excited.
-LOOP = """
-[simulation]
-stop_time = 1.0
-step_size = 0.01
-[components.reference]
-fmu = "{CosimCounter}"
-parameters = { scale = 0.001 }
-[components.controller]
-fmu = "{CosimGain}"
-parameters = { k = 0.5 }
-[[connections]]
-from = "reference.y6"
-to = "controller.u6"
-[record]
-variables = ["controller.y6"]
-[metrics]
-reference_pose = "reference.y6"
-pose = "controller.y6"
-reference_acc = "reference.y6"
-acc = "controller.y6"
-"""
+# element 1 of y6 = SCALE * k * 1, Y element 2, ... so every axis is excited
+# (tests/scenarios/reference_loop.toml).
+LOOP = ["controller.k=0.5"]  # on tests/scenarios/reference_loop.toml
 
 
 def ramp_rms(n: int) -> float:
@@ -46,9 +27,10 @@ def ramp_rms(n: int) -> float:
     return float(np.sqrt(n * (2 * n + 1) / 6))
 
 
-def test_run_writes_results_metrics_and_outcome(cli_scenario, tmp_path, capsys):
+def test_run_writes_results_metrics_and_outcome(scenario_file, tmp_path, ehst_cli):
     out = tmp_path / "out"
-    assert main(["run", str(cli_scenario(LOOP)), "--out", str(out)]) == 0
+    printed = ehst_cli("run", scenario_file("reference_loop", LOOP), "--out", out)
+    assert printed.code == 0
     columns, data = read_results_csv(out / "results.csv")
     assert columns[:6] == tuple(f"controller.y6[{i}]" for i in range(1, 7))
     assert set(columns[6:]) == {f"reference.y6[{i}]" for i in range(1, 7)}  # metric signals
@@ -65,73 +47,57 @@ def test_run_writes_results_metrics_and_outcome(cli_scenario, tmp_path, capsys):
         assert_allclose(metrics["acc_error"][axis]["rms"], 0.5 * rms, rtol=1e-12)
     outcome = json.loads((out / "run.json").read_text())
     assert outcome["status"] == "completed" and outcome["steps_done"] == N
-    printed = capsys.readouterr()
     assert str(out / "metrics.json") in printed.out and printed.err == ""
 
 
-def test_set_and_swap(cli_scenario, tmp_path, cli_fmus, capsys):
-    path = str(cli_scenario(LOOP))
+def test_set_and_swap(scenario_file, tmp_path, test_fmus, ehst_cli):
+    path = scenario_file("reference_loop", LOOP)
     out = tmp_path / "set"
-    assert main(["run", path, "--out", str(out), "--set", "controller.k=0.25",
-                 "--set", "simulation.stop_time=0.5"]) == 0
+    assert ehst_cli("run", path, "--out", out, "--set", "controller.k=0.25",
+                    "--set", "simulation.stop_time=0.5").code == 0
     _, data = read_results_csv(out / "results.csv")
     assert len(data) == 51
     assert_allclose(data[:, 1], 0.25 * SCALE * np.arange(51), rtol=1e-15)
     # --swap keeps the scenario's parameters: a delay has no 'k', which is named
     out = tmp_path / "swap"
-    swap = f"controller={cli_fmus['CosimDelay']}"
-    assert main(["run", path, "--out", str(out), "--swap", swap]) == 2
+    swap = f"controller={test_fmus['CosimDelay']}"
+    refused = ehst_cli("run", path, "--out", out, "--swap", swap)
+    assert refused.code == 2
     assert "components.controller.parameters.k: CosimDelay ('CosimDelay.fmu') has no 'k'" in (
-        capsys.readouterr().err)
-    path = str(cli_scenario(LOOP.replace("parameters = { k = 0.5 }\n", ""), "nok.toml"))
-    assert main(["run", path, "--out", str(out), "--swap", swap]) == 0
+        refused.err)
+    path = scenario_file("reference_loop", name="nok.toml")
+    assert ehst_cli("run", path, "--out", out, "--swap", swap).code == 0
     _, data = read_results_csv(out / "results.csv")
     # the delay passes the reference one step late (rtol 1e-15: 15 digits in the CSV)
     assert_allclose(data[:, 1], SCALE * np.maximum(np.arange(N + 1) - 1, 0), rtol=1e-15)
 
 
-def test_plot_writes_the_figures_of_the_excited_axes(cli_scenario, tmp_path, capsys):
+def test_plot_writes_the_figures_of_the_excited_axes(scenario_file, tmp_path, ehst_cli):
     out = tmp_path / "plots"
-    assert main(["run", str(cli_scenario(LOOP)), "--out", str(out), "--plot",
-                 "--set", "reference.axes=2"]) == 0  # only X and Y move
+    printed = ehst_cli("run", scenario_file("reference_loop", LOOP), "--out", out, "--plot",
+                       "--set", "reference.axes=2")  # only X and Y move
+    assert printed.code == 0
     stems = ("pose", "pose_error", "acc", "acc_error", "acc_psd")
     expected = {f"{stem}_{axis}.png" for stem in stems for axis in ("X", "Y")}
     assert {p.name for p in out.glob("*.png")} == expected
     for name in expected:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert str(out / "pose_X.png") in capsys.readouterr().out
+    assert str(out / "pose_X.png") in printed.out
 
 
-FAILING = """
-[simulation]
-stop_time = 1.0
-step_size = 0.01
-[components.src]
-fmu = "{CosimCounter}"
-[components.bad]
-fmu = "{CosimFailer}"
-[[connections]]
-from = "src.y"
-to = "bad.u"
-[record]
-variables = ["src.y"]
-"""
+FAILING = ['record.variables=["src.y"]']  # on tests/scenarios/failing.toml
 
 
-def run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "ehst.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=120)
-
-
-def test_failed_run_exits_1_keeps_rows_and_other_files(cli_scenario, tmp_path):
+@pytest.mark.subprocess
+def test_failed_run_exits_1_keeps_rows_and_other_files(scenario_file, tmp_path, ehst_cli):
     out = tmp_path / "out"
     out.mkdir()
     (out / "notes.txt").write_text("keep me")
     (out / "metrics.json").write_text("{}")
-    done = run_cli("run", str(cli_scenario(FAILING)), "--out", str(out))
-    assert done.returncode == 1
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and "Traceback" not in done.stderr
+    done = ehst_cli("run", scenario_file("failing", FAILING), "--out", out, subprocess=True)
+    assert done.code == 1
+    lines = done.lines
+    assert len(lines) == 1 and "Traceback" not in done.err
     assert lines[0].startswith("ehst: error: run failed at t = 0.5 s, component 'bad' "
                                "(CosimFailer) fmi2DoStep returned fmi2Discard")
     assert "pressure relief valve opened" in lines[0]
@@ -155,74 +121,67 @@ def test_failed_run_exits_1_keeps_rows_and_other_files(cli_scenario, tmp_path):
     (["frobnicate"], r"argument command: invalid choice: 'frobnicate'"),
 ], ids=["bad-set", "bad-option", "missing-file", "missing-fmu", "compare-no-metrics",
         "bad-command"])
-def test_input_errors_exit_2_with_one_line_and_write_nothing(cli_scenario, tmp_path, args,
-                                                              match):
-    scenario = cli_scenario(FAILING)
+@pytest.mark.subprocess
+def test_input_errors_exit_2_with_one_line_and_write_nothing(scenario_file, tmp_path, ehst_cli,
+                                                              args, match):
+    scenario = scenario_file("failing", FAILING)
     out = tmp_path / "never"
     argv = [a.format(scenario=scenario, missing=tmp_path / "missing.toml") for a in args]
     if argv[0] in ("run", "compare"):
         argv += ["--out", str(out)]
-    done = run_cli(*argv)
-    assert done.returncode == 2, done.stderr
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("ehst: error: "), done.stderr
-    assert "Traceback" not in done.stderr
+    done = ehst_cli(*argv, subprocess=True)
+    assert done.code == 2, done.err
+    lines = done.lines
+    assert len(lines) == 1 and lines[0].startswith("ehst: error: "), done.err
+    assert "Traceback" not in done.err
     assert re.search(match, lines[0]), lines[0]
     assert not out.exists()
 
 
-def test_algebraic_loop_is_an_input_error(cli_scenario, tmp_path):
-    text = """
-    [simulation]
-    stop_time = 0.1
-    step_size = 0.01
-    [components.a]
-    fmu = "{CosimGain}"
-    [components.b]
-    fmu = "{CosimGain}"
-    [[connections]]
-    from = "a.y"
-    to = "b.u"
-    [[connections]]
-    from = "b.y"
-    to = "a.u"
-    """
+def test_algebraic_loop_is_an_input_error(scenario_file, tmp_path, ehst_cli):
+    path = scenario_file("gain_loop", ["simulation.stop_time=0.1", "simulation.step_size=0.01"])
     out = tmp_path / "loop"
-    assert main(["run", str(cli_scenario(text)), "--out", str(out)]) == 2
+    assert ehst_cli("run", path, "--out", out).code == 2
     assert not out.exists()
 
 
-def test_every_scenario_problem_gets_its_line(cli_scenario, tmp_path, capsys):
-    text = FAILING.replace("stop_time = 1.0", "stop_time = -1").replace('to = "bad.u"',
-                                                                       'to = "bad.v"')
+def test_every_scenario_problem_gets_its_line(scenario_file, tmp_path, ehst_cli):
+    text = template_text("failing").replace('to = "bad.u"', 'to = "bad.v"')
     text = text.replace("[components.src]", "[components.src]\nfmu_path = 1")
-    assert main(["run", str(cli_scenario(text)), "--out", str(tmp_path / "x")]) == 2
-    lines = capsys.readouterr().err.splitlines()
+    path = scenario_file(text, FAILING + ["simulation.stop_time=-1"])
+    refused = ehst_cli("run", path, "--out", tmp_path / "x")
+    assert refused.code == 2
+    lines = refused.lines
     assert [line.split(": ")[3] for line in lines] == [
         "simulation.stop_time", "components.src.fmu_path"]
 
 
-def test_success_prints_no_progress_when_not_a_terminal(cli_scenario, tmp_path):
-    done = run_cli("run", str(cli_scenario(LOOP)), "--out", str(tmp_path / "o"))
-    assert done.returncode == 0 and done.stderr == ""
+@pytest.mark.subprocess
+def test_success_prints_no_progress_when_not_a_terminal(scenario_file, tmp_path, ehst_cli):
+    done = ehst_cli("run", scenario_file("reference_loop", LOOP), "--out", tmp_path / "o",
+                    subprocess=True)
+    assert done.code == 0 and done.err == ""
 
 
-def test_progress_bar_on_a_terminal(cli_scenario, tmp_path, capsys, monkeypatch):
+def test_progress_bar_on_a_terminal(scenario_file, tmp_path, ehst_cli, monkeypatch):
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
-    assert main(["run", str(cli_scenario(LOOP)), "--out", str(tmp_path / "o")]) == 0
-    err = capsys.readouterr().err
+    printed = ehst_cli("run", scenario_file("reference_loop", LOOP), "--out", tmp_path / "o")
+    assert printed.code == 0
+    err = printed.err
     assert "\r" in err and "100.0 %" in err and "t = 1.000 s" in err
 
 
-@pytest.mark.parametrize("jobs", ["1", "2"], ids=["sequential", "two-processes"])
-def test_compare_prints_tables_and_writes_comparison(cli_scenario, tmp_path, cli_fmus,
-                                                     capsys, jobs):
-    text = LOOP.replace("parameters = { k = 0.5 }\n", "")  # the delay has no k
+@pytest.mark.parametrize("jobs", ["1", pytest.param("2", marks=pytest.mark.subprocess)],
+                         ids=["sequential", "two-processes"])
+def test_compare_prints_tables_and_writes_comparison(scenario_file, tmp_path, test_fmus,
+                                                     ehst_cli, jobs):
+    path = scenario_file("reference_loop")  # no k: the delay has none
     out = tmp_path / "cmp"
-    controllers = f"{cli_fmus['CosimGain']},{cli_fmus['CosimDelay']}"
-    assert main(["compare", str(cli_scenario(text)), "--controllers", controllers,
-                 "--out", str(out), "--set", "reference.axes=1", "--jobs", jobs]) == 0
-    printed = capsys.readouterr().out
+    controllers = f"{test_fmus['CosimGain']},{test_fmus['CosimDelay']}"
+    compared = ehst_cli("compare", path, "--controllers", controllers, "--out", out,
+                        "--set", "reference.axes=1", "--jobs", jobs)
+    assert compared.code == 0
+    printed = compared.out
     assert "Table 2. Pose (mm)" in printed and "Table 5. Acceleration error (m/s^2)" in printed
     table3 = printed.split("Table 3. Pose error (mm)")[1].split("Table 4")[0]
     # default gain k = 2: error = ref - 2 ref = -ref, so max |error| on X = 1e-3 * 100 m = 100 mm

@@ -1,7 +1,8 @@
 """``ehst run`` and ``ehst compare`` when an interlock trips: files, one line, exit code 3.
 
 The counter is the reference (``y6 = 1e-3 k (1..6)``), a gain the response; its outputs are
-closed-form, so the trip step is known exactly (see each test).
+closed-form, so the trip step is known exactly (see each test). The scenario is
+tests/scenarios/reference_loop.toml.
 """
 
 from __future__ import annotations
@@ -12,41 +13,16 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from ehst.cli import EXIT_INTERLOCK, main
+from ehst.cli import EXIT_INTERLOCK
 from ehst.cosim.recorder import read_results_csv
 
-LOOP = """
-[simulation]
-stop_time = 1.0
-step_size = 0.01
-[components.reference]
-fmu = "{CosimCounter}"
-parameters = { scale = 0.001 }
-[components.controller]
-fmu = "{CosimGain}"
-[[connections]]
-from = "reference.y6"
-to = "controller.u6"
-[record]
-variables = ["controller.y6"]
-[metrics]
-reference_pose = "reference.y6"
-pose = "controller.y6"
-reference_acc = "reference.y6"
-acc = "controller.y6"
-"""
 
-
-def test_run_stopped_by_an_interlock_exits_3_with_its_files(cli_scenario, tmp_path, capsys):
+def test_run_stopped_by_an_interlock_exits_3_with_its_files(scenario_file, tmp_path, ehst_cli):
     # gain 0.5: pose error on Rz = 0.5 * 6e-3 k = 3e-3 k rad, beyond 0.1 first at k = 34
-    text = LOOP.replace('[components.controller]\nfmu = "{CosimGain}"\n',
-                        '[components.controller]\nfmu = "{CosimGain}"\n'
-                        'parameters = { k = 0.5 }\n')
+    path = scenario_file("reference_loop", ["controller.k=0.5", "interlocks.pose_error_max=0.1"])
     out = tmp_path / "out"
-    code = main(["run", str(cli_scenario(text + "[interlocks]\npose_error_max = 0.1\n")),
-                 "--out", str(out)])
-    assert code == EXIT_INTERLOCK == 3
-    printed = capsys.readouterr()
+    printed = ehst_cli("run", path, "--out", out)
+    assert printed.code == EXIT_INTERLOCK == 3
     assert printed.out == ""  # the list of written files is for completed runs
     assert printed.err.splitlines() == [
         "ehst: error: interlock interlocks.pose_error_max tripped at t = 0.34 s: "
@@ -69,31 +45,32 @@ def test_run_stopped_by_an_interlock_exits_3_with_its_files(cli_scenario, tmp_pa
     assert_allclose(metrics["reference_pose"]["X"]["max"], 0.034, rtol=1e-12)
 
 
-def test_run_within_its_interlocks_writes_the_same_results(cli_scenario, tmp_path, capsys):
+def test_run_within_its_interlocks_writes_the_same_results(scenario_file, tmp_path, ehst_cli):
     plain, guarded = tmp_path / "plain", tmp_path / "guarded"
-    path = str(cli_scenario(LOOP))
-    limits = str(cli_scenario(LOOP + "[interlocks]\npose_error_max = 1.0\n[[interlocks.limit]]"
-                              "\nvariable = 'controller.y6'\nmax_abs = 10.0\n", "limits.toml"))
-    assert main(["run", path, "--out", str(plain)]) == 0
-    assert main(["run", limits, "--out", str(guarded)]) == 0
-    capsys.readouterr()
+    path = scenario_file("reference_loop")
+    limits = scenario_file("reference_loop", [
+        "interlocks.pose_error_max=1.0",
+        "interlocks.limit=[{variable = 'controller.y6', max_abs = 10.0}]"], "limits.toml")
+    assert ehst_cli("run", path, "--out", plain).code == 0
+    assert ehst_cli("run", limits, "--out", guarded).code == 0
     assert (guarded / "results.csv").read_bytes() == (plain / "results.csv").read_bytes()
     assert json.loads((guarded / "run.json").read_text())["interlock"] is None
 
 
-@pytest.mark.parametrize("jobs", ["1", "2"], ids=["sequential", "two-processes"])
-def test_compare_reports_a_tripped_controller_and_scores_the_others(cli_scenario, tmp_path,
-                                                                    cli_fmus, capsys, jobs):
+@pytest.mark.parametrize("jobs", ["1", pytest.param("2", marks=pytest.mark.subprocess)],
+                         ids=["sequential", "two-processes"])
+def test_compare_reports_a_tripped_controller_and_scores_the_others(scenario_file, tmp_path,
+                                                                    test_fmus, ehst_cli, jobs):
     # CosimGain (k = 2): y6[6] = 2 * 6e-3 k beyond 0.7 first at k = 59 (0.708); CosimDelay:
     # y6[6] = 6e-3 (k - 1) <= 0.594 over the run, never beyond
-    text = LOOP + "[[interlocks.limit]]\nvariable = 'controller.y6'\nmax_abs = 0.7\n"
+    path = scenario_file("reference_loop",
+                         ["interlocks.limit=[{variable = 'controller.y6', max_abs = 0.7}]"])
     out = tmp_path / "cmp"
-    controllers = f"{cli_fmus['CosimGain']},{cli_fmus['CosimDelay']}"
-    code = main(["compare", str(cli_scenario(text)), "--controllers", controllers,
-                 "--out", str(out), "--jobs", jobs])
-    assert code == EXIT_INTERLOCK
-    errors = [line for line in capsys.readouterr().err.splitlines()
-              if line.startswith("ehst: error:")]
+    controllers = f"{test_fmus['CosimGain']},{test_fmus['CosimDelay']}"
+    compared = ehst_cli("compare", path, "--controllers", controllers, "--out", out,
+                        "--jobs", jobs)
+    assert compared.code == EXIT_INTERLOCK
+    errors = [line for line in compared.lines if line.startswith("ehst: error:")]
     assert errors == [
         "ehst: error: CosimGain: interlock interlocks.limit[0] tripped at t = 0.59 s: "
         "controller.y6[6] = 0.708 rad, beyond +-0.7 rad; "
