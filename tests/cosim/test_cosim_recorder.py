@@ -134,6 +134,7 @@ exit_without_teardown(0)  # os._exit: no atexit, no finalizers; the spool must s
 """
 
 
+@pytest.mark.subprocess
 def test_exit_without_teardown_removes_the_spool_of_a_live_result(tmp_path):
     done = subprocess.run([sys.executable, "-c", CHILD, str(PAPER)],
                           capture_output=True, text=True, timeout=120)

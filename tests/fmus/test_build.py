@@ -124,6 +124,7 @@ def test_reset_restarts_like_a_fresh_instance(built_fmus, model):
         fresh.close()
 
 
+@pytest.mark.subprocess
 def test_build_after_an_fmu_put_its_pythonfmu_copy_first(built_fmus, tmp_path):
     # in a fresh process, instantiating a PythonFMU first imports pythonfmu from the FMU's
     # resources (a copy without binaries); a build in that process must still take the

@@ -57,6 +57,8 @@ def doc_runs(tmp_path_factory):
     return work, runs
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_every_block_runs(doc_runs):
     _, runs = doc_runs
     assert len(runs) == len(blocks()) >= 8
@@ -68,6 +70,8 @@ def output_of(runs, needle: str) -> subprocess.CompletedProcess:
     return next(done for _, code, done in runs if needle in code)
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_what_the_blocks_show(doc_runs):
     work, runs = doc_runs
     shown = output_of(runs, "ehst info").stdout  # ehst info, then ehst validate

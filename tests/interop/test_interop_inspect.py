@@ -93,6 +93,7 @@ def test_contract_names_a_wrong_unit(test_fmus):
 
 
 @pytest.mark.parametrize("command", ["info", "validate"], ids=["info", "validate"])
+@pytest.mark.subprocess
 def test_a_non_fmu_file_is_one_line(tmp_path, command):
     text = tmp_path / "notes.txt"
     text.write_text("hello", encoding="utf-8")
@@ -103,6 +104,7 @@ def test_a_non_fmu_file_is_one_line(tmp_path, command):
     assert done.stdout == ""
 
 
+@pytest.mark.subprocess
 def test_a_zip_without_model_description_is_one_line(tmp_path):
     fake = tmp_path / "fake.fmu"
     with zipfile.ZipFile(fake, "w") as z:
@@ -112,6 +114,7 @@ def test_a_zip_without_model_description_is_one_line(tmp_path):
         f"ehst: error: '{fake}' is not an FMU: no modelDescription.xml in the archive"])
 
 
+@pytest.mark.subprocess
 def test_a_missing_file_is_one_line(tmp_path):
     done = child("validate", str(tmp_path / "none.fmu"))
     assert (done.returncode, done.stderr.splitlines()) == (2, [

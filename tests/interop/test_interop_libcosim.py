@@ -51,6 +51,8 @@ def paper_runs(tmp_path_factory):
     return lib, metrics, columns, rows
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
     lib, metrics, columns, rows = paper_runs
     assert lib.rows.shape[0] == round(STOP / 0.0005) + 1
@@ -65,6 +67,8 @@ def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
     assert_allclose(lib.vector("mapping.pose"), pose, rtol=0, atol=1e-12)
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_the_loop_tracks_in_libcosim(paper_runs):
     lib, _, _, _ = paper_runs
     reference = lib.vector("reference.pose_ref")[:, :3]
@@ -101,6 +105,8 @@ variables = ["it.*"]
 
 
 @pytest.mark.parametrize("model", sorted(fmu_scripts()), ids=sorted(fmu_scripts()))
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_each_fmu_runs_in_libcosim_with_its_defaults(tmp_path, model):
     """Only the SSD's connectors (the documented ports) and the FMU's defaults: no other
     configuration, and libcosim computes what ehst does."""
@@ -119,6 +125,8 @@ def test_each_fmu_runs_in_libcosim_with_its_defaults(tmp_path, model):
     assert np.all(np.isfinite(lib.rows))
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_libcosim_applies_the_first_parameter_set_and_ignores_units(tmp_path, test_fmus):
     """What libcosim ignores, on a system made for the purpose: the second binding of
     'src' (scale = 3) and the m/s -> m mismatch of speed -> g.u, which ehst refuses."""
@@ -135,6 +143,8 @@ def test_libcosim_applies_the_first_parameter_set_and_ignores_units(tmp_path, te
     shutil.rmtree(folder)
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_a_controller_refuses_another_step_in_libcosim_and_says_why(tmp_path):
     archive = export_ssp(load_scenario(PAPER, [("simulation.stop_time", 0.01)]),
                          tmp_path / "paper.ssp")

@@ -113,6 +113,7 @@ def test_not_a_zip_and_no_system_structure(tmp_path):
         load_system(empty, extract_dir=tmp_path / "y")
 
 
+@pytest.mark.subprocess
 def test_cli_refuses_a_bad_system_in_lines_naming_it(tmp_path, test_fmus):
     folder = tmp_path / "sys"
     make_folder(folder, test_fmus, ssd_text(end="nope", gain_source="resources/CosimGain.fmu"))

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
 from ehst.physics import _plant_kernel
@@ -69,6 +70,7 @@ def probe(x, **env):
     return json.loads(result.stdout)
 
 
+@pytest.mark.subprocess
 def test_the_same_source_runs_uncompiled():
     model = PlantModel()
     x = busy_state(model)
@@ -82,6 +84,7 @@ def test_the_same_source_runs_uncompiled():
     assert_allclose(plain["a"], model.outputs(x).a_act, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.subprocess
 def test_a_vendored_copy_in_a_fresh_folder_finds_the_compiled_code(tmp_path):
     # what an FMU does: the physics package vendored under its own (stable) package name,
     # extracted into a new folder on every run

@@ -63,6 +63,7 @@ def _running(pid: int) -> bool:
                                            (signal.SIGINT, "group"),
                                            (signal.SIGINT, "parent")],
                          ids=["SIGTERM-parent", "SIGINT-group", "SIGINT-parent"])
+@pytest.mark.subprocess
 def test_signal_stops_every_compare_worker_cleanly(tmp_path, number, target):
     out = tmp_path / "cmp"
     # 60 s simulated (the signal ends it after a few): the loop runs at RTF ~0.3 and the CSV
@@ -126,6 +127,7 @@ def test_signal_stops_every_compare_worker_cleanly(tmp_path, number, target):
     assert not [pid for pid in started if _running(pid)]
 
 
+@pytest.mark.subprocess
 def test_signal_relay_shares_the_first_signal_and_delivers_one_sent_while_spawning():
     import multiprocessing
 

@@ -9,6 +9,7 @@ must change the file, so the comparison can fail.
 
 from __future__ import annotations
 
+import pytest
 from reliability_kit import PAPER_SCENARIO, run_ehst
 
 from ehst.cosim import load_scenario, resolve_system, simulate
@@ -32,6 +33,7 @@ def test_two_runs_in_one_process_are_bit_identical(tmp_path):
     assert first != other_seed  # the seed reaches the reference: the check has teeth
 
 
+@pytest.mark.subprocess
 def test_two_cli_processes_give_bit_identical_results(tmp_path):
     seed = 11
     outputs = []

@@ -28,12 +28,12 @@ import os
 import tempfile
 
 import pytest
-from reliability_kit import PAPER_SCENARIO, import_fmu_harness
+from fmu_harness import FmuHarness
+from reliability_kit import PAPER_SCENARIO
 
 from ehst.cosim import load_scenario, resolve_system, simulate
 from ehst.fmi.build import builtin_fmu
 
-FmuHarness = import_fmu_harness()
 MB = 2 ** 20
 PAGE = os.sysconf("SC_PAGE_SIZE")
 

@@ -82,6 +82,7 @@ def runs(tmp_path_factory):
 
 
 @pytest.mark.parametrize("how", ["stopped", "killed"])
+@pytest.mark.subprocess
 def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
     _scenario, full, interrupted = runs
     resumed = tmp_path / "resumed"
@@ -109,6 +110,7 @@ def _refused(*argv) -> tuple[int, str]:
     return code, text
 
 
+@pytest.mark.subprocess
 def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
     scenario, _full, interrupted = runs
     stopped = interrupted["stopped"]
@@ -124,6 +126,7 @@ def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
     assert _files(stopped) == before
 
 
+@pytest.mark.subprocess
 def test_resume_refuses_a_folder_without_checkpoints(runs, tmp_path):
     _scenario, _full, interrupted = runs
     stopped = interrupted["stopped"]

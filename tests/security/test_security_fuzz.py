@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -224,6 +225,7 @@ def test_ehst_run_on_a_fuzzed_file_exits_2_with_error_lines(tmp_path, test_fmus,
 
 @fuzz(3)
 @given(data=st.data())
+@pytest.mark.subprocess
 def test_the_ehst_process_on_a_fuzzed_file_exits_2_without_traceback(tmp_path, test_fmus,
                                                                      data):
     path = fuzzed_scenario(data, test_fmus, tmp_path)

@@ -40,6 +40,7 @@ def dask_sweep(tmp_path_factory):
     return out, table, seen
 
 
+@pytest.mark.dask
 def test_dask_sweep_table_matches_direct_runs(dask_sweep):
     out, table, seen = dask_sweep
     assert table.columns[:2] == ("run", "plant.payload_mass")
@@ -55,6 +56,7 @@ def test_dask_sweep_table_matches_direct_runs(dask_sweep):
     assert [s[0] for s in seen] == [1, 2] and {s[1] for s in seen} == {2}
 
 
+@pytest.mark.dask
 def test_dask_sweep_files(dask_sweep):
     out, table, _ = dask_sweep
     on_disk = read_csv(out / "sweep.csv")
@@ -78,6 +80,7 @@ def test_dask_sweep_files(dask_sweep):
         assert (out / "runs" / row["key"] / "metrics.json").is_file()
 
 
+@pytest.mark.dask
 def test_rerun_skips_finished_runs(dask_sweep):
     out, table, _ = dask_sweep
     before = {row["key"]: (out / "runs" / row["key"] / "row.json").stat().st_mtime_ns
@@ -91,6 +94,7 @@ def test_rerun_skips_finished_runs(dask_sweep):
                     rtol=0)
 
 
+@pytest.mark.subprocess
 def test_failed_run_is_a_row_and_the_sweep_goes_on(tmp_path):
     # payload_mass = -5 passes the model description (a Real) and is refused by the plant
     # at initialization: a failure inside the run, not a bad option
@@ -120,6 +124,7 @@ def test_failed_run_is_a_row_and_the_sweep_goes_on(tmp_path):
 ], ids=["unknown-parameter", "unknown-component", "empty-list", "bad-value",
         "bad-bounds", "unknown-distribution", "unreachable-scheduler", "nothing",
         "unknown-fmu"])
+@pytest.mark.subprocess
 def test_bad_input_is_one_clear_error_before_any_run(tmp_path, args, match):
     out = tmp_path / "out"
     done = _cli(*args, "--out", str(out))
@@ -137,6 +142,7 @@ def test_python_api_raises_before_running(tmp_path):
     assert not (tmp_path / "runs").exists()
 
 
+@pytest.mark.subprocess
 def test_wired_into_ehst_cli(tmp_path):
     done = subprocess.run([sys.executable, "-m", "ehst.cli", "sweep", str(PAPER), "--param",
                            "plant.nope=1,2", "--out", str(tmp_path)],
@@ -154,6 +160,7 @@ def _worker_settings():
             dask.config.get("distributed.worker.profile.enabled"))
 
 
+@pytest.mark.dask
 def test_embedded_cluster_workers_run_without_the_slowing_dask_defaults():
     # Dask's MALLOC_TRIM_THRESHOLD_=65536 and its 10-ms stack profiler made a run in a worker
     # up to 2x slower than in-process (docs/performance.md, benchmark 4): the workers of
