@@ -99,19 +99,25 @@ def test_hydraulic_natural_frequency_from_a_pulse(model):
     pulse = hold.copy()
     pulse[4:] += 6e-4  # 6 % of rated current for 2 ms: far from saturation
     rate = []
-    for k in range(300):
+    for k in range(400):  # 200 ms: the ringing stays above 3 % of its first peak
         x = model.step(x, pulse if k < 4 else hold, H)
         rate.append(x[POSE_RATE][2])
     v = np.array(rate[20:])  # from 10 ms on: the valve has closed again
     t = (np.arange(v.size) + 21) * H
     cross = np.where(np.sign(v[:-1]) != np.sign(v[1:]))[0]
     times = t[cross] - v[cross] * H / (v[cross + 1] - v[cross])  # linear interpolation
-    period = 2 * np.mean(np.diff(times[:8]))
+    period = 2 * np.mean(np.diff(times[:8]))  # 3.5 periods
     m_eff = P.total_mass / 4
     expected = math.sqrt(4 * P.bulk_modulus * P.area**2 / (P.total_volume * m_eff)) / (2 * math.pi)
-    # damping (zeta < 0.1) lowers the ringing frequency by < 0.5 %: within 10 % by far
-    assert_allclose(1 / period, expected, rtol=0.10)
-    assert len(times) >= 8  # at least 3.5 periods measured
+    # rtol 1 %: damping (zeta ~ 0.06 from the decay of successive peaks, < 0.1) lowers the
+    # ringing frequency by sqrt(1 - zeta^2), < 0.5 %; the zeros of a decaying sine are not
+    # moved by its envelope, and linear interpolation over one 0.5 ms step (0.09 rad of phase)
+    # errs by ~1e-4. A 5 % error in the bulk modulus moves the frequency by 2.5 %.
+    assert_allclose(1 / period, expected, rtol=0.01)
+    # one zero crossing per half period, no more, no fewer: 2 f * (window) of them, 11 here,
+    # 3 more than the 8 used above
+    span = t[-1] - t[0]
+    assert abs(len(times) - 2 * expected * span) < 1, (len(times), 2 * expected * span)
 
 
 def test_equal_current_on_x1_x2_moves_along_x_only():
