@@ -88,10 +88,23 @@ def test_algebraic_loop_is_refused_naming_the_cycle(scenario_file):
         simulate(system)
 
 
-def test_jacobi_runs_a_feedthrough_loop_with_one_step_delay(run_scenario):
-    result = run_scenario("gain_loop", ["simulation.algorithm=jacobi"])
-    assert result.ok
-    assert_array_equal(result.column("g1.y"), np.zeros(N + 1))  # no source: all stay 0
+def test_jacobi_runs_a_feedthrough_loop_with_one_step_delay(run_scenario, scenario_file):
+    # the two gains form a feedthrough loop (gauss-seidel refuses it) fed by the counter
+    looped = resolve_system(load_scenario(scenario_file("element_loop", [
+        "simulation.algorithm=gauss-seidel"])))
+    with pytest.raises(AlgebraicLoopError):
+        plan_order(looped)
+    result = run_scenario("element_loop")
+    assert result.ok and result.steps == N
+    # each link around the loop delays by exactly one step: 2 src(k-1), src(k-2), 2 src(k-3)
+    assert_array_equal(result.column("src.y"), K)
+    assert_array_equal(result.column("g1.y6[1]"), 2 * steps_ago(K, 1))
+    assert_array_equal(result.column("g2.y"), steps_ago(K, 2))
+    assert_array_equal(result.column("g1.y6[2]"), 2 * steps_ago(K, 3))
+    # the zero-input loop of two gains runs too, and stays exactly 0
+    quiet = run_scenario("gain_loop", ["simulation.algorithm=jacobi"])
+    assert quiet.ok
+    assert_array_equal(quiet.column("g1.y"), np.zeros(N + 1))
 
 
 def test_sparse_dependencies_make_no_false_loop(run_scenario):
