@@ -189,9 +189,16 @@ def test_a_run_within_its_limits_is_bit_identical_to_one_without_interlocks(run_
 
 
 def test_enabled_false_switches_bounds_and_limits_off(run_scenario):
-    result = run(run_scenario, ["interlocks.enabled=false",
-                                'interlocks.limit=[{variable = "src.y", max_abs = 0.5}]'])
-    assert result.complete
+    # gain 0.5: pose error 0.5 k (1..6) is beyond 1.0 on Rz at k = 1; src.y = k beyond 0.5 at
+    # k = 1: each trips when on (checked first), neither when enabled = false
+    bound = METRICS + ["interlocks.pose_error_max=1.0"]
+    limit = ['interlocks.limit=[{variable = "src.y", max_abs = 0.5}]']
+    for on in (bound, limit):
+        assert_stopped_at(run(run_scenario, on, gain=0.5), 1)
+    plain = run(run_scenario, METRICS, gain=0.5)
+    off = run(run_scenario, bound + limit + ["interlocks.enabled=false"], gain=0.5)
+    assert off.complete and off.interlock is None and off.steps == N
+    assert_array_equal(off.rows, plain.rows)
 
 
 def test_hold_counter_restarts_when_the_quantity_comes_back_within_its_limit(scenario_file):
