@@ -77,8 +77,10 @@ def test_spool_step_response_matches_the_analytic_second_order_solution():
     decay = np.exp(-z * w * t)
     expected = u * (1 - decay * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t)))
     expected_rate = u * w / math.sqrt(1 - z * z) * decay * np.sin(wd * t)
-    # RK4 with 3 substeps of 0.167 ms: w h_sub = 0.126, local error ~ (w h)^5/120 ~ 3e-7;
-    # 1e-5 of the step size leaves a wide margin and still catches any wrong coefficient
+    # RK4 with 2 substeps of 0.25 ms (asserted): w h_sub = 0.19; the largest error over the
+    # 40 steps is 7.7e-6 u (measured), under 1e-5 u, while a wrong RK4 coefficient leaves a
+    # lower-order method with errors ~ (w h_sub)^2 = 4e-2 u
+    assert model.last_substeps == 2
     assert_allclose(np.array(spool), np.broadcast_to(expected, (40, 8)), atol=1e-5 * u)
     assert_allclose(np.array(rate), np.broadcast_to(expected_rate, (40, 8)), atol=1e-5 * u * w)
     # overshoot of a z = 0.6 second-order system: exp(-pi z / sqrt(1 - z^2)) = 9.48 %
