@@ -193,11 +193,22 @@ def test_valve_input_matches_valve_command(model):
 
 
 def test_no_direct_feedthrough(model):
+    # a_act is the rate of v_act along the motion, whatever current drives the valves: the
+    # current moves the spools (a state), never the outputs at the same instant
     x = model.initial_state()
-    x[PRESSURE] += 1e5
+    x[PRESSURE] += [1e5, -2e5, 3e5, 0.0, 1e6, -1e6, 2e5, 0.0]
+    x[POSE_RATE] = [1e-2, -2e-2, 1e-2, 1e-2, 0.0, -1e-2]
     out = model.outputs(x)
     assert "current" not in PlantModel.outputs.__code__.co_varnames  # state only
-    assert_allclose(out.a_act, model.outputs(x.copy()).a_act, atol=0.0)
+    hold = model.holding_current()
+    assert np.all(out.a_act != 0)
+    for current in (hold, hold + 2e-4, -hold):
+        rates = model.derivatives(x, current)
+        eps = 1e-6  # s
+        ahead, behind = model.outputs(x + eps * rates), model.outputs(x - eps * rates)
+        # rtol 1e-8: the central difference (error ~ eps^2) and rounding (~1e-16 / eps) give
+        # 2e-11 here (measured)
+        assert_allclose((ahead.v_act - behind.v_act) / (2 * eps), out.a_act, rtol=1e-8)
 
 
 def test_small_angle_geometry_agrees_at_small_poses():
