@@ -10,6 +10,29 @@ from numpy.testing import assert_allclose
 
 R = 0.32  # m, lever arm: half the 0.64 m hinge spacing
 
+# Eq. 5 written out by hand: DOF i (X Y Z Rx Ry Rz) from actuators x1 x2 y1 y2 z1 z2 z3 z4,
+# rotations divided by the lever arm to get rad
+SYNTHESIS = np.array([
+    [0.5, 0.5, 0, 0, 0, 0, 0, 0],
+    [0, 0, 0.5, 0.5, 0, 0, 0, 0],
+    [0, 0, 0, 0, 0.25, 0.25, 0.25, 0.25],
+    [0, 0, 0, 0, 0.25 / R, -0.25 / R, -0.25 / R, 0.25 / R],
+    [0, 0, 0, 0, -0.25 / R, -0.25 / R, 0.25 / R, 0.25 / R],
+    [0.25 / R, -0.25 / R, 0.25 / R, -0.25 / R, 0, 0, 0, 0],
+])
+# Eq. 7 written out by hand: x1 = X + Rz, x2 = X - Rz, y1 = Y + Rz, y2 = Y - Rz,
+# z1 = Z + Rx - Ry, z2 = Z - Rx - Ry, z3 = Z - Rx + Ry, z4 = Z + Rx + Ry
+DECOMPOSITION = np.array([
+    [1, 0, 0, 0, 0, 1],
+    [1, 0, 0, 0, 0, -1],
+    [0, 1, 0, 0, 0, 1],
+    [0, 1, 0, 0, 0, -1],
+    [0, 0, 1, 1, -1, 0],
+    [0, 0, 1, -1, -1, 0],
+    [0, 0, 1, -1, 1, 0],
+    [0, 0, 1, 1, 1, 0],
+], dtype=float)
+
 
 def test_synthesis_by_hand_without_a_step(harness):
     fmu = harness("DofMapping")
@@ -42,9 +65,29 @@ def test_decomposition_by_hand(harness):
 def test_dependencies_are_exactly_the_nonzero_pattern(built_fmus):
     md = read_model_description(str(built_fmus["DofMapping"]))
     deps = {o.variable.name: sorted(d.name for d in o.dependencies) for o in md.outputs}
-    assert deps["pose[1]"] == ["x_act[1]", "x_act[2]"]
-    assert deps["acc[6]"] == ["a_act[1]", "a_act[2]", "a_act[3]", "a_act[4]"]
-    assert deps["u_act[5]"] == ["u_dof[3]", "u_dof[4]", "u_dof[5]"]
+    expected = {}
+    for output, source in (("pose", "x_act"), ("vel", "v_act"), ("acc", "a_act")):
+        for i, row in enumerate(SYNTHESIS):
+            expected[f"{output}[{i + 1}]"] = sorted(f"{source}[{j + 1}]"
+                                                    for j in np.flatnonzero(row))
+    for i, row in enumerate(DECOMPOSITION):
+        expected[f"u_act[{i + 1}]"] = sorted(f"u_dof[{j + 1}]" for j in np.flatnonzero(row))
+    assert len(expected) == 26 and deps == expected
+
+
+def test_every_output_is_the_hand_written_matrix_product(harness):
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    rng = np.random.default_rng(5)
+    inputs = {port: rng.uniform(-1e-2, 1e-2, 8) for port in ("x_act", "v_act", "a_act")}
+    u_dof = rng.uniform(-1.0, 1.0, 6)
+    for port, values in inputs.items():
+        fmu.set(port, values)
+    fmu.set("u_dof", u_dof)
+    # before any doStep (direct feedthrough); rtol 1e-12: a few roundings per element
+    for output, source in (("pose", "x_act"), ("vel", "v_act"), ("acc", "a_act")):
+        assert_allclose(fmu.get(output), SYNTHESIS @ inputs[source], rtol=1e-12, atol=1e-15)
+    assert_allclose(fmu.get("u_act"), DECOMPOSITION @ u_dof, rtol=1e-12, atol=1e-15)
 
 
 def test_nan_input_rejects_the_step_with_a_message(harness):
