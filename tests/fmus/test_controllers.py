@@ -22,6 +22,25 @@ def _drive(fmu, steps, error=1e-4):
     return np.array(u)
 
 
+def _varying_inputs(fmu, k):
+    """Set inputs that change every step k: a reference and a table pose, 3-7 Hz sines (m)."""
+    t = k * H
+    fmu.set("pose_ref", [1e-4 * np.sin(2 * np.pi * 5 * t), 5e-5 * np.cos(2 * np.pi * 3 * t),
+                         2e-5, 0, 0, 0])
+    fmu.set("pose", [2e-5 * np.sin(2 * np.pi * 7 * t), 0, 1e-5 * np.cos(2 * np.pi * 4 * t),
+                     0, 0, 0])
+
+
+def _drive_varying(fmu, start, steps):
+    """Steps start .. start + steps - 1 under :func:`_varying_inputs`: u_dof read at each."""
+    u = []
+    for k in range(start, start + steps):
+        _varying_inputs(fmu, k)
+        u.append(fmu.get("u_dof"))
+        fmu.step(k * H, H)
+    return np.array(u)
+
+
 @pytest.mark.parametrize("model", ALL)
 def test_u_dof_is_direct_feedthrough_and_pushes_toward_the_reference(harness, model):
     fmu = harness(model)
@@ -37,47 +56,56 @@ def test_u_dof_is_direct_feedthrough_and_pushes_toward_the_reference(harness, mo
 def test_state_save_step_restore_step_is_identical(harness, model):
     fmu = harness(model)
     fmu.initialize()
-    _drive(fmu, 20)
-    state = fmu.fmu.getFMUstate()
+    _drive_varying(fmu, 0, 20)
+    _varying_inputs(fmu, 20)
+    state = fmu.fmu.getFMUstate()  # with the inputs of step 20
     fmu.step(20 * H, H)
-    first = fmu.get("u_dof")
+    first = np.vstack([fmu.get("u_dof"), _drive_varying(fmu, 21, 10)])
+    fmu.set("pose_ref", [5e-4, 0, 0, 0, 0, 0])  # elsewhere, in inputs and in state
+    for k in range(31, 34):
+        fmu.step(k * H, H)
     fmu.fmu.setFMUstate(state)
-    fmu.step(20 * H, H)
-    assert_allclose(fmu.get("u_dof"), first, rtol=0, atol=0)
+    fmu.step(20 * H, H)  # on the restored inputs: none is set again before this step
+    again = np.vstack([fmu.get("u_dof"), _drive_varying(fmu, 21, 10)])
+    # exact: the same law on the same state and inputs, 11 steps after the restore
+    assert_allclose(again, first, rtol=0, atol=0)
+    assert np.ptp(first, axis=0).max() > 0  # the inputs and so the outputs vary
     fmu.fmu.freeFMUstate(state)
 
 
-@pytest.mark.parametrize("model", ["Aismc", "ThreeState"])
+@pytest.mark.parametrize("model", ["Aismc", "Ismc"])  # stateful: adaptive gain, integral
 def test_inputs_changed_after_a_read_step_with_the_last_inputs(harness, model):
     # u_dof is computed when read; a later write must make the step (and the next u_dof)
-    # use the new inputs from the same state, as a fresh instance given only those does
+    # use the new inputs from the same state, as an instance given only those does
     changed, fresh = harness(model, "changed"), harness(model, "fresh")
     for fmu in (changed, fresh):
         fmu.initialize()
+        _drive_varying(fmu, 0, 20)  # the same history: a state away from the initial one
     changed.set("pose_ref", [3e-4, 0, 0, 0, 0, 0])
     changed.get("u_dof")
     for fmu in (changed, fresh):
         fmu.set("pose_ref", [1e-4, 2e-5, 0, 0, 0, 0])
         fmu.get("u_dof")
-        fmu.step(0.0, H)
+        fmu.step(20 * H, H)
     # exact: both ran the same law on the same state with the same inputs
     assert_allclose(changed.get("u_dof"), fresh.get("u_dof"), rtol=0, atol=0)
+    assert_allclose(_drive_varying(changed, 21, 5), _drive_varying(fresh, 21, 5), rtol=0, atol=0)
 
 
-@pytest.mark.parametrize("model", ["Aismc", "ThreeState"])
+@pytest.mark.parametrize("model", ["Aismc", "Ismc"])  # stateful: adaptive gain, integral
 def test_state_saved_between_the_read_and_the_step_is_the_state_before_the_step(harness,
                                                                                 model):
     fmu = harness(model)
     fmu.initialize()
-    _drive(fmu, 20)
+    _drive_varying(fmu, 0, 20)
+    _varying_inputs(fmu, 20)
     fmu.get("u_dof")  # the law has run for this step: its result is pending
     state = fmu.fmu.getFMUstate()
     fmu.step(20 * H, H)
-    first = fmu.get("u_dof")
-    fmu.step(21 * H, H)
+    first = _drive_varying(fmu, 21, 5)
     fmu.fmu.setFMUstate(state)
     fmu.step(20 * H, H)
-    assert_allclose(fmu.get("u_dof"), first, rtol=0, atol=0)
+    assert_allclose(_drive_varying(fmu, 21, 5), first, rtol=0, atol=0)
     fmu.fmu.freeFMUstate(state)
 
 

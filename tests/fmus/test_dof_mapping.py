@@ -127,6 +127,11 @@ def test_state_save_step_restore_step_is_identical(harness):
     state = fmu.fmu.getFMUstate()
     first = fmu.get("pose")
     fmu.set("x_act", np.zeros(8))
+    fmu.step(5e-4, 5e-4)
+    assert np.all(fmu.get("pose") == 0)
     fmu.fmu.setFMUstate(state)
+    assert_allclose(fmu.get("pose"), first, rtol=0, atol=0)  # the saved inputs are back
+    fmu.step(5e-4, 5e-4)  # the step after the restore, on those inputs
     assert_allclose(fmu.get("pose"), first, rtol=0, atol=0)
+    assert fmu.errors() == []
     fmu.fmu.freeFMUstate(state)
