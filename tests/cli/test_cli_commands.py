@@ -72,6 +72,7 @@ def test_set_and_swap(scenario_file, tmp_path, test_fmus, ehst_cli):
     assert_allclose(data[:, 1], SCALE * np.maximum(np.arange(N + 1) - 1, 0), rtol=1e-15)
 
 
+@pytest.mark.slow
 def test_plot_writes_the_figures_of_the_excited_axes(scenario_file, tmp_path, ehst_cli):
     out = tmp_path / "plots"
     printed = ehst_cli("run", scenario_file("reference_loop", LOOP), "--out", out, "--plot",
@@ -171,7 +172,8 @@ def test_progress_bar_on_a_terminal(scenario_file, tmp_path, ehst_cli, monkeypat
     assert "\r" in err and "100.0 %" in err and "t = 1.000 s" in err
 
 
-@pytest.mark.parametrize("jobs", ["1", pytest.param("2", marks=pytest.mark.subprocess)],
+@pytest.mark.parametrize("jobs", ["1", pytest.param("2", marks=[pytest.mark.subprocess,
+                                                                pytest.mark.slow])],
                          ids=["sequential", "two-processes"])
 def test_compare_prints_tables_and_writes_comparison(scenario_file, tmp_path, test_fmus,
                                                      ehst_cli, jobs):

@@ -59,6 +59,7 @@ def test_run_within_its_interlocks_writes_the_same_results(scenario_file, tmp_pa
 
 @pytest.mark.parametrize("jobs", ["1", pytest.param("2", marks=pytest.mark.subprocess)],
                          ids=["sequential", "two-processes"])
+@pytest.mark.slow
 def test_compare_reports_a_tripped_controller_and_scores_the_others(scenario_file, tmp_path,
                                                                     test_fmus, ehst_cli, jobs):
     # CosimGain (k = 2): y6[6] = 2 * 6e-3 k beyond 0.7 first at k = 59 (0.708); CosimDelay:

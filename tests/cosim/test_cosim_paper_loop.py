@@ -84,6 +84,7 @@ def test_feedthrough_values_are_transferred_at_the_same_time_point(paper_system)
     assert np.abs(result.vector("controller.u_dof")).max() > 0  # the loop is doing something
 
 
+@pytest.mark.slow
 def test_compare_two_controllers_on_the_paper_loop(fmu_cache, tmp_path, capsys):
     out = tmp_path / "cmp"
     code = main(["compare", str(PAPER), "--controllers", "smc,aismc", "--out", str(out),

@@ -59,6 +59,7 @@ def doc_runs(tmp_path_factory):
 
 @pytest.mark.subprocess
 @pytest.mark.libcosim
+@pytest.mark.slow
 def test_every_block_runs(doc_runs):
     _, runs = doc_runs
     assert len(runs) == len(blocks()) >= 8
@@ -72,6 +73,7 @@ def output_of(runs, needle: str) -> subprocess.CompletedProcess:
 
 @pytest.mark.subprocess
 @pytest.mark.libcosim
+@pytest.mark.slow
 def test_what_the_blocks_show(doc_runs):
     work, runs = doc_runs
     shown = output_of(runs, "ehst info").stdout  # ehst info, then ehst validate

@@ -54,6 +54,7 @@ def test_info_json_has_every_port(capsys):
     assert ports["substeps"]["type"] == "Integer" and ports["substeps"]["start"] == [0]
 
 
+@pytest.mark.slow
 def test_validate_every_builtin_fmu_is_clean(capsys):
     assert run(["validate"]) == 0
     lines = capsys.readouterr().out.splitlines()

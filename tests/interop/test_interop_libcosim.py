@@ -53,6 +53,7 @@ def paper_runs(tmp_path_factory):
 
 @pytest.mark.subprocess
 @pytest.mark.libcosim
+@pytest.mark.slow
 def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
     lib, metrics, columns, rows = paper_runs
     assert lib.rows.shape[0] == round(STOP / 0.0005) + 1
@@ -69,6 +70,7 @@ def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
 
 @pytest.mark.subprocess
 @pytest.mark.libcosim
+@pytest.mark.slow
 def test_the_loop_tracks_in_libcosim(paper_runs):
     lib, _, _, _ = paper_runs
     reference = lib.vector("reference.pose_ref")[:, :3]

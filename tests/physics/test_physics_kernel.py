@@ -85,6 +85,7 @@ def test_the_same_source_runs_uncompiled():
 
 
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_a_vendored_copy_in_a_fresh_folder_finds_the_compiled_code(tmp_path):
     # what an FMU does: the physics package vendored under its own (stable) package name,
     # extracted into a new folder on every run

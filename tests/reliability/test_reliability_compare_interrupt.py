@@ -64,6 +64,7 @@ def _running(pid: int) -> bool:
                                            (signal.SIGINT, "parent")],
                          ids=["SIGTERM-parent", "SIGINT-group", "SIGINT-parent"])
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_signal_stops_every_compare_worker_cleanly(tmp_path, number, target):
     out = tmp_path / "cmp"
     # 60 s simulated (the signal ends it after a few): the loop runs at RTF ~0.3 and the CSV

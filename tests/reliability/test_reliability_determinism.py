@@ -34,6 +34,7 @@ def test_two_runs_in_one_process_are_bit_identical(tmp_path):
 
 
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_two_cli_processes_give_bit_identical_results(tmp_path):
     seed = 11
     outputs = []

@@ -36,6 +36,7 @@ def _wait_for_rows(csv_path, child, rows: int, timeout: float = 90.0) -> None:
 
 @pytest.mark.parametrize("number", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_signal_stops_the_run_cleanly(tmp_path, number):
     out = tmp_path / "out"
     # 60 s simulated (the signal ends it after a few): the loop runs at RTF ~0.3 and the CSV

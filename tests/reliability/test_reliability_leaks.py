@@ -103,6 +103,7 @@ def _fifty_alive_then_freed(path) -> int:
     return peak
 
 
+@pytest.mark.slow
 def test_fifty_instances_alive_then_freed(plant_fmu, private_tmp):
     _stepped_plant(plant_fmu).close()  # warm-up: first load, imports, numpy/scipy caches
     gc.collect()
@@ -119,6 +120,7 @@ def test_fifty_instances_alive_then_freed(plant_fmu, private_tmp):
     assert list(private_tmp.iterdir()) == []  # every extraction folder removed
 
 
+@pytest.mark.slow
 def test_hundred_instantiate_step_free_cycles(plant_fmu, private_tmp):
     _stepped_plant(plant_fmu).close()
     gc.collect()

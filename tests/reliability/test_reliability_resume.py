@@ -83,6 +83,7 @@ def runs(tmp_path_factory):
 
 @pytest.mark.parametrize("how", ["stopped", "killed"])
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
     _scenario, full, interrupted = runs
     resumed = tmp_path / "resumed"
@@ -111,6 +112,7 @@ def _refused(*argv) -> tuple[int, str]:
 
 
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
     scenario, _full, interrupted = runs
     stopped = interrupted["stopped"]
@@ -127,6 +129,7 @@ def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
 
 
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_resume_refuses_a_folder_without_checkpoints(runs, tmp_path):
     _scenario, _full, interrupted = runs
     stopped = interrupted["stopped"]

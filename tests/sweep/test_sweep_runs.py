@@ -41,6 +41,7 @@ def dask_sweep(tmp_path_factory):
 
 
 @pytest.mark.dask
+@pytest.mark.slow
 def test_dask_sweep_table_matches_direct_runs(dask_sweep):
     out, table, seen = dask_sweep
     assert table.columns[:2] == ("run", "plant.payload_mass")
@@ -57,6 +58,7 @@ def test_dask_sweep_table_matches_direct_runs(dask_sweep):
 
 
 @pytest.mark.dask
+@pytest.mark.slow
 def test_dask_sweep_files(dask_sweep):
     out, table, _ = dask_sweep
     on_disk = read_csv(out / "sweep.csv")
@@ -81,6 +83,7 @@ def test_dask_sweep_files(dask_sweep):
 
 
 @pytest.mark.dask
+@pytest.mark.slow
 def test_rerun_skips_finished_runs(dask_sweep):
     out, table, _ = dask_sweep
     before = {row["key"]: (out / "runs" / row["key"] / "row.json").stat().st_mtime_ns
@@ -161,6 +164,7 @@ def _worker_settings():
 
 
 @pytest.mark.dask
+@pytest.mark.slow
 def test_embedded_cluster_workers_run_without_the_slowing_dask_defaults():
     # Dask's MALLOC_TRIM_THRESHOLD_=65536 and its 10-ms stack profiler made a run in a worker
     # up to 2x slower than in-process (docs/performance.md, benchmark 4): the workers of
