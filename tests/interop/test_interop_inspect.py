@@ -54,6 +54,7 @@ def test_info_json_has_every_port(capsys):
     assert ports["substeps"]["type"] == "Integer" and ports["substeps"]["start"] == [0]
 
 
+@pytest.mark.slow
 def test_validate_every_builtin_fmu_is_clean(capsys):
     assert run(["validate"]) == 0
     lines = capsys.readouterr().out.splitlines()
@@ -93,6 +94,7 @@ def test_contract_names_a_wrong_unit(test_fmus):
 
 
 @pytest.mark.parametrize("command", ["info", "validate"], ids=["info", "validate"])
+@pytest.mark.subprocess
 def test_a_non_fmu_file_is_one_line(tmp_path, command):
     text = tmp_path / "notes.txt"
     text.write_text("hello", encoding="utf-8")
@@ -103,6 +105,7 @@ def test_a_non_fmu_file_is_one_line(tmp_path, command):
     assert done.stdout == ""
 
 
+@pytest.mark.subprocess
 def test_a_zip_without_model_description_is_one_line(tmp_path):
     fake = tmp_path / "fake.fmu"
     with zipfile.ZipFile(fake, "w") as z:
@@ -112,6 +115,7 @@ def test_a_zip_without_model_description_is_one_line(tmp_path):
         f"ehst: error: '{fake}' is not an FMU: no modelDescription.xml in the archive"])
 
 
+@pytest.mark.subprocess
 def test_a_missing_file_is_one_line(tmp_path):
     done = child("validate", str(tmp_path / "none.fmu"))
     assert (done.returncode, done.stderr.splitlines()) == (2, [
