@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose
 
 from ehst.physics import _plant_kernel
@@ -50,12 +51,12 @@ _PROBE = """
 import json, sys
 import numpy as np
 from ehst.physics.plant import PlantModel
-from ehst.physics import _jit, _plant_kernel
+from ehst.physics import _plant_kernel, jit
 model = PlantModel()
 x = np.array(json.loads(sys.argv[1]))
 y = model.step(x, model.holding_current() + 0.01, 5e-4)
-stats = _plant_kernel.integrate.stats if _jit.compiled() else None
-print(json.dumps({"compiled": _jit.compiled(), "dx": model.derivatives(x, 0.0).tolist(),
+stats = _plant_kernel.integrate.stats if jit.compiled() else None
+print(json.dumps({"compiled": jit.compiled(), "dx": model.derivatives(x, 0.0).tolist(),
                   "y": y.tolist(), "a": model.outputs(x).a_act.tolist(),
                   "hits": sum(stats.cache_hits.values()) if stats else 0,
                   "misses": sum(stats.cache_misses.values()) if stats else 0}))
@@ -69,6 +70,7 @@ def probe(x, **env):
     return json.loads(result.stdout)
 
 
+@pytest.mark.subprocess
 def test_the_same_source_runs_uncompiled():
     model = PlantModel()
     x = busy_state(model)
@@ -82,6 +84,8 @@ def test_the_same_source_runs_uncompiled():
     assert_allclose(plain["a"], model.outputs(x).a_act, rtol=1e-12, atol=1e-12)
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_a_vendored_copy_in_a_fresh_folder_finds_the_compiled_code(tmp_path):
     # what an FMU does: the physics package vendored under its own (stable) package name,
     # extracted into a new folder on every run
@@ -93,6 +97,7 @@ def test_a_vendored_copy_in_a_fresh_folder_finds_the_compiled_code(tmp_path):
         shutil.copytree(PHYSICS, package / "physics",
                         ignore=shutil.ignore_patterns("__pycache__"))
         (package / "__init__.py").write_text("")
+        shutil.copyfile(PHYSICS.parent / "errors.py", package / "errors.py")  # vendored too
         code = _PROBE.replace("from ehst.", "from vendored.")
         run = subprocess.run([sys.executable, "-c", code, json.dumps(x.tolist())],
                              capture_output=True, text=True, check=True, cwd=tmp_path / copy,
