@@ -66,10 +66,15 @@ def compare_command(args) -> int:
     if comparison:
         write_json(out / "comparison.json", comparison)
         print(markdown_tables({labels[k]: v for k, v in comparison.items()}))
-        from ..cosim.plots import save_run_plots
+        from ..cosim.plots import save_run_plots, save_spectrum_plots
 
         spec = next(iter(controllers.values())).system.scenario.metrics
-        for path in save_run_plots(out, results, spec):
+        paths = save_run_plots(out, results, spec)
+        if spec.response_spectrum:
+            paths += save_spectrum_plots(
+                out, {labels[k]: v.get("response_spectrum") for k, v in comparison.items()},
+                spec.response_spectrum_band, spec.response_spectrum_damping)
+        for path in paths:
             print(path, file=sys.stderr)
         print(out / "comparison.json", file=sys.stderr)
     return EXIT_FAILED if failed else EXIT_INTERLOCK if tripped else EXIT_OK

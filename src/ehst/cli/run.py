@@ -69,7 +69,10 @@ def run_command(args) -> int:
         return _resume(args)
     if args.scenario is None:
         raise UsageError("expected a SCENARIO file (or --resume DIR) (see 'ehst run --help')")
-    system = prepare(args.scenario, args.overrides, args.swap)
+    scenario = load_any(args.scenario, args.overrides, args.swap)
+    check_record(scenario)
+    system = resolve_system(scenario)
+    plan_order(system)
     out = out_dir(args)
     options = {"scenario": str(args.scenario.resolve()), "overrides": list(args.overrides),
                "swaps": list(args.swap), "checkpoint_every": args.checkpoint_every,
@@ -81,6 +84,24 @@ def run_command(args) -> int:
     result = run_into(system, out, progress=_progress(system, args.scenario.name),
                       options=options, checkpointing=checkpointing)
     return _finish_run(system, out, result, args.plot, checkpointing is not None)
+
+
+def check_record(scenario) -> None:
+    """Before a record is played: print what it needs of the table against the table's
+    limits (stderr) and refuse, with one line naming the limit, one the table cannot play."""
+    from ..cosim.record_check import demand_lines, record_check, refusal
+
+    try:
+        demand = record_check(scenario)
+    except ValueError as error:  # an unreadable record or a bad reference parameter
+        raise UsageError(f"reference: {error}") from None
+    if demand is None:
+        return
+    for line in demand_lines(demand):
+        print(f"ehst: {line}", file=sys.stderr)
+    line = refusal(demand)
+    if line is not None:
+        raise UsageError(line)
 
 
 def _progress(system, label: str):
@@ -175,9 +196,13 @@ def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: b
         write_json(out / "metrics.json", metrics)
         written.append(out / "metrics.json")
         if plot:
-            from ..cosim.plots import save_run_plots
+            from ..cosim.plots import save_run_plots, save_spectrum_plots
 
             written += save_run_plots(out, {"Response": result}, spec)
+            if metrics.get("response_spectrum"):
+                written += save_spectrum_plots(out, {"Response": metrics["response_spectrum"]},
+                                               spec.response_spectrum_band,
+                                               spec.response_spectrum_damping)
     elif plot:
         print("ehst: note: no [metrics] table in the scenario: no figures", file=sys.stderr)
     result.close()
