@@ -89,7 +89,7 @@ def run_command(args) -> int:
 def check_record(scenario) -> None:
     """Before a record is played: print what it needs of the table against the table's
     limits (stderr) and refuse, with one line naming the limit, one the table cannot play."""
-    from ..cosim.record_check import demand_lines, record_check, refusal
+    from ..record_check import demand_lines, record_check, refusal
 
     try:
         demand = record_check(scenario)

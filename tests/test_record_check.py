@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 
 from ehst.cosim import load_scenario
-from ehst.cosim.record_check import demand_lines, record_check, refusal
+from ehst.record_check import demand_lines, record_check, refusal
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 def test_el_centro_at_its_scale_fits_and_says_the_largest_scale():
