@@ -147,3 +147,30 @@ def test_out_of_range_gain_is_refused_naming_it(harness, model, name, value):
     with pytest.raises(InitializationRefused):
         fmu.initialize(**{name: value})
     assert any(f"'{name}'" in m for m in fmu.errors()), fmu.errors()
+
+
+def test_u_internal_is_the_controllers_internal_current_and_zero_for_three_state(harness):
+    # the FMU publishes what the law computes: drive Aismc and its Python twin alike, with
+    # the vertical valves wanting currents of mixed sign (Rx, Ry refs beside a small Z)
+    from ehst.control.sliding_mode import Aismc, SlidingModeGains
+
+    fmu, three = harness("Aismc"), harness("ThreeState")
+    for f in (fmu, three):
+        f.initialize()
+    twin = Aismc(None, SlidingModeGains())
+    rng = np.random.default_rng(11)
+    seen = 0.0
+    for k in range(40):
+        ref = rng.normal(0.0, [1e-6, 1e-6, 2e-7, 2e-6, 2e-6, 1e-6])
+        for f in (fmu, three):
+            f.set("pose_ref", ref)
+            f.set("vel_ref", 100 * ref)
+        fmu.get("u_dof")
+        zeros = np.zeros(6)
+        twin.update(H, ref, 100 * ref, zeros, zeros, zeros, zeros, zeros)
+        assert_allclose(fmu.get("u_internal"), twin.internal_current, rtol=1e-12, atol=1e-18)
+        assert np.all(three.get("u_internal") == 0.0)
+        seen = max(seen, float(np.abs(twin.internal_current).max()))
+        for f in (fmu, three):
+            f.step(k * H, H)
+    assert seen > 1e-6  # the internal part was exercised (the dead band is 50 uA)
