@@ -90,7 +90,8 @@ def test_mapping_reference_matches_the_dof_matrices(vendor_dir):
     # convention: the row at t_k+1 is read after the step, its inputs still those of t_k
     held = lambda a: np.vstack([a[:1], a[:-1]])  # noqa: E731
     expected_pose = held(matrix(inputs, "x_act", 8)) @ synthesis_matrix(0.32).T
-    expected_u = held(matrix(inputs, "u_dof", 6)) @ PAPER_DECOMPOSITION.T
+    expected_u = (held(matrix(inputs, "u_dof", 6)) @ PAPER_DECOMPOSITION.T
+                  + held(matrix(inputs, "u_internal", 8)))  # added per valve
     # one 8x6 / 6x8 product in double precision on values of 1e-3
     assert_allclose(matrix(reference, "pose", 6), expected_pose, rtol=1e-12, atol=1e-18)
     assert_allclose(matrix(reference, "u_act", 8), expected_u, rtol=1e-12, atol=1e-18)
