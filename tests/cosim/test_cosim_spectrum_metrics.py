@@ -11,7 +11,7 @@ import pytest
 from ehst.cosim.metrics import run_metrics
 from ehst.cosim.model import MetricsSpec
 from ehst.cosim.plots import save_spectrum_plots
-from ehst.cosim.spectra import octave_frequencies, response_spectra
+from ehst.cosim.response_spectrum import octave_frequencies, response_spectra
 
 DT = 5e-4
 

@@ -17,7 +17,7 @@ All values in SI units (m, rad, m/s2, rad/s2, s). Definitions, per axis X Y Z Rx
   ``None`` for the FRF and PSD entries.
 * ``response_spectrum`` (only when the metrics spec asks for it): per translational axis X,
   Y, Z the pseudo-acceleration response spectra of the reference (RRS) and the response
-  (TRS) at twelfth-octave frequencies and their band check, see :mod:`.spectra`; ``None``
+  (TRS) at twelfth-octave frequencies and their band check, see :mod:`.response_spectrum`; ``None``
   for an idle axis.
 """
 
@@ -29,7 +29,7 @@ import numpy as np
 from scipy import signal
 
 from ..physics.kinematics import AXES
-from .spectra import octave_frequencies, response_spectra
+from .response_spectrum import octave_frequencies, response_spectra
 
 _QUIET = 1e-9  # an axis with less reference RMS than this fraction of the largest is idle
 
