@@ -9,6 +9,9 @@ Each FMU carries, in its ``resources/``:
   are rewritten to it;
 * ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``.
 
+The Linux shared library pythonfmu writes is repaired (:mod:`ehst.fmi.exit_patch`): as
+written, it corrupts the host's heap at process exit.
+
 ``<hash>`` is derived from the sources, and the GUID from the whole FMU content, so rebuilding
 the same source gives the same GUID. The archive itself is written with fixed timestamps.
 """
@@ -24,6 +27,8 @@ import tempfile
 import uuid
 import zipfile
 from pathlib import Path
+
+from .exit_patch import ExitPatchError, is_patched, patch_exit_reset
 
 SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
 FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
@@ -146,13 +151,20 @@ def build_fmu(script: Path, out_dir: Path) -> Path:
     return final
 
 
-def _check_binaries(fmu: Path) -> None:
-    """BuildError unless the archive holds the Linux shared library of its model."""
+def _is_linux_library(name: str) -> bool:
+    return name.startswith("binaries/linux64/") and name.endswith(".so")
+
+
+def _check_binaries(fmu: Path, patched: bool = False) -> None:
+    """BuildError unless the archive holds the Linux shared library of its model (and, with
+    ``patched``, that library has the exit repair of :mod:`ehst.fmi.exit_patch`)."""
     with zipfile.ZipFile(fmu) as archive:
-        if not any(n.startswith("binaries/linux64/") and n.endswith(".so")
-                   for n in archive.namelist()):
+        libraries = [n for n in archive.namelist() if _is_linux_library(n)]
+        if not libraries:
             raise BuildError(f"built '{fmu.name}' without binaries/linux64: pythonfmu's "
                              "export library was not found")
+        if patched and not all(is_patched(archive.read(n)) for n in libraries):
+            raise BuildError(f"'{fmu.name}' has pythonfmu's unrepaired Linux library")
 
 
 def _forget_staged_modules(stage: Path, package: str, module: str) -> None:
@@ -165,9 +177,15 @@ def _forget_staged_modules(stage: Path, package: str, module: str) -> None:
 
 
 def _make_reproducible(raw: Path, out: Path) -> None:
-    """Rewrite the archive: content-derived GUID, no date, sorted entries, fixed timestamps."""
+    """Rewrite the archive: repaired Linux library, content-derived GUID, no date, sorted
+    entries, fixed timestamps."""
     with zipfile.ZipFile(raw) as archive:
         entries = {n: archive.read(n) for n in archive.namelist() if "__pycache__" not in n}
+    for name in [n for n in entries if _is_linux_library(n)]:
+        try:
+            entries[name] = patch_exit_reset(entries[name])
+        except ExitPatchError as error:
+            raise BuildError(f"{raw.name}: {name}: {error}") from error
     description = entries.pop("modelDescription.xml").decode("utf-8")
     description = re.sub(r'\s+generationDateAndTime="[^"]*"', "", description)
     description = re.sub(r'guid="[^"]*"', 'guid="{GUID}"', description, count=1)
@@ -212,8 +230,8 @@ def builtin_fmu(name: str) -> Path:
     target = target_dir / f"{model}.fmu"
     if target.exists():
         try:
-            _check_binaries(target)
-        except (BuildError, zipfile.BadZipFile):  # a broken earlier build: make it again
+            _check_binaries(target, patched=True)
+        except (BuildError, zipfile.BadZipFile):  # a broken or older build: make it again
             target.unlink()
     if not target.exists():
         build_fmu(script, target_dir)
