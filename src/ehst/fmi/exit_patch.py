@@ -37,7 +37,7 @@ class ExitPatchError(ValueError):
     """A library that is not the known pythonfmu 0.7 export library (the message says why)."""
 
 
-def _symbol_file_offset(elf: bytes, name: bytes) -> int:
+def symbol_file_offset(elf: bytes, name: bytes) -> int:
     """File offset of the code of dynamic symbol ``name`` in an x86-64 ELF shared library."""
     if elf[:4] != b"\x7fELF" or elf[4] != 2 or elf[5] != 1:
         raise ExitPatchError("not a little-endian 64-bit ELF file")
@@ -64,7 +64,7 @@ def _symbol_file_offset(elf: bytes, name: bytes) -> int:
 def is_patched(library: bytes) -> bool:
     """True if ``library`` is pythonfmu's export library with the exit reset disabled."""
     try:
-        offset = _symbol_file_offset(library, SYMBOL)
+        offset = symbol_file_offset(library, SYMBOL)
     except (ExitPatchError, struct.error, ValueError):
         return False
     return library[offset:offset + len(PATCHED_ENTRY)] == PATCHED_ENTRY
@@ -76,7 +76,7 @@ def patch_exit_reset(library: bytes) -> bytes:
     ExitPatchError if the function does not start with the bytes of pythonfmu 0.7.0 (another
     pythonfmu version: its fix must be checked again, not patched blindly).
     """
-    offset = _symbol_file_offset(library, SYMBOL)
+    offset = symbol_file_offset(library, SYMBOL)
     entry = library[offset:offset + len(ORIGINAL_ENTRY)]
     if entry == PATCHED_ENTRY:
         return library

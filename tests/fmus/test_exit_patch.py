@@ -1,0 +1,97 @@
+"""The build's repair of pythonfmu 0.7's Linux export library (ehst.fmi.exit_patch)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import zipfile
+from importlib.metadata import distribution
+from pathlib import Path
+
+import pytest
+
+from ehst.fmi import build
+from ehst.fmi.exit_patch import (
+    ORIGINAL_ENTRY,
+    PATCHED_ENTRY,
+    SYMBOL,
+    ExitPatchError,
+    is_patched,
+    patch_exit_reset,
+    symbol_file_offset,
+)
+
+
+@pytest.fixture(scope="module")
+def export_library() -> bytes:
+    """pythonfmu's Linux export library as installed (the unrepaired original)."""
+    root = Path(str(distribution("pythonfmu").locate_file("pythonfmu")))
+    return (root / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so").read_bytes()
+
+
+def _linux_library(fmu: Path) -> bytes:
+    with zipfile.ZipFile(fmu) as archive:
+        names = [n for n in archive.namelist() if n.startswith("binaries/linux64/")]
+        assert len(names) == 1
+        return archive.read(names[0])
+
+
+def test_the_installed_library_is_unrepaired_and_the_repair_changes_one_byte(export_library):
+    assert not is_patched(export_library)
+    repaired = patch_exit_reset(export_library)
+    assert is_patched(repaired)
+    assert len(repaired) == len(export_library)
+    changed = [k for k, (a, b) in enumerate(zip(export_library, repaired)) if a != b]
+    assert len(changed) == 1
+    # the byte after endbr64 (push %rbp) became ret
+    assert (export_library[changed[0]], repaired[changed[0]]) == (0x55, 0xC3)
+    assert patch_exit_reset(repaired) == repaired  # idempotent
+
+
+def test_the_repaired_function_disassembles_to_an_immediate_return(export_library, tmp_path):
+    objdump = shutil.which("objdump")
+    if objdump is None:  # binutils is part of every toolchain that builds these FMUs
+        pytest.fail("objdump (binutils) is needed to check the repaired code")
+    library = tmp_path / "repaired.so"
+    library.write_bytes(patch_exit_reset(export_library))
+    text = subprocess.run([objdump, "-d", f"--disassemble={SYMBOL.decode()}", str(library)],
+                          capture_output=True, text=True, check=True).stdout
+    rows = [line.split("\t") for line in text.splitlines()]
+    instructions = [row[2].strip() for row in rows if len(row) == 3 and row[0].endswith(":")]
+    assert instructions[:2] == ["endbr64", "ret"]
+
+
+def test_a_library_with_other_code_there_is_refused(export_library):
+    offset = symbol_file_offset(export_library, SYMBOL)
+    assert export_library[offset:offset + len(ORIGINAL_ENTRY)] == ORIGINAL_ENTRY
+    other = export_library[:offset] + b"\x90" * len(ORIGINAL_ENTRY) + \
+        export_library[offset + len(ORIGINAL_ENTRY):]
+    with pytest.raises(ExitPatchError, match="not the pythonfmu 0.7.0 code"):
+        patch_exit_reset(other)
+    with pytest.raises(ExitPatchError, match="not a little-endian 64-bit ELF"):
+        patch_exit_reset(b"MZ" + bytes(100))
+
+
+def test_every_built_fmu_carries_the_repaired_library(built_fmus):
+    for path in built_fmus.values():
+        library = _linux_library(path)
+        offset = symbol_file_offset(library, SYMBOL)
+        assert library[offset:offset + len(PATCHED_ENTRY)] == PATCHED_ENTRY, path.name
+        assert is_patched(library)
+
+
+def test_a_cached_fmu_without_the_repair_is_built_again(built_fmus, tmp_path, monkeypatch,
+                                                        export_library):
+    monkeypatch.setenv("EHST_FMU_CACHE", str(tmp_path))
+    fresh = build.builtin_fmu("DofMapping")
+    # an older cache entry: the same FMU with pythonfmu's library as it writes it
+    with zipfile.ZipFile(fresh) as archive:
+        entries = {n: archive.read(n) for n in archive.namelist()}
+    name = next(n for n in entries if n.startswith("binaries/linux64/"))
+    entries[name] = export_library
+    with zipfile.ZipFile(fresh, "w") as archive:
+        for entry, data in entries.items():
+            archive.writestr(entry, data)
+    assert not is_patched(_linux_library(fresh))
+    again = build.builtin_fmu("DofMapping")
+    assert again == fresh and is_patched(_linux_library(again))

@@ -1,0 +1,35 @@
+"""Hosts that ran ehst FMUs exit normally: no heap corruption at process exit.
+
+Each process is a host program with nothing of ehst imported (ehst.fmi.host_exit): fmpy
+runs EhstPlant, Aismc, Reference and DofMapping one after the other, every run raising
+mid-way (an ``output_interval`` given as a string, caught by the host), so every FMU stays
+instantiated until the interpreter and the C library tear the process down. With
+pythonfmu's unrepaired Linux library each exit wrote into a freed heap block once per FMU
+library, and about one such process in ten ended in glibc's "corrupted double-linked
+list" abort (measured: docs/reliability.md); 20 processes then see at least one abort
+nearly always, and each run here must exit with status 0.
+"""
+
+from __future__ import annotations
+
+from ehst.fmi.build import builtin_fmu
+from ehst.fmi.host_exit import FMPY_SEQUENCE, run_host
+
+PROCESSES = 20
+
+
+def test_twenty_fmpy_hosts_that_raise_mid_run_all_exit_with_status_zero():
+    fmus = [builtin_fmu(name) for name in FMPY_SEQUENCE]
+    runs = run_host("fmpy-raise", PROCESSES, jobs=2, fmus=fmus, stop_time=0.02)
+    assert len(runs.statuses) == PROCESSES
+    assert runs.statuses == [0] * PROCESSES, (
+        f"{runs.failures} of {PROCESSES} hosts did not exit cleanly ({runs.aborts} SIGABRT); "
+        f"last: {runs.last_error}")
+
+
+def test_a_host_whose_program_fails_is_counted():
+    # the count must see a failing host: the same program without its FMU files raises
+    fmus = [builtin_fmu("DofMapping").with_name("missing.fmu")]
+    runs = run_host("fmpy", 2, jobs=2, fmus=fmus, stop_time=0.01)
+    assert runs.failures == 2 and runs.aborts == 0
+    assert "missing.fmu" in runs.last_error or "No such file" in runs.last_error
