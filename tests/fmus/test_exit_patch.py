@@ -41,7 +41,7 @@ def test_the_installed_library_is_unrepaired_and_the_repair_changes_one_byte(exp
     repaired = patch_exit_reset(export_library)
     assert is_patched(repaired)
     assert len(repaired) == len(export_library)
-    changed = [k for k, (a, b) in enumerate(zip(export_library, repaired)) if a != b]
+    changed = [k for k, (a, b) in enumerate(zip(export_library, repaired, strict=True)) if a != b]
     assert len(changed) == 1
     # the byte after endbr64 (push %rbp) became ret
     assert (export_library[changed[0]], repaired[changed[0]]) == (0x55, 0xC3)
