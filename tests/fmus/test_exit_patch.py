@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import sys
 import zipfile
 from importlib.metadata import distribution
 from pathlib import Path
@@ -19,6 +20,7 @@ from ehst.fmi.exit_patch import (
     is_patched,
     patch_exit_reset,
     symbol_file_offset,
+    symbol_value,
 )
 
 
@@ -95,3 +97,71 @@ def test_a_cached_fmu_without_the_repair_is_built_again(built_fmus, tmp_path, mo
     assert not is_patched(_linux_library(fresh))
     again = build.builtin_fmu("DofMapping")
     assert again == fresh and is_patched(_linux_library(again))
+
+
+# A child process instantiates one FMU through fmpy, then does by hand what glibc does at
+# exit, in glibc's order: first the static destructor of the library's ``pyState`` (run
+# from the exit handlers), then ``finalizePythonInterpreter`` (run by _dl_fini through the
+# library destructor). It prints the use count word of the control block, freed by the
+# first call, before and after the second: pythonfmu's library decrements it (a write into
+# freed memory), the repaired one must not touch it. The probe then leaves with os._exit,
+# its library's statics being destroyed by hand.
+_PROBE = '''\
+import ctypes, os, sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+fmu, finalize_value, pystate_value = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+md = read_model_description(fmu)
+slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu), instanceName="probe",
+                  modelIdentifier=md.coSimulation.modelIdentifier)
+slave.instantiate()
+finalize = slave.dll.finalizePythonInterpreter
+base = ctypes.cast(finalize, ctypes.c_void_p).value - finalize_value
+pystate = base + pystate_value
+block = ctypes.c_void_p.from_address(pystate + 8).value
+count = ctypes.c_uint32.from_address(block + 8)
+assert count.value == 1, count.value  # one owner: the static pyState
+destructor = getattr(slave.dll, "_ZNSt10shared_ptrIN9pythonfmu7PyStateEED1Ev")
+destructor.argtypes = [ctypes.c_void_p]
+destructor(pystate)  # what exit() runs first: frees the block, leaves the pointer
+before = count.value
+finalize()  # what _dl_fini runs next
+after = count.value
+print(before, after, flush=True)
+os._exit(0)
+'''
+
+
+def _exit_order_probe(fmu: Path, tmp_path: Path) -> tuple[int, int]:
+    library = _linux_library(fmu)
+    script = tmp_path / "probe.py"
+    script.write_text(_PROBE)
+    done = subprocess.run(
+        [sys.executable, str(script), str(fmu), str(symbol_value(library, SYMBOL)),
+         str(symbol_value(library, b"_ZN12_GLOBAL__N_17pyStateE"))],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    before, after = map(int, done.stdout.split()[-2:])
+    return before, after
+
+
+def test_at_exit_the_repaired_library_writes_nothing_into_the_freed_block(built_fmus,
+                                                                          tmp_path):
+    before, after = _exit_order_probe(built_fmus["DofMapping"], tmp_path)
+    assert after == before
+
+
+def test_at_exit_pythonfmus_library_decrements_a_count_in_the_freed_block(built_fmus,
+                                                                         tmp_path,
+                                                                         export_library):
+    # the probe's power: the same FMU with the library as pythonfmu writes it
+    unrepaired = tmp_path / "DofMapping.fmu"
+    with zipfile.ZipFile(built_fmus["DofMapping"]) as source, \
+            zipfile.ZipFile(unrepaired, "w") as target:
+        for name in source.namelist():
+            data = source.read(name)
+            target.writestr(name, export_library if name.startswith("binaries/linux64/")
+                            else data)
+    before, after = _exit_order_probe(unrepaired, tmp_path)
+    assert after == (before - 1) % 2**32

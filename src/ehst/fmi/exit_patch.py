@@ -37,28 +37,45 @@ class ExitPatchError(ValueError):
     """A library that is not the known pythonfmu 0.7 export library (the message says why)."""
 
 
-def symbol_file_offset(elf: bytes, name: bytes) -> int:
-    """File offset of the code of dynamic symbol ``name`` in an x86-64 ELF shared library."""
+def _sections(elf: bytes) -> list[tuple]:
+    """Section headers (name, type, flags, addr, offset, size, link, info, align, entsize)."""
     if elf[:4] != b"\x7fELF" or elf[4] != 2 or elf[5] != 1:
         raise ExitPatchError("not a little-endian 64-bit ELF file")
     shoff, = struct.unpack_from("<Q", elf, 0x28)
     shentsize, shnum = struct.unpack_from("<HH", elf, 0x3A)
-    sections = [struct.unpack_from("<IIQQQQIIQQ", elf, shoff + k * shentsize)
-                for k in range(shnum)]
-    # (name, type, flags, addr, offset, size, link, info, addralign, entsize)
-    dynsym = next((s for s in sections if s[1] == 11), None)  # SHT_DYNSYM
-    if dynsym is None:
-        raise ExitPatchError("no dynamic symbol table")
-    strtab = sections[dynsym[6]]
-    for k in range(dynsym[5] // dynsym[9]):
-        st_name, _, _, st_shndx, st_value, _ = struct.unpack_from(
-            "<IBBHQQ", elf, dynsym[4] + k * dynsym[9])
-        start = strtab[4] + st_name
-        if elf[start:elf.index(b"\0", start)] != name or st_shndx == 0:
-            continue
-        section = sections[st_shndx]
-        return section[4] + st_value - section[3]
-    raise ExitPatchError(f"no symbol {name.decode()}")
+    return [struct.unpack_from("<IIQQQQIIQQ", elf, shoff + k * shentsize) for k in range(shnum)]
+
+
+def _find_symbol(elf: bytes, name: bytes, table_type: int) -> tuple[int, int] | None:
+    """(section index, value) of a defined symbol in the table of ``table_type``, or None."""
+    sections = _sections(elf)
+    for table in (s for s in sections if s[1] == table_type):
+        strtab = sections[table[6]]
+        for k in range(table[5] // table[9]):
+            st_name, _, _, st_shndx, st_value, _ = struct.unpack_from(
+                "<IBBHQQ", elf, table[4] + k * table[9])
+            start = strtab[4] + st_name
+            if st_shndx != 0 and elf[start:elf.index(b"\0", start)] == name:
+                return st_shndx, st_value
+    return None
+
+
+def symbol_value(elf: bytes, name: bytes) -> int:
+    """Address of symbol ``name`` relative to the library's load address (dynamic symbols
+    first, then the full symbol table of an unstripped library)."""
+    found = _find_symbol(elf, name, 11) or _find_symbol(elf, name, 2)  # DYNSYM, SYMTAB
+    if found is None:
+        raise ExitPatchError(f"no symbol {name.decode()}")
+    return found[1]
+
+
+def symbol_file_offset(elf: bytes, name: bytes) -> int:
+    """File offset of the code of dynamic symbol ``name`` in an x86-64 ELF shared library."""
+    found = _find_symbol(elf, name, 11)  # SHT_DYNSYM
+    if found is None:
+        raise ExitPatchError(f"no dynamic symbol {name.decode()}")
+    section = _sections(elf)[found[0]]
+    return section[4] + found[1] - section[3]
 
 
 def is_patched(library: bytes) -> bool:
