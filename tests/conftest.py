@@ -19,10 +19,11 @@ def pytest_sessionfinish(session, exitstatus):
 def pytest_unconfigure(config):
     """Leave without interpreter teardown, keeping pytest's exit status.
 
-    A test session loads and frees hundreds of PythonFMU shared libraries in one process;
-    pythonfmu 0.7's native teardown at interpreter exit then sometimes aborts after every
-    test has passed (see ehst.process). Every result is final here, so skip that teardown.
-    Set EHST_TEST_NORMAL_EXIT=1 to exit normally (to investigate the native bug).
+    A test session loads hundreds of FMU shared libraries in one process, some of them plain
+    pythonfmu FMUs with the library as pythonfmu writes it, which writes into freed memory
+    at exit (see ehst.process and docs/reliability.md).
+    Every result is final here, so skip the native teardown. With EHST_TEST_NORMAL_EXIT=1
+    the session exits normally (.ci/run does so once for tests/fmus).
     """
     if os.environ.get("EHST_TEST_NORMAL_EXIT") == "1":
         return

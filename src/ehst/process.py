@@ -37,12 +37,13 @@ def run_exit_cleanups() -> None:
 def exit_without_teardown(code: int) -> None:
     """Flush stdout and stderr, then end the process with ``code`` at once.
 
-    Every ehst command has closed its files when it returns. After PythonFMU libraries were
-    loaded and freed, pythonfmu 0.7's native teardown at interpreter exit sometimes aborts
-    with "corrupted double-linked list" (measured: about 1 exit in 10 under load, and
-    reproducibly after fmpy's simulate_fmu followed by a build), turning a finished command's
-    status into 134. Skipping that teardown keeps the real status. The cleanups registered
-    with :func:`add_exit_cleanup` (the temporary row spools of runs) run first.
+    Every ehst command has closed its files when it returns. pythonfmu 0.7's Linux library
+    writes into freed heap memory at process exit, which sometimes aborts the exit with
+    "corrupted double-linked list" (docs/reliability.md). FMUs built by ehst carry a repair,
+    but a scenario may load FMUs built elsewhere with the library as pythonfmu writes it;
+    skipping the native teardown keeps a finished command's real status either way. The
+    cleanups registered with :func:`add_exit_cleanup` (the temporary row spools of runs) run
+    first.
     """
     run_exit_cleanups()
     sys.stdout.flush()
