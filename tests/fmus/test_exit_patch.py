@@ -146,12 +146,14 @@ def _exit_order_probe(fmu: Path, tmp_path: Path) -> tuple[int, int]:
     return before, after
 
 
+@pytest.mark.subprocess
 def test_at_exit_the_repaired_library_writes_nothing_into_the_freed_block(built_fmus,
                                                                           tmp_path):
     before, after = _exit_order_probe(built_fmus["DofMapping"], tmp_path)
     assert after == before
 
 
+@pytest.mark.subprocess
 def test_at_exit_pythonfmus_library_decrements_a_count_in_the_freed_block(built_fmus,
                                                                          tmp_path,
                                                                          export_library):

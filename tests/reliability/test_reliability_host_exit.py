@@ -12,8 +12,12 @@ nearly always, and each run here must exit with status 0.
 
 from __future__ import annotations
 
+import pytest
+
 from ehst.fmi.build import builtin_fmu
 from ehst.fmi.host_exit import FMPY_SEQUENCE, run_host
+
+pytestmark = pytest.mark.subprocess
 
 PROCESSES = 20
 

@@ -33,10 +33,12 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from fmpy.util import write_csv  # quoted names, floats that read back exactly
 
 from .. import __version__
 from ..archive import safe_extract
 from .build import BuildError, builtin_fmu, fmu_scripts
+from .ports import VECTOR_ELEMENT
 
 START_TIME = 0.0
 STOP_TIME = 0.25  # s
@@ -46,7 +48,6 @@ REL_TOL = 1e-6
 #: amplitude of an input sine per base unit (derivatives scale by omega^n)
 AMPLITUDES = {"m": 1e-3, "rad": 1e-3, "A": 2e-3, "N": 2e4, "Pa": 1e6}
 _DERIVATIVE = re.compile(r"^(.*?)/s(\d?)$")
-_ELEMENT = re.compile(r"^(.+)\[(\d+)\]$")
 
 
 class CrossCheckError(BuildError):
@@ -72,7 +73,7 @@ def input_values(name: str, unit: str | None, t: np.ndarray) -> np.ndarray:
     if match:
         base, order = match.group(1), int(match.group(2) or 1)
     amplitude = AMPLITUDES.get(base, 1e-3)
-    element = _ELEMENT.match(name)
+    element = VECTOR_ELEMENT.match(name)
     k = int(element.group(2)) if element else 1
     port = element.group(1) if element else name
     phase = 0.5 * (k - 1) + (0.0 if port.endswith("_ref") else 0.2)
@@ -143,14 +144,6 @@ def input_table(fmu, stop_time: float = STOP_TIME,
     return _structured(time, {v.name: input_values(v.name, v.unit or (
         v.declaredType.unit if v.declaredType is not None else None), time)
         for v in variables})
-
-
-def write_csv(path: Path, table: np.ndarray) -> None:
-    """Cross-check CSV: quoted names, then one row per time, floats that read back exactly."""
-    names = table.dtype.names
-    lines = [",".join(f'"{n}"' for n in names)]
-    lines += [",".join(repr(float(row[n])) for n in names) for row in table]
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
 def write_opt(path: Path, stop_time: float = STOP_TIME, step_size: float = STEP_SIZE) -> None:

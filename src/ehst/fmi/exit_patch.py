@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import struct
 
+from ..errors import EhstError
+
 SYMBOL = b"finalizePythonInterpreter"
 #: endbr64; push %rbp; pxor %xmm0,%xmm0: the function's first bytes in pythonfmu 0.7.0
 ORIGINAL_ENTRY = bytes.fromhex("f30f1efa55660fefc0")
@@ -33,7 +35,7 @@ ORIGINAL_ENTRY = bytes.fromhex("f30f1efa55660fefc0")
 PATCHED_ENTRY = bytes.fromhex("f30f1efac3660fefc0")
 
 
-class ExitPatchError(ValueError):
+class ExitPatchError(ValueError, EhstError):
     """A library that is not the known pythonfmu 0.7 export library (the message says why)."""
 
 
