@@ -1,13 +1,14 @@
 """Hosts that ran ehst FMUs exit normally: no heap corruption at process exit.
 
 Each process is a host program with nothing of ehst imported (ehst.fmi.host_exit): fmpy
-runs EhstPlant, Aismc, Reference and DofMapping one after the other, every run raising
-mid-way (an ``output_interval`` given as a string, caught by the host), so every FMU stays
-instantiated until the interpreter and the C library tear the process down. With
-pythonfmu's unrepaired Linux library each exit wrote into a freed heap block once per FMU
-library, and about one such process in ten ended in glibc's "corrupted double-linked
-list" abort (measured: docs/reliability.md); 20 processes then see at least one abort
-nearly always, and each run here must exit with status 0.
+runs EhstPlant, Aismc, Reference and DofMapping one after the other, every run raising once
+the FMU is initialized (an ``output_interval`` given as a string, caught by the host), so
+every FMU stays instantiated until the interpreter and the C library tear the process down.
+With pythonfmu's unrepaired Linux library every such exit writes into a freed heap block once
+per FMU library; whether glibc notices ("corrupted double-linked list", status 134) depends on
+the process's heap layout (from 0 of 60 to 3 of 90 processes, docs/reliability.md). This
+count is a host's view; the write itself is checked deterministically by
+tests/fmus/test_exit_patch.py. Each run must exit with status 0.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ PROCESSES = 20
 
 def test_twenty_fmpy_hosts_that_raise_mid_run_all_exit_with_status_zero():
     fmus = [builtin_fmu(name) for name in FMPY_SEQUENCE]
-    runs = run_host("fmpy-raise", PROCESSES, jobs=2, fmus=fmus, stop_time=0.02)
+    runs = run_host("fmpy-raise", PROCESSES, jobs=2, fmus=fmus, stop_time=0.05)
     assert len(runs.statuses) == PROCESSES
     assert runs.statuses == [0] * PROCESSES, (
         f"{runs.failures} of {PROCESSES} hosts did not exit cleanly ({runs.aborts} SIGABRT); "
