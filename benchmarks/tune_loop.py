@@ -9,6 +9,9 @@ overridden with ``--set name=value`` (fields of SlidingModeGains); plant paramet
     python benchmarks/tune_loop.py --seconds 3 --fast --set c1=600 aismc
 
 ``--fast`` uses the plant's small-angle geometry (for quick scans; report full runs).
+``--delay D`` puts D steps between the measurement and the valves (a command computed from
+the measurement at t_k acts from t_{k+D} on); ``--compensate`` tells the controller
+(``loop_delay_steps = D``), ``--no-identify`` switches its online identification off.
 ``--budget`` reruns the given controllers with each plant nonlinearity switched off in turn.
 ``--sensitivity`` runs SMC and ISMC and tests the linear explanation of their acceleration
 errors: ISMC's predicted from SMC's spectrum times the in-layer sensitivity ratio
@@ -26,6 +29,7 @@ import time
 
 import numpy as np
 
+from ehst.control.predictor import DelaySettings
 from ehst.control.pressure_stabilizer import PressureStabilizer
 from ehst.control.reference import make_reference
 from ehst.control.sliding_mode import CONTROLLERS, SlidingModeGains
@@ -51,19 +55,25 @@ BUDGET = [
 
 def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, seconds: float,
              fast: bool, stabilizer: bool, seed: int = 0, record: bool = False,
-             hold: bool = True) -> dict:
+             hold: bool = True, delay: int = 0, compensate: bool = False,
+             identify: bool = True) -> dict:
     """One closed-loop run; returns error RMS/peaks (mm, m/s^2) per axis X, Y, Z.
 
     ``hold``: add the plant's holding current at the valves (and tell the controller);
     without it the controller alone must hold the table from its equilibrium state.
+    ``delay``: steps from the measurement to the valves (the reference is read with the
+    measurement); ``compensate``: the controller is told it; ``identify``: online
+    identification of the delay on.
     """
     plant = PlantModel(params, exact_geometry=not fast)
     x = plant.initial_state()
     hold = plant.holding_current() if hold else np.zeros(8)
+    settings = DelaySettings(loop_delay_steps=delay if compensate else 0, identify=identify)
     if name == "three_state":
-        ctl = ThreeState(params)
+        ctl = ThreeState(params, delay=settings)
     else:
-        ctl = CONTROLLERS[name](params, gains, bias_current=hold)
+        ctl = CONTROLLERS[name](params, gains, bias_current=hold, delay=settings)
+    in_flight = [np.zeros(6)] * delay  # commands computed, not yet at the valves
     stab = PressureStabilizer(params) if stabilizer else None
     ref = make_reference(signal="random", duration=seconds, fade=0.5, seed=seed)
     jt = synthesis_matrix(params.rotation_scale)
@@ -73,6 +83,7 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
     k_hat = np.zeros((n, 6))
     s_val = np.zeros((n, 6))
     u_max = 0.0
+    delay_used = np.zeros(n)
     for k in range(n):
         t = k * H
         out = plant.outputs(x)
@@ -81,6 +92,10 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
         err[k] = r_pose - pose
         acc_err[k] = r_acc - acc
         u = ctl.update(H, r_pose, r_vel, r_acc, r_jerk, pose, vel, acc)
+        delay_used[k] = ctl.delay.delay_in_use
+        if delay:
+            in_flight.append(u)
+            u = in_flight.pop(0)
         current = hold + PAPER_DECOMPOSITION @ u
         if stab is not None:
             current = current + stab.offsets(out.f_act)
@@ -89,8 +104,9 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
             k_hat[k] = ctl.k_hat
             s_val[k] = ctl.s
         x = plant.step(x, current, H)
-        if not np.all(np.isfinite(x)):
-            raise RuntimeError(f"{name}: the state diverged at t = {t:.4f} s")
+        if not np.all(np.isfinite(x)) or np.abs(err[k, :3]).max() > 0.005:
+            raise RuntimeError(f"{name}: the state diverged at t = {t:.4f} s (pose error "
+                               "beyond 5 mm or not finite)")
     result = {
         "controller": name,
         "pose_rms_mm": (np.sqrt(np.mean(err[:, :3] ** 2, axis=0)) * 1e3).tolist(),
@@ -102,6 +118,9 @@ def run_loop(name: str, gains: SlidingModeGains, params: PlantParameters, second
         "k_hat_mean": k_hat[:, :3].mean(axis=0).tolist(),
         "s_rms": np.sqrt(np.mean(s_val[:, :3] ** 2, axis=0)).tolist(),
         "current_max_mA": u_max * 1e3,
+        "delay_final": int(delay_used[-1]),
+        "delay_first_change_s": (float(np.argmax(delay_used != delay_used[0]) * H)
+                                 if np.any(delay_used != delay_used[0]) else None),
     }
     if record:
         result["_err"], result["_acc_err"], result["_k"] = err, acc_err, k_hat
@@ -115,6 +134,9 @@ def _parse_pairs(pairs: list[str], cls) -> dict:
         key, _, value = pair.partition("=")
         if key not in names:
             raise SystemExit(f"unknown field '{key}' of {cls.__name__}")
+        if names[key] in ("str", str):
+            out[key] = value
+            continue
         out[key] = value.lower() in ("1", "true", "yes") if value.lower() in (
             "0", "1", "true", "false", "yes", "no") else float(value)
     return out
@@ -129,6 +151,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-hold", action="store_true",
                         help="do not add the plant's holding current at the valves")
+    parser.add_argument("--delay", type=int, default=0, help="loop delay, steps")
+    parser.add_argument("--compensate", action="store_true",
+                        help="tell the controller the loop delay (loop_delay_steps)")
+    parser.add_argument("--no-identify", action="store_true",
+                        help="switch the online delay identification off")
     parser.add_argument("--set", action="append", default=[], metavar="GAIN=VALUE")
     parser.add_argument("--plant", action="append", default=[], metavar="PARAM=VALUE")
     parser.add_argument("--json", action="store_true", help="print one JSON line per run")
@@ -149,7 +176,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.controllers:
         start = time.perf_counter()
         r = run_loop(name, gains, params, args.seconds, args.fast, args.stabilizer, args.seed,
-                     hold=not args.no_hold)
+                     hold=not args.no_hold, delay=args.delay, compensate=args.compensate,
+                     identify=not args.no_identify)
         wall = time.perf_counter() - start
         if args.json:
             print(json.dumps(r | {"wall_s": wall}))

@@ -39,7 +39,11 @@ from .compensation import (
     valve_inverse_biquad,
 )
 from .nominal import nominal_model
+from .predictor import DelayCompensator, DelaySettings
 from .validation import ControlParameterError, check_range
+
+#: switching terms: the boundary layer K sat(s/eps) and the discontinuous K sign(s)
+SWITCHING_LAWS = ("boundary", "sign")
 
 
 @dataclass(frozen=True)
@@ -69,6 +73,8 @@ class SlidingModeGains:
     dead_zone_smoothing: float = 0.1  # w / d of the dead-zone inverse
     friction_compensation: bool = False  # feed the nominal friction forward (ref velocity)
     current_limit: float | None = None  # A, anti-windup threshold; None: the plant's
+    switching: str = "boundary"  # "boundary": K sat(s/eps); "sign": K sign(s) (Eqs. 18-19)
+    k_initial: float = 0.0  # m/s^3, initial k_hat of the adaptive variants; 0: k0
 
     def __post_init__(self) -> None:
         pos = {"c1": "1/s", "c2": "1/s^2", "c3": "1/s^3", "gamma": "1/s", "eps": "m/s^2",
@@ -90,6 +96,12 @@ class SlidingModeGains:
             check_range("dead_zone", self.dead_zone, 0.0, low_inclusive=True, unit="A")
         if self.current_limit is not None:
             check_range("current_limit", self.current_limit, 0.0, unit="A")
+        if self.switching not in SWITCHING_LAWS:
+            raise ControlParameterError(f"parameter 'switching' = {self.switching!r}: expected "
+                                        f"one of {', '.join(SWITCHING_LAWS)}")
+        if self.k_initial != 0.0:
+            check_range("k_initial", self.k_initial, self.k_floor, self.k_max,
+                        low_inclusive=True, unit="m/s^3 (0, or in [k_floor, k_max])")
 
 
 class SlidingModeController:
@@ -103,19 +115,22 @@ class SlidingModeController:
     integral : add C3 * int(e) to the sliding surface (Eq. 16).
     bias_current : (8,) A added to J u at the valves by the loop (e.g. the plant's holding
         current), default zeros; the dead-zone inverse and the saturation test use the total.
+    delay : :class:`~ehst.control.predictor.DelaySettings` of the loop-delay compensation
+        (default: no delay, identification on).
 
     ``update`` returns u_dof (6,) in A; after it, ``s`` (6,) m/s^2 holds the surface of that
     step and ``k_hat`` (6,) m/s^3 the (adapted) switching gain of the next (paper units).
     """
 
-    STATE_SIZE = 43
+    LAW_SIZE = 49
     _SLICES = {"integral": slice(0, 6), "k_hat": slice(6, 12), "z1": slice(12, 18),
                "z2": slice(18, 24), "saturated": slice(24, 30), "s": slice(30, 36),
-               "u": slice(36, 42), "primed": slice(42, 43)}
+               "u": slice(36, 42), "primed": slice(42, 43), "u_linear": slice(43, 49)}
 
     def __init__(self, params: PlantParameters | None = None,
                  gains: SlidingModeGains | None = None, *, adaptive: bool = False,
-                 integral: bool = False, bias_current: np.ndarray | None = None) -> None:
+                 integral: bool = False, bias_current: np.ndarray | None = None,
+                 delay: DelaySettings | None = None) -> None:
         self.params = params if params is not None else PlantParameters()
         self.gains = gains if gains is not None else SlidingModeGains()
         self.adaptive, self.integral = bool(adaptive), bool(integral)
@@ -137,18 +152,27 @@ class SlidingModeController:
         self._effective_bias = np.sign(bias) * np.maximum(np.abs(bias) - self._dead_zone, 0.0)
         self._filter_h = None
         self._b = self._a = None
-        self._state = np.zeros(self.STATE_SIZE)
+        self._state = np.zeros(self.LAW_SIZE)
+        lag = ((2.0 * math.pi * g.lead_frequency, g.lead_damping) if g.valve_compensation
+               else (self.params.valve_omega, self.params.valve_damping))
+        self.delay = DelayCompensator(model, *lag, delay)
+        self.STATE_SIZE = self.LAW_SIZE + self.delay.get_state().size
         self.reset()
 
     # --- state -------------------------------------------------------------------------
     def reset(self) -> None:
-        """Back to the initial state: zero integral, k_hat = k0, filter unprimed."""
+        """Back to the initial state: zero integral, k_hat = k0 (or k_initial), filter
+        unprimed, empty delay history."""
+        g = self.gains
         self._state[:] = 0.0
-        self._state[self._SLICES["k_hat"]] = self.gains.k0
+        self._state[self._SLICES["k_hat"]] = (g.k_initial if self.adaptive and g.k_initial
+                                              else g.k0)
+        self.delay.reset()
 
     def get_state(self) -> np.ndarray:
-        """A copy of the whole internal state as one flat float array (STATE_SIZE,)."""
-        return self._state.copy()
+        """A copy of the whole internal state as one flat float array (STATE_SIZE,): the
+        law's (LAW_SIZE) then the delay compensation's."""
+        return np.concatenate((self._state, self.delay.get_state()))
 
     def set_state(self, state: np.ndarray) -> None:
         """Restore a state from :meth:`get_state` (exactly; raises on a wrong size)."""
@@ -156,7 +180,8 @@ class SlidingModeController:
         if arr.size != self.STATE_SIZE or not np.all(np.isfinite(arr)):
             raise ControlParameterError(
                 f"state: expected {self.STATE_SIZE} finite values, got {arr.size}")
-        self._state[:] = arr
+        self.delay.set_state(arr[self.LAW_SIZE:])
+        self._state[:] = arr[:self.LAW_SIZE]
 
     @property
     def s(self) -> np.ndarray:
@@ -193,7 +218,7 @@ class SlidingModeController:
         g, m = self.gains, self.model
         return _equivalent_current(*(np.ascontiguousarray(v, dtype=float) for v in (
             e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat)), m.a2, m.a3, self._g0_inv, g.c1, g.c2,
-            self._c3, g.gamma, g.eps)
+            self._c3, g.gamma, g.eps, g.switching == "sign")
 
     def friction_lead(self) -> float:
         """Lag (s) of the spool behind the command, which the friction feedforward leads by.
@@ -233,9 +258,13 @@ class SlidingModeController:
     def update(self, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc) -> np.ndarray:
         """Advance one control step of ``h`` (s); return u_dof (6,) A.
 
-        References and measurements are SI (m, rad and their derivatives), (6,) each.
+        References and measurements are SI (m, rad and their derivatives), (6,) each. The
+        law runs on the state predicted over the loop delay and on the reference at the time
+        the command acts (:class:`~ehst.control.predictor.DelayCompensator`).
         """
         g, m = self.gains, self.model
+        ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc = self.delay.prepare(
+            h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)
         valve = bool(g.valve_compensation)
         friction = (self.friction_current(h, ref_vel, ref_acc, ref_jerk)
                     if g.friction_compensation else _NO_FRICTION)
@@ -244,14 +273,16 @@ class SlidingModeController:
         dead_zone = self._dead_zone if g.dead_zone_compensation else 0.0
         inputs = [np.ascontiguousarray(v, dtype=float)
                   for v in (ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)]
-        return _update(self._state, float(h), *inputs, self._scale, m.a2, m.a3, self._g0_inv,
+        u = _update(self._state, float(h), *inputs, self._scale, m.a2, m.a3, self._g0_inv,
                        self._b if valve else _NO_FILTER, self._a if valve else _NO_FILTER,
                        self._bias, self._effective_bias, PAPER_DECOMPOSITION, PAPER_SYNTHESIS,
                        tuple(float(v) for v in (
                            g.c1, g.c2, self._c3, g.gamma, g.eps, g.adapt_rate, g.adapt_exponent,
                            g.leakage, g.k_floor, g.k_max, dead_zone,
                            g.dead_zone_smoothing * dead_zone, self._limit)),
-                       self.integral, self.adaptive, valve, friction)
+                       self.integral, self.adaptive, valve, friction, g.switching == "sign")
+        self.delay.record(self._state[self._SLICES["u_linear"]])
+        return u
 
 
 _NO_FILTER = np.zeros(3)
@@ -271,8 +302,8 @@ def _matvec(matrix, vector):
 
 @kernel
 def _equivalent_current(e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat, a2, a3, g0_inv, c1, c2, c3,
-                        gamma, eps):
-    sat = np.minimum(np.maximum(s / eps, -1.0), 1.0)
+                        gamma, eps, sign_law):
+    sat = np.sign(s) if sign_law else np.minimum(np.maximum(s / eps, -1.0), 1.0)
     v = (ref_jerk + _matvec(a2, vel) + _matvec(a3, acc) + c1 * e_dd + c2 * e_d + c3 * e
          + gamma * s + k_hat * sat)
     return _matvec(g0_inv, v)
@@ -281,8 +312,8 @@ def _equivalent_current(e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat, a2, a3, g0_i
 @kernel
 def _update(st, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc, sc, a2, a3, g0_inv,
             fb, fa, bias, effective_bias, decomposition, synthesis, gains, integral, adaptive,
-            valve, friction):
-    """One step of the law on the state st (43,) in place (layout: _SLICES); returns u_dof.
+            valve, friction, sign_law):
+    """One step of the law on the state st (49,) in place (layout: _SLICES); returns u_dof.
 
     friction (6,) A: the friction feedforward added to the equivalent control (zeros if off).
 
@@ -300,7 +331,9 @@ def _update(st, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc, sc, a2,
     s = e_dd + c1 * e_d + c2 * e + c3 * st[0:6]
     k_hat = st[6:12].copy()
     u = _equivalent_current(e, e_d, e_dd, sc * ref_jerk, sc * vel, sc * acc, s, k_hat, a2, a3,
-                            g0_inv, c1, c2, c3, gamma, eps) + friction
+                            g0_inv, c1, c2, c3, gamma, eps, sign_law)
+    st[43:49] = u
+    u = u + friction
     if valve:
         if st[42] < 0.5:  # first step: start the filter at rest on its input
             z1, z2 = biquad_rest_state(fb, fa, u)
@@ -336,33 +369,33 @@ def _update(st, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc, sc, a2,
 class Smc(SlidingModeController):
     """Conventional SMC: fixed switching gain k0, no integral term."""
 
-    def __init__(self, params=None, gains=None, bias_current=None) -> None:
+    def __init__(self, params=None, gains=None, bias_current=None, delay=None) -> None:
         super().__init__(params, gains, adaptive=False, integral=False,
-                         bias_current=bias_current)
+                         bias_current=bias_current, delay=delay)
 
 
 class Asmc(SlidingModeController):
     """Adaptive SMC: switching gain adapted from k0, no integral term."""
 
-    def __init__(self, params=None, gains=None, bias_current=None) -> None:
+    def __init__(self, params=None, gains=None, bias_current=None, delay=None) -> None:
         super().__init__(params, gains, adaptive=True, integral=False,
-                         bias_current=bias_current)
+                         bias_current=bias_current, delay=delay)
 
 
 class Ismc(SlidingModeController):
     """Integral SMC: fixed switching gain k0, integral sliding surface."""
 
-    def __init__(self, params=None, gains=None, bias_current=None) -> None:
+    def __init__(self, params=None, gains=None, bias_current=None, delay=None) -> None:
         super().__init__(params, gains, adaptive=False, integral=True,
-                         bias_current=bias_current)
+                         bias_current=bias_current, delay=delay)
 
 
 class Aismc(SlidingModeController):
     """Adaptive integral SMC (the paper's proposal): both parts."""
 
-    def __init__(self, params=None, gains=None, bias_current=None) -> None:
+    def __init__(self, params=None, gains=None, bias_current=None, delay=None) -> None:
         super().__init__(params, gains, adaptive=True, integral=True,
-                         bias_current=bias_current)
+                         bias_current=bias_current, delay=delay)
 
 
 CONTROLLERS = {"smc": Smc, "asmc": Asmc, "ismc": Ismc, "aismc": Aismc}

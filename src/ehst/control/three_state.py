@@ -22,7 +22,8 @@ import numpy as np
 
 from ..physics.parameters import PlantParameters
 from .nominal import nominal_model
-from .validation import ControlParameterError, check_range
+from .predictor import DelayCompensator, DelaySettings
+from .validation import check_range
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,7 @@ def three_state_gains_for_loop(gain, omega_v, xi_v, omega_n, xi_n, omega_b, omeg
 
 
 class ThreeState:
-    """Three-state controller for the six DOFs; stateless.
+    """Three-state controller for the six DOFs; its only state is the delay compensation's.
 
     Parameters
     ----------
@@ -81,12 +82,15 @@ class ThreeState:
     omega_b : desired bandwidth (rad/s), default 2 pi 20 Hz (twice the 10 Hz band edge).
     omega_h : desired second-order frequency (rad/s), default 2 pi 30 Hz (paper).
     xi_h : desired second-order damping (-), default 0.6 (paper).
+    delay : :class:`~ehst.control.predictor.DelaySettings` (default: no delay, identification
+        on); the predictor's spool follows the command through the valve (no valve inverse).
 
     ``update(...)`` returns u_dof (6,) in A (valve current per DOF through the paper's J).
     """
 
     def __init__(self, params: PlantParameters | None = None, omega_b: float = 2 * math.pi * 20,
-                 omega_h: float = 2 * math.pi * 30, xi_h: float = 0.6) -> None:
+                 omega_h: float = 2 * math.pi * 30, xi_h: float = 0.6,
+                 delay: DelaySettings | None = None) -> None:
         self.params = params if params is not None else PlantParameters()
         check_range("omega_b", omega_b, 0.0, unit="rad/s")
         check_range("omega_h", omega_h, 0.0, unit="rad/s")
@@ -98,25 +102,33 @@ class ThreeState:
             model.velocity_gain, self.params.valve_omega, self.params.valve_damping,
             model.hydraulic_frequency(), model.hydraulic_damping(),
             self.omega_b, self.omega_h, self.xi_h)
+        self.delay = DelayCompensator(model, self.params.valve_omega,
+                                      self.params.valve_damping, delay)
 
     def update(self, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc) -> np.ndarray:
         """u_dof (6,) A from references and measurements (SI: m, rad and derivatives).
 
-        ``h`` (s) and ``ref_jerk`` are accepted for a uniform controller interface, unused.
+        ``ref_jerk`` serves only the reference's extrapolation over a loop delay. The law runs
+        on the state predicted over the loop delay (:mod:`~ehst.control.predictor`).
         """
         g, sc = self.gains, self._scale
+        ref_pose, ref_vel, ref_acc, _, pose, vel, acc = self.delay.prepare(
+            h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)
         feedforward = g.k_dr * ref_pose + g.k_vr * ref_vel + g.k_ar * ref_acc
         feedback = g.k_df * pose + g.k_vf * vel + g.k_af * acc
-        return sc * (feedforward - feedback)
+        u = sc * (feedforward - feedback)
+        self.delay.record(u)
+        return u
 
     def get_state(self) -> np.ndarray:
-        """The internal state: empty (the law is static)."""
-        return np.zeros(0)
+        """The internal state: the delay compensation's (the law itself is static)."""
+        return self.delay.get_state()
 
     def set_state(self, state: np.ndarray) -> None:
-        """Restore the (empty) state; raises ControlParameterError on a wrong size."""
-        if np.asarray(state).size != 0:
-            raise ControlParameterError("ThreeState has no state: expected an empty array")
+        """Restore a state from :meth:`get_state`; raises ControlParameterError on a wrong
+        size."""
+        self.delay.set_state(state)
 
     def reset(self) -> None:
-        """Nothing to reset."""
+        """Empty the delay history."""
+        self.delay.reset()
