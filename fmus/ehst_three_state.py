@@ -23,4 +23,5 @@ class ThreeState(ControllerSlave):
 
     def make_controller(self):
         return ThreeStateLaw(self.plant_parameters(), omega_b=self.omega_b,
-                             omega_h=self.omega_h, xi_h=self.xi_h)
+                             omega_h=self.omega_h, xi_h=self.xi_h,
+                             delay=self.delay_settings())

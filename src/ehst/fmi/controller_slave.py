@@ -11,8 +11,20 @@ One ``update`` call gives both: reading ``u_dof`` runs it on a copy of ``state_k
 result. Only when the inputs change again before the step is the kept ``state_k`` restored
 and the update run again; the FMU state (get/set/serialize) is always ``state_k``.
 
+With ``latency_steps`` = L >= 1 the outputs have no feedthrough: ``doStep`` from t_k runs
+the update on the inputs of t_k and queues its outputs (u_dof and the diagnostics), which
+are presented from t_{k+L} on (:class:`~ehst.control.latency.OutputLatency`); reading them
+never runs the law. (The model description is fixed when the FMU is built, so it declares
+the dependencies of the default L = 0, a superset.)
+
+Delay compensation (``loop_delay_steps``, ``measurement_delay_steps``,
+``delay_identification``) is the controller object's own (:mod:`ehst.control.predictor`);
+the Integer output ``loop_delay_estimate`` is the delay it compensates, and a change away
+from ``loop_delay_steps`` is logged (fmi2Warning category).
+
 A controller object offers ``update(h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)
--> u_dof`` (which also advances its state), ``get_state()``, ``set_state(array)``.
+-> u_dof`` (which also advances its state), ``get_state()``, ``set_state(array)`` and
+``delay`` (its :class:`~ehst.control.predictor.DelayCompensator`).
 """
 
 from __future__ import annotations
@@ -20,7 +32,11 @@ from __future__ import annotations
 from dataclasses import fields
 
 import numpy as np
+from pythonfmu import Fmi2Causality, Fmi2Variability, Integer
+from pythonfmu.enums import Fmi2Status
 
+from ..control.latency import MAX_LATENCY, OutputLatency
+from ..control.predictor import MAX_DELAY, DelaySettings
 from ..control.sliding_mode import SlidingModeController, SlidingModeGains
 from .slave import EhstSlave, pose_units
 
@@ -38,6 +54,19 @@ class ControllerSlave(EhstSlave):
         self.add_parameter("sample_time", self.default_step_size, "s", "Fixed controller "
                            "sample time; every communication step must equal it",
                            low=1e-6, high=1.0)
+        self.add_parameter("latency_steps", 0, "1", "Controller computer latency, steps: the "
+                           "output computed from the inputs at t_k is presented from "
+                           "t_k+latency_steps on (0: direct feedthrough)", low=0,
+                           high=MAX_LATENCY)
+        self.add_parameter("loop_delay_steps", 0, "1", "Round-trip loop delay, steps, from "
+                           "the sampling of a measurement to the step whose valve current it "
+                           "changes; compensated by the state predictor", low=0,
+                           high=MAX_DELAY)
+        self.add_parameter("measurement_delay_steps", 0, "1", "Steps by which the measurement "
+                           "is older than the reference input (the reference is extrapolated "
+                           "over loop_delay_steps minus this)", low=0, high=MAX_DELAY)
+        self.add_parameter("delay_identification", True, "1", "Identify the loop delay online "
+                           "(bank of predictors) and compensate the identified delay")
         for name in REFERENCE_INPUTS:
             kind = name.split("_")[0]
             self.add_input(name, 6, pose_units(_SUFFIX[kind]), f"Reference {kind} X Y Z Rx Ry "
@@ -47,46 +76,122 @@ class ControllerSlave(EhstSlave):
                            "X Y Z Rx Ry Rz")
         self.add_output("u_dof", 6, "A", "Control current per DOF (decomposed by J into the "
                         "valve currents)", depends_on=REFERENCE_INPUTS + MEASURED_INPUTS)
+        self.loop_delay_estimate = 0
+        self.register_variable(Integer(
+            "loop_delay_estimate", causality=Fmi2Causality.output,
+            variability=Fmi2Variability.discrete, description="Loop delay the controller "
+            "compensates, steps: loop_delay_steps, or what its identification found",
+            getter=self._estimate_now))
         self.controller = None
+        self.latency = None
         self._state_now = None  # state_k while the controller object is ahead (pending)
+        self._reported_delay = 0
 
     def make_controller(self):
         """Build the controller object from the parameters (subclass hook)."""
         raise NotImplementedError
 
+    def delay_settings(self) -> DelaySettings:
+        """The delay parameters as set on this FMU (ControlParameterError names a bad one)."""
+        return DelaySettings(loop_delay_steps=self.loop_delay_steps,
+                             measurement_delay_steps=self.measurement_delay_steps,
+                             identify=bool(self.delay_identification))
+
     def initialize(self):
         self.controller = self.make_controller()
+        self.latency = OutputLatency(self.latency_steps, 6 + self.diagnostic_size)
         self._state_now = None
+        self._reported_delay = self.loop_delay_estimate = self.loop_delay_steps
+        if self.latency_steps:  # nothing computed yet: present the initial (zero) outputs
+            self.present(self.latency.presented())
 
     def _inputs_now(self):
         return [getattr(self, name) for name in REFERENCE_INPUTS + MEASURED_INPUTS]
 
+    def _estimate_now(self):
+        if self._feedthrough_dirty and not self.latency_steps:
+            self._refresh_feedthrough()
+        return int(self.loop_delay_estimate)
+
+    def _update(self):
+        """Run the law on the inputs now; return its output vector: u_dof, diagnostics."""
+        u = self.controller.update(self.sample_time, *self._inputs_now())
+        used = self.controller.delay.delay_in_use
+        self.loop_delay_estimate = used
+        if used != self._reported_delay:
+            self._reported_delay = used
+            if used != self.loop_delay_steps:
+                self.log(f"{self.instance_name}: the loop delay identified is {used} steps, "
+                         f"loop_delay_steps = {self.loop_delay_steps}: compensating {used}",
+                         Fmi2Status.warning)
+        return np.concatenate((u, *self.diagnostics()))
+
     def compute_outputs(self):
+        if self.latency_steps:  # no feedthrough: the outputs are the queue's
+            return
         if self._state_now is None:
             self._state_now = self.controller.get_state()
         else:  # inputs changed after an update: start again from state_k
             self.controller.set_state(self._state_now)
-        self.u_dof[:] = self.controller.update(self.sample_time, *self._inputs_now())
-        self.publish_diagnostics()
+        self.present(self._update())
 
-    def publish_diagnostics(self):
-        """Copy diagnostic outputs from the controller right after an update (subclass hook)."""
+    #: number of diagnostic output values after u_dof (subclass)
+    diagnostic_size = 0
+
+    def diagnostics(self) -> tuple:
+        """Diagnostic output arrays of the controller right after an update (subclass hook)."""
+        return ()
+
+    def present_diagnostics(self, values: np.ndarray) -> None:
+        """Write ``diagnostic_size`` values to the diagnostic ports (subclass hook)."""
+
+    def present(self, values: np.ndarray) -> None:
+        """Write an output vector (u_dof, then the diagnostics) to the ports."""
+        self.u_dof[:] = values[:6]
+        self.present_diagnostics(values[6:])
 
     def advance(self, t, h):
         if abs(h - self.sample_time) > 1e-9 * self.sample_time:
             raise ValueError(f"communication step {h:g} s differs from the controller's "
                              f"sample_time {self.sample_time:g} s")
+        if self.latency_steps:
+            self.present(self.latency.push(self._update()))
+            return
         if self._feedthrough_dirty or self._state_now is None:
             self.compute_outputs()
         self._state_now = None  # the controller object's state_{k+1} is the state now
 
     def get_internal_state(self):
         state = self.controller.get_state() if self._state_now is None else self._state_now
-        return {"controller": np.asarray(state, dtype=float).tolist()}
+        return {"controller": np.asarray(state, dtype=float).tolist(),
+                "latency": self.latency.get_state().tolist()}
 
     def set_internal_state(self, state):
         self.controller.set_state(np.array(state["controller"], dtype=float))
+        self.latency.set_state(np.array(state.get("latency", []), dtype=float))
         self._state_now = None
+        if self.latency_steps:
+            self.present(self.latency.presented())
+        self.loop_delay_estimate = self.controller.delay.delay_in_use
+
+    def to_xml(self, model_options=None):
+        """The base description plus ``loop_delay_estimate`` in ModelStructure (it depends
+        on the measured inputs as ``u_dof`` does)."""
+        root = super().to_xml(model_options)
+        variables = list(root.find("ModelVariables"))
+        index = {v.get("name"): k for k, v in enumerate(variables, start=1)}
+        deps = sorted(index[n] for name in REFERENCE_INPUTS + MEASURED_INPUTS
+                      for n in self.ports[name].scalar_names())
+        structure = root.find("ModelStructure")
+        attrib = {"index": str(index["loop_delay_estimate"]),
+                  "dependencies": " ".join(map(str, deps)),
+                  "dependenciesKind": " ".join(["dependent"] * len(deps))}
+        for parent in ("Outputs", "InitialUnknowns"):
+            node = structure.find(parent)
+            element = type(node)("Unknown", attrib)
+            node.append(element)
+            node[:] = sorted(node, key=lambda e: int(e.get("index")))
+        return root
 
 
 #: FMI unit and description of each SlidingModeGains field (rotations in paper stroke units)
@@ -110,6 +215,9 @@ SLIDING_MODE_GAIN_SPECS = {
     "dead_zone_smoothing": ("1", "Smoothing width of the dead-zone inverse, over the dead band"),
     "friction_compensation": ("1", "Feed the nominal plant's Coulomb/Stribeck friction forward "
                               "from the reference velocity"),
+    "switching": ("1", "Switching term: 'boundary' (K sat(s/eps)) or 'sign' (K sign(s), "
+                  "Eqs. 18-19)"),
+    "k_initial": ("m/s3", "Initial switching gain of the adaptive variants (0: k0)"),
 }
 #: gains whose None default means "the nominal plant's value": on the FMU they are the plant
 #: parameters ``dead_zone`` (fraction of rated current) and ``current_limit`` (A) themselves
@@ -139,8 +247,14 @@ class SlidingModeSlave(ControllerSlave):
         values = {f.name: getattr(self, f.name) for f in fields(SlidingModeGains)
                   if f.name not in _FROM_PLANT}
         return SlidingModeController(self.plant_parameters(), SlidingModeGains(**values),
-                                     adaptive=self.adaptive, integral=self.integral)
+                                     adaptive=self.adaptive, integral=self.integral,
+                                     delay=self.delay_settings())
 
-    def publish_diagnostics(self):
-        self.s[:] = self.controller.s
-        self.k_hat[:] = self.controller.k_hat
+    diagnostic_size = 12
+
+    def diagnostics(self):
+        return self.controller.s, self.controller.k_hat
+
+    def present_diagnostics(self, values):
+        self.s[:] = values[:6]
+        self.k_hat[:] = values[6:12]
