@@ -161,10 +161,31 @@ class ControllerSlave(EhstSlave):
             self.compute_outputs()
         self._state_now = None  # the controller object's state_{k+1} is the state now
 
+    def holds_step_output(self) -> bool:
+        """True while a delay is compensated (and latency_steps = 0): then the output computed
+        in a step is held until an input is written, as a sampled-data controller holds it,
+        instead of being evaluated again on the state after the step with the old inputs
+        (what a Jacobi master reads before it writes). So the commands the loop receives are
+        the ones the predictor records as in flight."""
+        return (not self.latency_steps and self.controller is not None
+                and self.controller.delay.delay_in_use > 0)
+
+    def do_step(self, current_time, step_size):
+        ok = super().do_step(current_time, step_size)
+        if ok and self.holds_step_output():
+            self._feedthrough_dirty = False
+        return ok
+
+    def _set_fmu_state(self, state):
+        super()._set_fmu_state(state)
+        if state.get("internal", {}).get("held") and not self._refusal:
+            self._feedthrough_dirty = False  # the restored ports hold the step's output
+
     def get_internal_state(self):
         state = self.controller.get_state() if self._state_now is None else self._state_now
         return {"controller": np.asarray(state, dtype=float).tolist(),
-                "latency": self.latency.get_state().tolist()}
+                "latency": self.latency.get_state().tolist(),
+                "held": bool(self.holds_step_output() and not self._feedthrough_dirty)}
 
     def set_internal_state(self, state):
         self.controller.set_state(np.array(state["controller"], dtype=float))
