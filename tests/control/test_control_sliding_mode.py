@@ -232,8 +232,35 @@ def test_state_round_trip_reproduces_the_next_outputs_exactly():
 
 
 def test_set_state_rejects_a_wrong_size():
-    with pytest.raises(ControlParameterError, match="expected 43 finite values"):
-        Smc().set_state(np.zeros(5))
+    ctl = Smc()
+    assert ctl.STATE_SIZE == ctl.LAW_SIZE + ctl.delay.get_state().size
+    with pytest.raises(ControlParameterError, match=f"expected {ctl.STATE_SIZE} finite values"):
+        ctl.set_state(np.zeros(5))
+
+
+def test_sign_switching_replaces_the_boundary_layer_by_k_sign_s():
+    # inside the layer (s = 0.3 eps) the boundary law asks K s/eps, the sign law K sign(s):
+    # the currents differ by g0^-1 K (1 - 0.3) on that DOF, and nowhere else
+    k, eps = 40.0, 0.05
+    s = np.array([0.3 * eps, 0, 0, 0, 0, 0])
+    args = (Z6, Z6, Z6, Z6, Z6, Z6, s, np.full(6, k))
+    layer = Smc(DECOUPLED, SlidingModeGains(eps=eps, k0=k, k_max=k, **PLAIN))
+    sign = Smc(DECOUPLED, SlidingModeGains(eps=eps, k0=k, k_max=k, switching="sign", **PLAIN))
+    diff = sign.equivalent_current(*args) - layer.equivalent_current(*args)
+    expected = np.linalg.inv(layer.model.g0) @ (k * (np.sign(s) - s / eps))
+    assert_allclose(diff, expected, rtol=1e-12, atol=1e-18)
+    assert abs(diff[0]) > 0
+
+
+def test_k_initial_starts_only_the_adaptive_gains_there():
+    g = SlidingModeGains(k0=250.0, k_max=250.0, k_initial=0.5)
+    assert_array_equal(Asmc(gains=g).k_hat, np.full(6, 0.5))
+    assert_array_equal(Aismc(gains=g).k_hat, np.full(6, 0.5))
+    assert_array_equal(Smc(gains=g).k_hat, np.full(6, 250.0))
+    with pytest.raises(ControlParameterError, match="k_initial"):
+        SlidingModeGains(k0=5.0, k_max=20.0, k_initial=30.0)
+    with pytest.raises(ControlParameterError, match="'switching'.*boundary, sign"):
+        SlidingModeGains(switching="bang")
 
 
 @pytest.mark.parametrize("kwargs,match", [

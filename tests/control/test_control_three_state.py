@@ -101,8 +101,8 @@ def test_parameter_errors_name_the_parameter(name, value):
         ThreeState(**{name: value})
 
 
-def test_state_is_empty():
+def test_state_is_the_delay_compensations_only():
     ctl = ThreeState()
-    assert ctl.get_state().size == 0
-    with pytest.raises(ControlParameterError, match="no state"):
+    assert ctl.get_state().size == ctl.delay.get_state().size
+    with pytest.raises(ControlParameterError, match="expected"):
         ctl.set_state(np.ones(2))

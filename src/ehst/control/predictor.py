@@ -28,9 +28,9 @@ each predicts the measured acceleration one step ahead, y(n) = A [y(n-1); i_c(n-
 B u(n-1-c); the variance of its misprediction about its mean (the mean is rho's, which no
 delay explains) is averaged with the forgetting time ``IDENTIFY_TIME``. The delay in use
 switches to the best candidate only when its score is below ``SWITCH_RATIO`` times that of
-the delay in use, that score is above ``SCORE_FLOOR`` (a one-step misprediction of
-0.1 m/s^2 RMS: a loop that tracks is left alone) and ``WARM_UP`` forgetting times have
-passed since the start.
+the delay in use and that score is above ``SCORE_FLOOR`` (a loop that tracks is left
+alone), for ``DWELL_TIME`` without a break (a friction reversal or a start transient can
+favour a wrong candidate for a few ms), and ``WARM_UP`` forgetting times after the start.
 """
 
 from __future__ import annotations
@@ -46,11 +46,12 @@ from .nominal import NominalModel
 from .validation import ControlParameterError
 
 MAX_DELAY = 8  # steps: the largest loop delay compensated (and candidate identified)
-IDENTIFY_TIME = 0.01  # s, forgetting time of the identification scores
+IDENTIFY_TIME = 0.0025  # s, forgetting time of the identification scores
 BIAS_TIME = 0.02  # s, averaging time of the mean one-step misprediction (w's estimate)
-SWITCH_RATIO = 0.25  # a candidate must score below this times the delay in use to switch
-SCORE_FLOOR = 0.01  # (m/s^2)^2: no switch while the delay in use predicts better than this
-WARM_UP = 3.0  # forgetting times before the first switch
+SWITCH_RATIO = 0.1  # a candidate must score below this times the delay in use to switch
+SCORE_FLOOR = 0.1  # (m/s^2)^2: no switch while the delay in use predicts better than this
+WARM_UP = 2.0  # forgetting times before the first switch
+DWELL_TIME = 0.0025  # s, a candidate must meet the switching test this long without a break
 
 _N = MAX_DELAY + 1
 # state layout (flat float array)
@@ -61,7 +62,8 @@ _SCORE = slice(_Y.stop, _Y.stop + _N)  # identification score of each candidate
 _MEAN = slice(_SCORE.stop, _SCORE.stop + 6 * _N)  # mean acc misprediction per candidate
 _EST = _MEAN.stop  # delay in use (steps)
 _COUNT = _EST + 1  # number of measurements recorded (capped)
-STATE_SIZE = _COUNT + 1
+_PENDING = _COUNT + 1  # candidate that has met the switching test, and for how many steps
+STATE_SIZE = _PENDING + 2
 
 
 def check_steps(name: str, value, high: int = MAX_DELAY) -> int:
@@ -215,7 +217,8 @@ class DelayCompensator:
                             sc * np.asarray(acc, float)))
         _bank_step(self._state, _N, a, b, y, min(1.0, h / IDENTIFY_TIME),
                    min(1.0, h / BIAS_TIME), bool(self.settings.identify), SWITCH_RATIO,
-                   SCORE_FLOOR, float(math.ceil(WARM_UP * IDENTIFY_TIME / h)))
+                   SCORE_FLOOR, float(math.ceil(WARM_UP * IDENTIFY_TIME / h)),
+                   float(math.ceil(DWELL_TIME / h)))
         self._y_now = y
         d = self.delay_in_use
         if d == 0:
@@ -249,7 +252,7 @@ def _predict(a, b, z, past, d, drift):
 
 
 @kernel
-def _bank_step(st, n, a, b, y, alpha, beta, identify, ratio, floor, warm_up):
+def _bank_step(st, n, a, b, y, alpha, beta, identify, ratio, floor, warm_up, dwell):
     """Advance each of the n candidates' spool state to y's sample and score its one-step
     prediction of y's acceleration (layout: the module's slices)."""
     hist = st[0:6 * n].reshape(n, 6)
@@ -279,4 +282,13 @@ def _bank_step(st, n, a, b, y, alpha, beta, identify, ratio, floor, warm_up):
             if score[c] < score[best]:
                 best = c
         if best != est and score[est] > floor and score[best] < ratio * score[est]:
-            st[est_i] = best
+            if st[est_i + 2] == best:
+                st[est_i + 3] += 1.0
+            else:
+                st[est_i + 2] = best
+                st[est_i + 3] = 1.0
+            if st[est_i + 3] >= dwell:
+                st[est_i] = best
+                st[est_i + 3] = 0.0
+        else:
+            st[est_i + 3] = 0.0

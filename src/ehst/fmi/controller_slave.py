@@ -162,13 +162,12 @@ class ControllerSlave(EhstSlave):
         self._state_now = None  # the controller object's state_{k+1} is the state now
 
     def holds_step_output(self) -> bool:
-        """True while a delay is compensated (and latency_steps = 0): then the output computed
-        in a step is held until an input is written, as a sampled-data controller holds it,
-        instead of being evaluated again on the state after the step with the old inputs
-        (what a Jacobi master reads before it writes). So the commands the loop receives are
-        the ones the predictor records as in flight."""
-        return (not self.latency_steps and self.controller is not None
-                and self.controller.delay.delay_in_use > 0)
+        """True with latency_steps = 0: the output computed in a step is held until an input
+        is written, as a sampled-data controller holds it, instead of being evaluated again
+        on the state after the step with the old inputs (what a Jacobi master reads before it
+        writes). So the commands the loop receives are the ones the predictor records as in
+        flight. (A gauss-seidel master writes the inputs before it reads: no change there.)"""
+        return not self.latency_steps and self.controller is not None
 
     def do_step(self, current_time, step_size):
         ok = super().do_step(current_time, step_size)
