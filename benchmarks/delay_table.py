@@ -8,7 +8,7 @@ measurement and the valves. "uncompensated": the controller is not told (loop_de
 goes non-finite) is reported as diverged at that time.
 
     python benchmarks/delay_table.py --seconds 2
-    python benchmarks/delay_table.py --seconds 2 --modes identified aismc
+    python benchmarks/delay_table.py --seconds 2 --modes identified -- aismc
 """
 
 from __future__ import annotations
