@@ -84,3 +84,26 @@ def test_an_unknown_switching_law_is_refused(harness):
     fmu = harness("Asmc")
     with pytest.raises(InitializationRefused, match="switching.*boundary, sign"):
         fmu.initialize(switching="bang")
+
+
+@pytest.mark.parametrize("model", ["Aismc", "ThreeState"])
+def test_a_read_after_the_step_before_new_inputs_gets_the_steps_command(harness, model):
+    # the Jacobi order (step, read, write): the read returns the command computed from the
+    # inputs of the step (held, as a sampled-data controller holds it), not the law
+    # evaluated again on the state after the step; new inputs then re-evaluate it
+    gs, jacobi = harness(model, "gs"), harness(model, "jacobi")
+    for fmu in (gs, jacobi):
+        fmu.initialize(loop_delay_steps=2)
+    read_first = _run(gs, 0, 6)  # set, read, step
+    held = []
+    for k in range(6):  # set, step, read
+        ref, pose = _inputs(k)
+        jacobi.set("pose_ref", ref)
+        jacobi.set("pose", pose)
+        jacobi.step(k * H, H)
+        held.append(jacobi.get("u_dof"))
+    assert np.array_equal(np.array(held), read_first)
+    ref, pose = _inputs(6)
+    jacobi.set("pose_ref", ref)
+    jacobi.set("pose", pose)
+    assert np.array_equal(jacobi.get("u_dof"), _run(gs, 6, 1)[0])
