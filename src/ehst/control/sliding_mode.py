@@ -19,6 +19,8 @@ before the spool dynamics), see :mod:`compensation`; both are on by default and 
 nominal plant's Coulomb/Stribeck friction, computed from the reference velocity.
 Anti-windup: while a DOF's command saturates an actuator (|J u| >= current limit), its
 integral of e and the rise of its adaptive gain are frozen (conditional integration).
+``switching = "sign"`` puts K sign(s) (Eqs. 18-19) in place of K sat(s/eps). The law runs
+on the state predicted over the loop delay (:mod:`predictor`, shared by every controller).
 """
 
 from __future__ import annotations
@@ -42,8 +44,7 @@ from .nominal import nominal_model
 from .predictor import DelayCompensator, DelaySettings
 from .validation import ControlParameterError, check_range
 
-#: switching terms: the boundary layer K sat(s/eps) and the discontinuous K sign(s)
-SWITCHING_LAWS = ("boundary", "sign")
+SWITCHING_LAWS = ("boundary", "sign")  # K sat(s/eps), and the discontinuous K sign(s)
 
 
 @dataclass(frozen=True)
@@ -115,8 +116,7 @@ class SlidingModeController:
     integral : add C3 * int(e) to the sliding surface (Eq. 16).
     bias_current : (8,) A added to J u at the valves by the loop (e.g. the plant's holding
         current), default zeros; the dead-zone inverse and the saturation test use the total.
-    delay : :class:`~ehst.control.predictor.DelaySettings` of the loop-delay compensation
-        (default: no delay, identification on).
+    delay : :class:`~ehst.control.predictor.DelaySettings` (default: none, identify on).
 
     ``update`` returns u_dof (6,) in A; after it, ``s`` (6,) m/s^2 holds the surface of that
     step and ``k_hat`` (6,) m/s^3 the (adapted) switching gain of the next (paper units).
@@ -153,16 +153,15 @@ class SlidingModeController:
         self._filter_h = None
         self._b = self._a = None
         self._state = np.zeros(self.LAW_SIZE)
-        lag = ((2.0 * math.pi * g.lead_frequency, g.lead_damping) if g.valve_compensation
-               else (self.params.valve_omega, self.params.valve_damping))
-        self.delay = DelayCompensator(model, *lag, delay)
+        lag = ((2 * math.pi * g.lead_frequency, g.lead_damping) if g.valve_compensation else
+               (self.params.valve_omega, self.params.valve_damping))
+        self.delay = DelayCompensator(model, *lag, delay)  # its state follows the law's
         self.STATE_SIZE = self.LAW_SIZE + self.delay.get_state().size
         self.reset()
 
     # --- state -------------------------------------------------------------------------
     def reset(self) -> None:
-        """Back to the initial state: zero integral, k_hat = k0 (or k_initial), filter
-        unprimed, empty delay history."""
+        """Initial state: zero integral, k_hat = k0 (or k_initial), no filter, no history."""
         g = self.gains
         self._state[:] = 0.0
         self._state[self._SLICES["k_hat"]] = (g.k_initial if self.adaptive and g.k_initial
@@ -285,8 +284,7 @@ class SlidingModeController:
         return u
 
 
-_NO_FILTER = np.zeros(3)
-_NO_FRICTION = np.zeros(6)
+_NO_FILTER, _NO_FRICTION = np.zeros(3), np.zeros(6)
 
 
 @kernel
