@@ -82,16 +82,23 @@ def test_the_loop_tracks_in_libcosim(paper_runs):
     assert np.all(np.isfinite(lib.rows))
 
 
-def test_paper_gains_are_unstable_with_the_jacobi_delay():
-    """Why the libcosim run needs other gains: the paper's own diverge under jacobi."""
+@pytest.mark.parametrize("identify", [False, True])
+def test_paper_gains_need_the_delay_compensated_under_jacobi(identify):
+    """Why the libcosim run needs other gains or the delay compensated: the paper's own
+    diverge under jacobi unless the controller identifies (or is told) the loop delay."""
     scenario = load_scenario(PAPER, [("simulation.stop_time", 0.2),
                                      ("simulation.algorithm", "jacobi"),
+                                     ("controller.delay_identification", identify),
+                                     ("interlocks.pose_error_max", 1.0),
                                      ("record.variables", ["mapping.pose"])])
     result = simulate(resolve_system(scenario))
     reference = result.vector("reference.pose_ref")[:, :3]
     error = reference - result.vector("mapping.pose")[:, :3]
     ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
-    assert np.all(ratio > 1.0), ratio  # the error exceeds the motion itself
+    if identify:  # identified before it rings (measured: 0.2-2.3 % over the 0.2 s)
+        assert np.all(ratio < 0.1), ratio
+    else:
+        assert np.all(ratio > 1.0), ratio  # the error exceeds the motion itself
 
 
 SINGLE = """
