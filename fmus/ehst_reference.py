@@ -56,6 +56,7 @@ class Reference(EhstSlave):
                         "(records; 0 otherwise)")
         self.signal_model = None
         self.time = 0.0
+        self.step = 0.0  # s, the step the signal is tabulated for (0: none yet)
 
     def initialize(self):
         names = {f.name for f in dataclasses.fields(ReferenceParameters)}
@@ -65,6 +66,7 @@ class Reference(EhstSlave):
         for axis in "xyz":
             values[f"record_{axis}"] = getattr(self, f"record_{axis}") or None
         self.signal_model = ReferenceSignal(ReferenceParameters(**values))
+        self.step = 0.0  # a new signal: tabulated at the next step
         if self.signal_model.peak_stroke is not None:
             self.peak_stroke[:] = self.signal_model.peak_stroke
         self._publish(self.time)
@@ -80,12 +82,18 @@ class Reference(EhstSlave):
         self.time = start_time
 
     def advance(self, t, h):
+        if not self.step:  # the first step: a random signal is tabulated on its time grid
+            self.step = h  # (a look-up per step after; other times are evaluated directly)
+            self.signal_model.tabulate(h)
         self.time = t + h
         self._publish(self.time)
 
     def get_internal_state(self):
-        return {"time": self.time}
+        return {"time": self.time, "step": self.step}
 
     def set_internal_state(self, state):
         self.time = state["time"]
+        self.step = state.get("step", 0.0)
+        if self.step:  # publish from the table, as the saved instance did
+            self.signal_model.tabulate(self.step)
         self._publish(self.time)

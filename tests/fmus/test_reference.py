@@ -73,6 +73,28 @@ def test_state_save_step_restore_step_is_identical(harness):
     fmu.fmu.freeFMUstate(state)
 
 
+def test_a_fresh_instance_restored_from_a_serialized_state_continues_bit_for_bit(harness):
+    # the random signal is a table look-up on the step's grid after the first step: an
+    # instance that gets the state in another process (a resumed checkpoint) must publish
+    # the same values at once and after every later step as the instance that saved it
+    first, fresh = harness("Reference", "first"), harness("Reference", "fresh")
+    first.initialize(duration=10.0)
+    fresh.initialize(duration=10.0)
+    for k in range(2000):  # past the 0.5-s fade-in
+        first.step(k * H, H)
+    state = first.fmu.getFMUstate()
+    blob = first.fmu.serializeFMUstate(state)
+    first.fmu.freeFMUstate(state)
+    restored = fresh.fmu.deSerializeFMUstate(blob)
+    fresh.fmu.setFMUstate(restored)
+    fresh.fmu.freeFMUstate(restored)
+    for k in range(2000, 2010):
+        for port in ("pose_ref", "vel_ref", "acc_ref", "jerk_ref"):
+            assert np.array_equal(fresh.get(port), first.get(port)), (k, port)
+        first.step(k * H, H)
+        fresh.step(k * H, H)
+
+
 @pytest.mark.parametrize(
     "parameters, words",
     [({"f_min": 12.0}, "f_max"), ({"signal": "noise"}, "signal"),

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..physics._jit import kernel
 from ..physics.kinematics import DOFS
+from .multisine import GRID_TOLERANCE, GridMultisine, grid_index
 from .records import quintic_pieces, read_record, shaped_displacement
 from .validation import RecordError, ReferenceSignalError, check_range
 
@@ -133,6 +133,12 @@ def smoothstep7(x: float) -> tuple[float, float, float, float]:
     )
 
 
+def _smoothstep7_values(x: np.ndarray) -> np.ndarray:
+    """S(x) of :func:`smoothstep7` (no derivatives) at an array of x."""
+    inner = x**4 * (35.0 - 84.0 * x + 70.0 * x**2 - 20.0 * x**3)
+    return np.where(x <= 0.0, 0.0, np.where(x >= 1.0, 1.0, inner))
+
+
 def _leibniz(w, p):
     """Derivatives 0..3 of a product from those of its factors (w: 4 numbers, p: 4 rows)."""
     return (
@@ -145,82 +151,6 @@ def _leibniz(w, p):
 
 _ONE = (1.0, 0.0, 0.0, 0.0)
 _ZERO = (0.0, 0.0, 0.0, 0.0)
-
-
-class _GridMultisine:
-    """Re sum_k A_jk exp(i w_k t) per DOF j on the grid w_k = w_0 + k dw, exact derivatives.
-
-    exp(i w_k t) = exp(i w_0 t) z^k with z = exp(i dw t); the powers z^k are formed as
-    (z^B)^q z^r (two short running products, relative error ~ 2 sqrt(N) machine epsilon),
-    so one evaluation costs three complex exponentials and one product with the (4 n_dof, N)
-    coefficient rows, in the compiled kernel _multisine.
-    """
-
-    def __init__(self, coeffs: np.ndarray, w0: float, dw: float) -> None:
-        n_dof, size = coeffs.shape
-        k = np.arange(size)
-        iw = 1j * (w0 + k * dw)
-        # rows: pose, vel, acc, jerk of each DOF (derivative n multiplies by (i w)^n)
-        self._rows = np.concatenate([coeffs * iw**n for n in range(4)])  # (4 n_dof, N)
-        self._n = n_dof
-        self._size = size
-        self._block = int(math.ceil(math.sqrt(size)))
-        self._w0, self._dw = float(w0), float(dw)
-        self._split()
-
-    def scale(self, factors: np.ndarray) -> None:
-        """Multiply DOF j's signal (and its derivatives) by ``factors[j]``."""
-        self._rows *= np.tile(np.asarray(factors, dtype=float), 4)[:, None]
-        self._split()
-
-    def _split(self) -> None:
-        self._rows_re = np.ascontiguousarray(self._rows.real)
-        self._rows_im = np.ascontiguousarray(self._rows.imag)
-
-    def pose_samples(self, times: np.ndarray) -> np.ndarray:
-        """Pose (n_dof, len(times)) at many times (initialisation only)."""
-        out = np.empty((self._n, times.size))
-        sample = np.empty(self._n)
-        rows_re, rows_im = self._rows_re[: self._n], self._rows_im[: self._n]
-        for j, t in enumerate(times.tolist()):
-            _multisine(rows_re, rows_im, self._w0, self._dw, self._block, t, sample)
-            out[:, j] = sample
-        return out
-
-    def derivatives(self, t: float) -> np.ndarray:
-        out = np.empty(self._rows.shape[0])
-        _multisine(self._rows_re, self._rows_im, self._w0, self._dw, self._block, t, out)
-        return out.reshape(4, self._n)
-
-
-@kernel
-def _multisine(rows_re, rows_im, w0, dw, block, t, out):
-    """out[j] = Re sum_k rows[j, k] exp(i (w0 + k dw) t), the powers z^k (z = exp(i dw t))
-    formed as (z^B)^q z^r from two short running products (rows given as re/im parts)."""
-    n_rows, size = rows_re.shape
-    small_re, small_im = np.empty(block), np.empty(block)
-    small_re[0], small_im[0] = 1.0, 0.0
-    step_re, step_im = math.cos(dw * t), math.sin(dw * t)
-    for r in range(1, block):
-        small_re[r] = small_re[r - 1] * step_re - small_im[r - 1] * step_im
-        small_im[r] = small_re[r - 1] * step_im + small_im[r - 1] * step_re
-    big_step_re, big_step_im = math.cos(dw * block * t), math.sin(dw * block * t)
-    # the carrier exp(i w0 t) is folded into the big powers
-    big_re, big_im = math.cos(w0 * t), math.sin(w0 * t)
-    powers_re, powers_im = np.empty(size), np.empty(size)
-    k = 0
-    while k < size:
-        for r in range(min(block, size - k)):
-            powers_re[k + r] = big_re * small_re[r] - big_im * small_im[r]
-            powers_im[k + r] = big_re * small_im[r] + big_im * small_re[r]
-        k += block
-        big_re, big_im = (big_re * big_step_re - big_im * big_step_im,
-                          big_re * big_step_im + big_im * big_step_re)
-    for j in range(n_rows):
-        acc = 0.0
-        for k in range(size):
-            acc += rows_re[j, k] * powers_re[k] - rows_im[j, k] * powers_im[k]
-        out[j] = acc
 
 
 class _Sweep:
@@ -283,7 +213,7 @@ class ReferenceSignal:
         elif p.signal == "sine":
             self._active = [DOFS.index(d) for d in p.dofs]
             coeffs = np.full((len(self._active), 1), -1j * p.amplitude)  # a sin = Re(-i a e^iwt)
-            self._source = _GridMultisine(coeffs, 2.0 * math.pi * p.frequency, 0.0)
+            self._source = GridMultisine(coeffs, 2.0 * math.pi * p.frequency, 0.0)
             natural = None
         elif p.signal == "sweep":
             self._active = [DOFS.index(d) for d in p.dofs]
@@ -300,6 +230,10 @@ class ReferenceSignal:
         if self.duration is not None and self.duration < 2.0 * p.fade:
             raise ReferenceSignalError(f"parameter 'fade' = {p.fade!r}: the signal lasts "
                                        f"{self.duration:.6g} s, fade must be at most half")
+        a = self._active  # output columns: a slice when the moving DOFs are consecutive
+        self._columns = (slice(a[0], a[-1] + 1) if a and a == list(range(a[0], a[-1] + 1))
+                         else a)
+        self._table, self._table_step, self._period = None, None, 1
         if p.signal == "record":
             self.peak_stroke = self.peak_pose(self.duration, dt=0.25 * sample_dt)
         if p.signal == "random" and self.duration is not None:
@@ -308,11 +242,53 @@ class ReferenceSignal:
     def _normalise_rms(self, target: float, dt: float = 2e-3) -> None:
         """Scale each moving DOF so that its RMS over [0, duration], fades included, sampled
         every ``dt`` (s; 50 samples per period of the 10-Hz band edge keep the sampled RMS
-        within 1e-4 of the continuous one), equals ``target``: what a run measures."""
-        times = np.arange(0.0, self.duration + 0.5 * dt, dt)
-        window = np.array([self.window(t)[0] for t in times])
-        rms = np.sqrt(np.mean((self._source.pose_samples(times) * window) ** 2, axis=1))
-        self._source.scale(target / rms)
+        within 1e-4 of the continuous one), equals ``target``: what a run measures. The
+        samples are summed in chunks (:meth:`GridMultisine.pose_sum_of_squares`)."""
+        samples = math.ceil((self.duration + 0.5 * dt) / dt)  # those of np.arange(0, T, dt)
+        total = self._source.pose_sum_of_squares(dt, samples, self.window_values)
+        self._source.scale(target / np.sqrt(total / samples))
+
+    def window_values(self, times: np.ndarray) -> np.ndarray:
+        """The fade window w (without its derivatives) at an array of times (s)."""
+        fade, end = self.params.fade, self.duration
+        inside = (times >= 0.0) & ((times <= end) if end is not None else True)
+        if fade == 0.0:
+            return inside.astype(float)
+        w = _smoothstep7_values(times / fade)
+        return w if end is None else w * _smoothstep7_values((end - times) / fade)
+
+    def tabulate(self, step: float) -> bool:
+        """Tabulate a random signal on the time grid ``m * step`` (s) over its duration (or
+        one repetition period), so that :meth:`at` on that grid is a table look-up (within
+        1e-12 of the direct sum; elsewhere it stays a direct evaluation). True if it fits
+        (see :meth:`GridMultisine.grid`)."""
+        if self._table_step == step:
+            return self._table is not None
+        self._table, self._table_step = None, step
+        if self.params.signal == "random":
+            samples = (2**62 if self.duration is None  # endless: one whole period
+                       else math.floor(self.duration / step + GRID_TOLERANCE) + 1)
+            self._table = self._source.tabulate(step, samples)
+        if self._table is not None:
+            self._period = self._source.grid(step)[0]
+        return self._table is not None
+
+    def _derivatives(self, t: float) -> np.ndarray:
+        """(4, n_active) pose..jerk of the source at ``t`` (s): the table on its grid."""
+        if self._table is not None:
+            m = grid_index(t, self._table_step)
+            if m is not None and m >= 0:
+                m %= self._period
+                if m < self._table.shape[0]:
+                    return self._table[m]
+        return self._source.derivatives(t)
+
+    def _faded(self, t: float) -> bool:
+        """True unless ``window(t)`` is exactly 1 (the same comparisons as smoothstep7's)."""
+        fade, end = self.params.fade, self.duration
+        if fade == 0.0:
+            return not (t >= 0.0 and (end is None or t <= end))
+        return not (t / fade >= 1.0 and (end is None or (end - t) / fade >= 1.0))
 
     def window(self, t: float) -> tuple[float, float, float, float]:
         """Fade window and its 1st-3rd time derivatives at ``t`` (s): w, w', w'', w'''."""
@@ -330,11 +306,14 @@ class ReferenceSignal:
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Reference at time ``t`` (s): pose (m, rad), vel (/s), acc (/s^2), jerk (/s^3)."""
         out = np.zeros((4, 6))
+        if not self._faded(t):
+            out[:, self._columns] = self._derivatives(t)
+            return out[0], out[1], out[2], out[3]
         w = self.window(t)
         if w == _ONE:
-            out[:, self._active] = self._source.derivatives(t)
+            out[:, self._columns] = self._derivatives(t)
         elif w != _ZERO:
-            out[:, self._active] = _leibniz(w, self._source.derivatives(t))
+            out[:, self._columns] = _leibniz(w, self._derivatives(t))
         return out[0], out[1], out[2], out[3]
 
     def peak_pose(self, t_end: float, dt: float = 1e-3) -> np.ndarray:
@@ -348,7 +327,7 @@ def make_reference(**kwargs) -> ReferenceSignal:
     return ReferenceSignal(ReferenceParameters(**kwargs))
 
 
-def _random_multisine(p: ReferenceParameters, active: list[int]) -> _GridMultisine:
+def _random_multisine(p: ReferenceParameters, active: list[int]) -> GridMultisine:
     df = 1.0 / p.period
     k0 = math.ceil(p.f_min / df - 1e-9)
     k1 = math.floor(p.f_max / df + 1e-9)
@@ -357,7 +336,7 @@ def _random_multisine(p: ReferenceParameters, active: list[int]) -> _GridMultisi
     streams = active if p.independent_dofs else [0] * len(active)
     phases = np.array([np.random.default_rng([p.seed, j]).uniform(0.0, 2.0 * math.pi, size)
                        for j in streams])
-    return _GridMultisine(amp * np.exp(1j * phases), 2.0 * math.pi * k0 * df,
+    return GridMultisine(amp * np.exp(1j * phases), 2.0 * math.pi * k0 * df,
                           2.0 * math.pi * df)
 
 
