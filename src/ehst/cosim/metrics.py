@@ -5,9 +5,10 @@ All values in SI units (m, rad, m/s2, rad/s2, s). Definitions, per axis X Y Z Rx
 * ``max``: the largest absolute value; ``rms``: root mean square; both over the samples from
   ``start_time`` to the end of the run.
 * errors are reference minus response (``pose_error = reference_pose - pose``).
-* FRF (pose response over pose reference), H1 estimator ``H = P_xy / P_xx`` from
-  ``scipy.signal.csd``/``welch`` (Hann window, 50 % overlap, segments of ``nperseg`` samples:
-  the largest power of two not above a quarter of the record, at least 64), on the bins
+* FRF (pose response over pose reference), H1 estimator ``H = P_xy / P_xx`` from Welch
+  estimates (:func:`ehst.cosim.spectra.welch_spectra`, the estimator of
+  ``scipy.signal.csd``/``welch``: Hann window, 50 % overlap, segments of ``nperseg``
+  samples: the largest power of two not above a quarter of the record, at least 64), on the bins
   with ``band_hz[0] <= f <= band_hz[1]``: ``amplitude_ratio`` mean/min/max of ``|H|``;
   ``phase_deg`` mean/min/max of the unwrapped phase (negative: response lags);
   ``delay_s`` the least-squares slope of ``phase = -2 pi f delay`` through the origin.
@@ -22,9 +23,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
 from .model import AXES
+from .spectra import welch_spectra
 
 _QUIET = 1e-9  # an axis with less reference RMS than this fraction of the largest is idle
 
@@ -56,9 +57,7 @@ def frf_in_band(reference: np.ndarray, response: np.ndarray, fs: float,
     dict or None
         None if no frequency bin of the estimate lies in the band.
     """
-    nperseg = segment_length(len(reference))
-    f, pxx = signal.welch(reference, fs=fs, nperseg=nperseg)
-    _, pxy = signal.csd(reference, response, fs=fs, nperseg=nperseg)
+    f, pxx, _, pxy = welch_spectra(reference, response, fs, segment_length(len(reference)))
     mask = (f >= band_hz[0]) & (f <= band_hz[1]) & (f > 0) & (pxx > 0)
     if not mask.any():
         return None
@@ -76,9 +75,7 @@ def frf_in_band(reference: np.ndarray, response: np.ndarray, fs: float,
 def psd_deviation_db(reference: np.ndarray, response: np.ndarray, fs: float,
                      band_hz: tuple[float, float]) -> dict | None:
     """``10 log10(PSD_response / PSD_reference)`` over ``band_hz``: mean and max |.| (dB)."""
-    nperseg = segment_length(len(reference))
-    f, pxx = signal.welch(reference, fs=fs, nperseg=nperseg)
-    _, pyy = signal.welch(response, fs=fs, nperseg=nperseg)
+    f, pxx, pyy, _ = welch_spectra(reference, response, fs, segment_length(len(reference)))
     mask = (f >= band_hz[0]) & (f <= band_hz[1]) & (f > 0) & (pxx > 0)
     if not mask.any():
         return None
