@@ -63,6 +63,7 @@ class Recorder:
         self._flush_seconds = flush_seconds
         self._last_flush = _time.monotonic()
         self._file = None
+        self._csv_line = ",".join([CSV_FORMAT] * width) + "\n"  # np.savetxt's row format
         self.spool = SpoolWriter(spool_dir, width, chunk_rows, rows)
         if csv_path is not None:
             try:
@@ -103,7 +104,10 @@ class Recorder:
         if self._fill > self._pending:
             block = self._buffer[self._pending:self._fill]
             if self._file is not None:
-                np.savetxt(self._file, block, fmt=CSV_FORMAT, delimiter=",")
+                # the bytes np.savetxt(fmt=CSV_FORMAT, delimiter=",") writes, formatted in one
+                # operation on Python floats instead of one per row on numpy scalars
+                text = (self._csv_line * block.shape[0]) % tuple(block.ravel().tolist())
+                self._file.write(text.encode())
             self.spool.write(block)
             self._pending = self._fill
         if self._fill == self._chunk:
