@@ -7,7 +7,11 @@ Each FMU carries, in its ``resources/``:
 * the parts of ehst it needs (``physics``, ``control``, ``fmi.slave``, ``fmi.units``) vendored
   as the package ``ehst_<hash>_<script>`` (one per FMU); the script's ``from ehst.`` imports
   are rewritten to it;
-* ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``.
+* ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``;
+* the bytecode of every Python file for the building interpreter, as unchecked hash-based
+  ``__pycache__/*.pyc`` files (PEP 552): an FMU is extracted into a fresh folder for every
+  run, and without them each run compiled every imported source again (0.1-0.3 s of a run;
+  another Python version ignores them and compiles as before).
 
 ``<hash>`` is derived from the sources, and the GUID from the whole FMU content, so rebuilding
 the same source gives the same GUID. The archive itself is written with fixed timestamps.
@@ -16,7 +20,9 @@ the same source gives the same GUID. The archive itself is written with fixed ti
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import os
+import py_compile
 import re
 import shutil
 import sys
@@ -177,12 +183,31 @@ def _make_reproducible(raw: Path, out: Path) -> None:
     guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest())) + "}"
     description = description.replace('guid="{GUID}"', f'guid="{guid}"')
     entries["modelDescription.xml"] = description.encode()
+    entries.update(_bytecode(entries))  # after the GUID: derived from the sources alone
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
         for name in sorted(entries):
             info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
             archive.writestr(info, entries[name])
+
+
+def _bytecode(entries: dict[str, bytes]) -> dict[str, bytes]:
+    """``{pyc member: bytes}`` of every ``resources/**.py`` member: unchecked hash-based
+    pycs, valid wherever the archive is extracted, whatever the files' times."""
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="ehst_pyc_") as tmp:
+        for name, source in entries.items():
+            if not (name.startswith("resources/") and name.endswith(".py")):
+                continue
+            path = Path(tmp, *name.split("/"))
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(source)
+            cached = Path(importlib.util.cache_from_source(str(path)))
+            py_compile.compile(str(path), cfile=str(cached), doraise=True,
+                               invalidation_mode=py_compile.PycInvalidationMode.UNCHECKED_HASH)
+            out[cached.relative_to(tmp).as_posix()] = cached.read_bytes()
+    return out
 
 
 def build_all(out_dir: Path) -> list[Path]:
