@@ -4,6 +4,7 @@ per FMU, and the same loop as one in-process Python function with no FMI (the fl
     python benchmarks/paper_loop.py --seconds 10
     python benchmarks/paper_loop.py --seconds 10 --clock wall
     python benchmarks/paper_loop.py --seconds 1 --profile 25
+    python benchmarks/paper_loop.py --json --repeat 3 [--fixed] [--compare]
 
 Benchmark 1 runs ``scenarios/paper_random.toml`` (stop time ``--seconds``, step 0.5 ms) through
 ``ehst.cosim.simulate`` twice. The run-time and overhead figures come from the first run, as
@@ -20,15 +21,29 @@ CPU real-time factor (process CPU time / simulated time) is printed beside it, b
 shared machine it is what a quiet machine's wall figure would be. ``--clock cpu`` (the default)
 times the per-FMU calls and the floor's blocks with the process CPU clock, ``--clock wall``
 with perf_counter. The load average is printed before and after.
+
+``--json`` prints one JSON object instead, all measured in this one invocation, each
+measurement repeated ``--repeat`` times in turn (run, floor, run, floor, ...; medians and
+every sample kept): the whole-process wall and CPU time (user + system, from ``wait4``) of an
+``ehst run`` subprocess of the paper scenario as a user starts it (the console script, fresh
+output folder), the floor's wall and CPU time (setup + loop, after a short warm-up run
+that loads its kernels), their ratios, and the floor's per-block split; ``--fixed`` adds the
+same ``ehst run`` stopped at 0.01 s (the fixed cost), ``--compare`` an ``ehst compare`` of the
+four sliding-mode controllers with ``--jobs 2``. The load average is recorded with each sample.
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import json
 import os
 import platform
 import pstats
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -141,6 +156,7 @@ def benchmark_floor(seconds: float, clock: str = "cpu") -> dict:
     reference = ReferenceSignal(ReferenceParameters(signal="random", dofs=("X", "Y", "Z"),
                                                     rms=0.000881, f_min=0.1, f_max=10.0,
                                                     duration=10.0))
+    reference.tabulate(H)  # as the Reference FMU does at its first step
     controller = SlidingModeController(params, SlidingModeGains(), adaptive=True,
                                        integral=True)
     stabilizer = PressureStabilizer(params, gain=None, bandwidth=5.0)
@@ -183,6 +199,89 @@ def benchmark_floor(seconds: float, clock: str = "cpu") -> dict:
             "pose_error_x_rms": float(np.sqrt(np.mean(errors ** 2)))}
 
 
+def _ehst() -> list[str]:
+    """How a user starts ehst: the console script next to this interpreter, or ``-m``."""
+    script = Path(sys.executable).with_name("ehst")
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "ehst.cli"]
+
+
+def _load() -> list[float]:
+    return [round(v, 2) for v in os.getloadavg()]
+
+
+def timed_process(argv: list[str]) -> dict:
+    """Wall and CPU time (user + system, s) of one child process run to its end."""
+    started = time.perf_counter()
+    child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(child.pid, 0)
+    wall = time.perf_counter() - started
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f"{' '.join(argv)} failed:\n{child.stderr.read().decode()}")
+    child.stderr.close()
+    return {"wall_s": wall, "cpu_s": usage.ru_utime + usage.ru_stime,
+            "peak_rss_mb": usage.ru_maxrss / 1024, "load": _load()}
+
+
+def ehst_run(seconds: float | None) -> dict:
+    """``ehst run scenarios/paper_random.toml`` (stopped at ``seconds`` if given)."""
+    with tempfile.TemporaryDirectory() as out:
+        argv = _ehst() + ["run", str(PAPER), "--out", out]
+        if seconds is not None:
+            argv += ["--set", f"simulation.stop_time={seconds}"]
+        return timed_process(argv)
+
+
+def ehst_compare(jobs: int = 2) -> dict:
+    """``ehst compare`` of the paper scenario's four sliding-mode controllers."""
+    with tempfile.TemporaryDirectory() as out:
+        return timed_process(_ehst() + ["compare", str(PAPER), "--controllers",
+                                        "smc,asmc,ismc,aismc", "--jobs", str(jobs),
+                                        "--out", out])
+
+
+def _summary(samples: list[dict]) -> dict:
+    return {"wall_s": statistics.median(s["wall_s"] for s in samples),
+            "cpu_s": statistics.median(s["cpu_s"] for s in samples), "samples": samples}
+
+
+def measure_json(seconds: float, repeat: int, fixed: bool, compare: bool) -> dict:
+    """Everything of ``--json`` (see the module docstring), measured side by side."""
+    benchmark_floor(0.05, "cpu")  # warm-up: the floor's kernels loaded from numba's cache
+    runs, floors, fixes, compares = [], [], [], []
+    for _ in range(repeat):
+        runs.append(ehst_run(None if seconds == 10.0 else seconds))
+        load = _load()
+        floor = benchmark_floor(seconds, "cpu")
+        floors.append({"wall_s": floor["wall"], "cpu_s": floor["cpu"], "load": load,
+                       "blocks_cpu_s": floor["inside"], "loop_cpu_s": floor["loop"],
+                       "setup_cpu_s": floor["setup"]})
+        if fixed:
+            fixes.append(ehst_run(0.01))
+        if compare:
+            compares.append(ehst_compare())
+    run, floor = _summary(runs), _summary(floors)
+    blocks = {name: statistics.median(f["blocks_cpu_s"][name] for f in floors)
+              for name in floors[0]["blocks_cpu_s"]}
+    total_cpu = floor["cpu_s"]
+    out = {"command": "python benchmarks/paper_loop.py " + " ".join(sys.argv[1:]),
+           "machine": f"{platform.node()}, {os.cpu_count()} cpus, Python "
+                      f"{platform.python_version()}",
+           "seconds_simulated": seconds, "repeat": repeat,
+           "ehst_run": run, "floor": floor,
+           "ratio_wall": run["wall_s"] / floor["wall_s"],
+           "ratio_cpu": run["cpu_s"] / floor["cpu_s"],
+           "floor_split_cpu": {name: {"s": v, "share": v / total_cpu}
+                               for name, v in sorted(blocks.items(), key=lambda kv: -kv[1])}}
+    if fixed:
+        out["fixed_cost"] = _summary(fixes)
+        out["fixed_over_floor_wall"] = out["fixed_cost"]["wall_s"] / floor["wall_s"]
+        out["fixed_over_floor_cpu"] = out["fixed_cost"]["cpu_s"] / floor["cpu_s"]
+    if compare:
+        out["compare_jobs_2"] = _summary(compares)
+        out["compare_over_run_wall"] = out["compare_jobs_2"]["wall_s"] / run["wall_s"]
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated time (s)")
@@ -191,7 +290,17 @@ def main(argv=None) -> int:
     parser.add_argument("--clock", choices=tuple(CLOCKS), default="cpu",
                         help="clock of the per-FMU and per-block split (default: cpu)")
     parser.add_argument("--skip-floor", action="store_true")
+    parser.add_argument("--json", action="store_true",
+                        help="one JSON object: ehst run subprocess vs floor (see the docstring)")
+    parser.add_argument("--repeat", type=int, default=3, help="samples of each (--json)")
+    parser.add_argument("--fixed", action="store_true", help="add the 0.01-s run (--json)")
+    parser.add_argument("--compare", action="store_true",
+                        help="add ehst compare --jobs 2 of four controllers (--json)")
     args = parser.parse_args(argv)
+    if args.json:
+        print(json.dumps(measure_json(args.seconds, args.repeat, args.fixed, args.compare),
+                         indent=1))
+        return 0
     n = round(args.seconds / H)
     print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}, {os.cpu_count()} cpus; load average "
