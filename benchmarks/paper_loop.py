@@ -156,7 +156,8 @@ def benchmark_floor(seconds: float, clock: str = "cpu") -> dict:
     reference = ReferenceSignal(ReferenceParameters(signal="random", dofs=("X", "Y", "Z"),
                                                     rms=0.000881, f_min=0.1, f_max=10.0,
                                                     duration=10.0))
-    reference.tabulate(H)  # as the Reference FMU does at its first step
+    if hasattr(reference, "tabulate"):  # (absent before the table; kept for before/after)
+        reference.tabulate(H)  # as the Reference FMU does at its first step
     controller = SlidingModeController(params, SlidingModeGains(), adaptive=True,
                                        integral=True)
     stabilizer = PressureStabilizer(params, gain=None, bandwidth=5.0)

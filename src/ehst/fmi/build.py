@@ -59,8 +59,9 @@ def _vendored_files() -> list[tuple[str, Path]]:
 
 
 def source_hash(script: Path | None = None) -> str:
-    """Short sha256 of the vendored sources (and ``script``, if given)."""
-    digest = hashlib.sha256()
+    """Short sha256 of the vendored sources (and ``script``, if given) and of this module
+    (how an FMU is packaged is part of what it is)."""
+    digest = hashlib.sha256(Path(__file__).read_bytes() + b"\0")
     extra = [(script.name, script)] if script is not None else []
     for rel, path in _vendored_files() + extra:
         digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
