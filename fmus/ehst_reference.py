@@ -54,6 +54,8 @@ class Reference(EhstSlave):
         self.add_output("jerk_ref", 6, pose_units("/s3"), "Jerk reference")
         self.add_output("peak_stroke", 6, pose_units(), "Peak |pose| the signal needs "
                         "(records; 0 otherwise)")
+        # the four references are consecutive in their port pool: one (4, 6) view of them
+        self._references = _rows_view(self.pose_ref, self.vel_ref, self.acc_ref, self.jerk_ref)
         self.signal_model = None
         self.time = 0.0
         self.step = 0.0  # s, the step the signal is tabulated for (0: none yet)
@@ -72,11 +74,7 @@ class Reference(EhstSlave):
         self._publish(self.time)
 
     def _publish(self, t):
-        pose, vel, acc, jerk = self.signal_model.at(t)
-        self.pose_ref[:] = pose
-        self.vel_ref[:] = vel
-        self.acc_ref[:] = acc
-        self.jerk_ref[:] = jerk
+        self.signal_model.into(t, self._references)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.time = start_time
@@ -97,3 +95,13 @@ class Reference(EhstSlave):
         if self.step:  # publish from the table, as the saved instance did
             self.signal_model.tabulate(self.step)
         self._publish(self.time)
+
+
+def _rows_view(*ports):
+    """One (len(ports), n) array whose rows are the given consecutive port arrays (n,)."""
+    first = ports[0]
+    start = (first.ctypes.data - first.base.ctypes.data) // first.itemsize
+    view = first.base[start:start + first.size * len(ports)].reshape(len(ports), first.size)
+    if any(view[i].ctypes.data != port.ctypes.data for i, port in enumerate(ports)):
+        raise ValueError("the reference ports are not consecutive in their pool")
+    return view

@@ -305,16 +305,23 @@ class ReferenceSignal:
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Reference at time ``t`` (s): pose (m, rad), vel (/s), acc (/s^2), jerk (/s^3)."""
-        out = np.zeros((4, 6))
+        out = self.into(t, np.zeros((4, 6)))
+        return out[0], out[1], out[2], out[3]
+
+    def into(self, t: float, out: np.ndarray) -> np.ndarray:
+        """Write pose, vel, acc, jerk at ``t`` (s) into the rows of ``out`` (4, 6), the
+        columns of the moving DOFs only (the others are never written: pass zeros)."""
         if not self._faded(t):
             out[:, self._columns] = self._derivatives(t)
-            return out[0], out[1], out[2], out[3]
+            return out
         w = self.window(t)
         if w == _ONE:
             out[:, self._columns] = self._derivatives(t)
         elif w != _ZERO:
             out[:, self._columns] = _leibniz(w, self._derivatives(t))
-        return out[0], out[1], out[2], out[3]
+        else:
+            out[:, self._columns] = 0.0
+        return out
 
     def peak_pose(self, t_end: float, dt: float = 1e-3) -> np.ndarray:
         """Largest |pose| (6,) sampled every ``dt`` (s) on [0, t_end] (s)."""
