@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from ..physics._jit import kernel
+from ..physics.jit import kernel
 
 CHUNK = 65536  # samples per chunk of the sum of squares
 GRID_TOLERANCE = 1e-9  # |t / dt - m| up to which t counts as the grid point m (in steps)
