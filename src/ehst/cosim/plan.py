@@ -121,6 +121,7 @@ def _make_call(fn, inst: FmuInstance, vrs: np.ndarray, values: np.ndarray, index
 
         def direct(keep=(vrs, values)):  # keep: the arrays the raw pointers point into
             return fn(inst.handle_arg, vr_ptr, n, ptr)
+        direct.arguments = (fn, inst, vr_ptr, n, ptr)  # for the loop to call fn itself
         return direct
     buffer = np.zeros(len(vrs))
     buf_ptr = c_void_p(buffer.ctypes.data)

@@ -88,7 +88,22 @@ def _step_all(steppers, t: float, h: float) -> None:
 
 
 def _steppers(instances):
-    return [(inst.do_step, inst.handle, inst.index) for inst in instances]
+    return [(inst.do_step, inst.handle_arg, inst.index) for inst in instances]
+
+
+def _flat(calls) -> list:
+    """``(function, arguments, instance index, name)`` of each call of ``calls`` (after
+    instantiation): a direct call's ctypes function with its argument objects, so that the
+    loop calls it without the wrapper's Python frame; any other call as it is."""
+    flat = []
+    for call, index, name in calls:
+        raw = getattr(call, "arguments", None)
+        if raw is None:
+            flat.append((call, (), index, name))
+        else:
+            fn, inst, *args = raw
+            flat.append((fn, (inst.handle_arg, *args), index, name))
+    return flat
 
 
 def _progress_every(n_steps: int) -> int:
@@ -104,8 +119,8 @@ def run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress,
     takes a checkpoint at its due step and returns the next one; ``progress(k, n_steps)``.
     """
     steppers = _steppers(instances)
-    propagate, extra = plan.propagate, plan.record_extra
-    values, index = plan.values, plan.record_index
+    propagate, extra = _flat(plan.propagate), plan.record_extra
+    values, index, append = plan.values, plan.record_index, recorder.append
     report = _progress_every(n_steps)
     due = checkpoint.first_due if checkpoint is not None else -1
     k = start
@@ -114,16 +129,22 @@ def run_gauss_seidel(instances, plan, recorder, t0, h, n_steps, every, progress,
             if k == due and k < n_steps:
                 due = checkpoint(k)
             t = t0 + k * h
-            run_calls(propagate)
+            for call, arguments, instance, name in propagate:  # run_calls, inlined
+                status = call(*arguments)
+                if status > 1:
+                    raise StepFailed(instance, name, status)
             if k % every == 0:
                 if extra:
                     run_calls(extra)
-                recorder.append(t, values, index)
+                append(t, values, index)
             if k == n_steps:
                 break
             if interlock(k) or stop():  # an interlock trips, or a stop was requested
                 return k
-            _step_all(steppers, t, h)
+            for do_step, handle, instance in steppers:  # _step_all, inlined
+                status = do_step(handle, t, h, 1)
+                if status > 1:
+                    raise StepFailed(instance, "fmi2DoStep", status)
             if progress is not None and k % report == 0:
                 progress(k, n_steps)
     except StepFailed as failed:
