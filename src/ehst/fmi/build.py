@@ -8,7 +8,11 @@ Each FMU carries, in its ``resources/``:
   modules ``slave``, ``ports``, ``description``, ``units``, ``controller_slave``) vendored
   as the package ``ehst_<hash>_<script>`` (one per FMU); the script's ``from ehst.`` imports
   are rewritten to it;
-* ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``.
+* ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``;
+* the bytecode of every Python file for the building interpreter, as unchecked hash-based
+  ``__pycache__/*.pyc`` files (PEP 552): an FMU is extracted into a fresh folder for every
+  run, and without them each run compiled every imported source again (0.1-0.3 s of a run;
+  another Python version ignores them and compiles as before).
 
 The Linux shared library pythonfmu writes is repaired (:mod:`ehst.fmi.exit_patch`): as
 written, it corrupts the host's heap at process exit.
@@ -20,7 +24,9 @@ the same source gives the same GUID. The archive itself is written with fixed ti
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import os
+import py_compile
 import re
 import shutil
 import sys
@@ -60,8 +66,9 @@ def _vendored_files() -> list[tuple[str, Path]]:
 
 
 def source_hash(script: Path | None = None) -> str:
-    """Short sha256 of the vendored sources (and ``script``, if given)."""
-    digest = hashlib.sha256()
+    """Short sha256 of the vendored sources (and ``script``, if given) and of this module
+    (how an FMU is packaged is part of what it is)."""
+    digest = hashlib.sha256(Path(__file__).read_bytes() + b"\0")
     extra = [(script.name, script)] if script is not None else []
     for rel, path in _vendored_files() + extra:
         digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
@@ -197,8 +204,27 @@ def _make_reproducible(raw: Path, out: Path) -> None:
     guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest())) + "}"
     description = description.replace('guid="{GUID}"', f'guid="{guid}"')
     entries["modelDescription.xml"] = description.encode()
+    entries.update(_bytecode(entries))  # after the GUID: derived from the sources alone
     write_reproducible_zip(out, [(name, entries[name], zipfile.ZIP_DEFLATED)
                                  for name in sorted(entries)])
+
+
+def _bytecode(entries: dict[str, bytes]) -> dict[str, bytes]:
+    """``{pyc member: bytes}`` of every ``resources/**.py`` member: unchecked hash-based
+    pycs, valid wherever the archive is extracted, whatever the files' times."""
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="ehst_pyc_") as tmp:
+        for name, source in entries.items():
+            if not (name.startswith("resources/") and name.endswith(".py")):
+                continue
+            path = Path(tmp, *name.split("/"))
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(source)
+            cached = Path(importlib.util.cache_from_source(str(path)))
+            py_compile.compile(str(path), cfile=str(cached), doraise=True,
+                               invalidation_mode=py_compile.PycInvalidationMode.UNCHECKED_HASH)
+            out[cached.relative_to(tmp).as_posix()] = cached.read_bytes()
+    return out
 
 
 def build_all(out_dir: Path) -> list[Path]:
