@@ -66,9 +66,10 @@ def _vendored_files() -> list[tuple[str, Path]]:
 
 
 def source_hash(script: Path | None = None) -> str:
-    """Short sha256 of the vendored sources (and ``script``, if given) and of this module
-    (how an FMU is packaged is part of what it is)."""
-    digest = hashlib.sha256(Path(__file__).read_bytes() + b"\0")
+    """Short sha256 of the vendored sources (and ``script``, if given), of this module and of
+    the library repair (how an FMU is packaged is part of what it is)."""
+    packaging = Path(__file__), Path(__file__).with_name("exit_patch.py")
+    digest = hashlib.sha256(b"".join(path.read_bytes() + b"\0" for path in packaging))
     extra = [(script.name, script)] if script is not None else []
     for rel, path in _vendored_files() + extra:
         digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
