@@ -89,7 +89,7 @@ def test_contract_names_a_wrong_unit(test_fmus):
     problems = contract_problems(info, "controller")
     assert "contract (controller): input 'pose[6]' is missing (none)" in problems
     assert set(CONTRACTS) == {"plant", "mapping", "reference", "controller", "stabilizer",
-                              "sensor"}
+                              "sensor", "estimator"}
 
 
 @pytest.mark.parametrize("command", ["info", "validate"], ids=["info", "validate"])

@@ -11,8 +11,8 @@ start values, units) and ehst's own checks:
   given (an absent attribute means "every input": a master that trusts it sees false
   algebraic loops) and in InitialUnknowns;
 * port contract (DESIGN.md): the ports of the model's role (plant, mapping, reference,
-  controller, stabilizer, sensor) with their sizes, causalities and units; a plant and a reference
-  have no direct feedthrough.
+  controller, stabilizer, sensor, estimator) with their sizes, causalities and units; a
+  plant and a reference have no direct feedthrough.
 
 Any file that is not an FMU gives :class:`NotAnFmuError`, with a one-line message.
 """
@@ -55,6 +55,8 @@ CONTRACTS = {
     "sensor": {"input": {"x_act": ("m",) * 8, "v_act": ("m/s",) * 8, "a_act": ("m/s2",) * 8},
                "output": {"x_meas": ("m",) * 8, "v_meas": ("m/s",) * 8,
                           "a_meas": ("m/s2",) * 8}},
+    "estimator": {"input": {"x_meas": ("m",) * 8, "a_meas": ("m/s2",) * 8},
+                  "output": {"x_est": ("m",) * 8, "v_est": ("m/s",) * 8}},
 }
 #: roles whose outputs must not depend directly on any input
 NO_FEEDTHROUGH = ("plant", "reference")
@@ -62,7 +64,7 @@ NO_FEEDTHROUGH = ("plant", "reference")
 ROLES = {"EhstPlant": "plant", "DofMapping": "mapping", "Reference": "reference",
          "ThreeState": "controller", "Smc": "controller", "Asmc": "controller",
          "Ismc": "controller", "Aismc": "controller", "PressureStabilizer": "stabilizer",
-         "Sensor": "sensor"}
+         "Sensor": "sensor", "VelocityEstimator": "estimator"}
 
 
 class NotAnFmuError(ValueError):
