@@ -1,9 +1,9 @@
 """Sensor FMU: the actuator transducers between EhstPlant and DofMapping.
 
-Bias, white noise, ADC quantisation and one faulty channel (drop or freeze) on the stroke,
-velocity and acceleration of the 8 actuators (ehst.control.sensor). Direct feedthrough: a
-reading is computed from the current inputs when it is read, channel by channel, so the
-block adds no communication-step delay. The noise of step k is a function of (seed, k): the
+Bias, white noise, full-scale range, ADC quantisation and one faulty channel (drop or
+freeze) on the stroke, velocity and acceleration of the 8 actuators (ehst.control.sensor).
+Direct feedthrough: a reading is computed from the current inputs when it is read, channel
+by channel, so the block adds no communication-step delay. The noise of step k is a function of (seed, k): the
 step index and the frozen reading are the internal state, so save/step/restore/step replays
 the same readings.
 """
@@ -56,6 +56,11 @@ class Sensor(EhstSlave):
                         depends_on={"v_act": diagonal})
         self.add_output("a_meas", 8, "m/s2", "Measured actuator acceleration",
                         depends_on={"a_act": diagonal})
+        # declared last, so that the value references of the earlier variables stay
+        for q, unit in zip(QUANTITIES, UNITS, strict=True):
+            self.add_parameter(f"{q}_full_scale", 0.0, unit, f"Full-scale range of the "
+                               f"{_WHAT[q]} reading: limited to [-full_scale, full_scale]; "
+                               "0 = unlimited")
         self.sensor = SensorParameters()
         self.start_time = 0.0
         self.time = 0.0
@@ -85,7 +90,7 @@ class Sensor(EhstSlave):
             self._noise_step = self.step_index
         true = np.stack([self.x_act, self.v_act, self.a_act])
         return healthy_reading(true, self._noise, s.per_quantity("bias"),
-                               s.per_quantity("lsb"))
+                               s.per_quantity("lsb"), s.per_quantity("full_scale"))
 
     def compute_outputs(self):
         s = self.sensor

@@ -106,3 +106,21 @@ def test_fault_activation_time():
 def test_bad_parameters_are_refused_naming_them(name, value, expected):
     with pytest.raises(ControlParameterError, match=rf"'{name}'.*{expected}"):
         SensorParameters(**{name: value})
+
+
+def test_the_full_scale_limits_each_quantity_before_quantising():
+    true = np.array([[-3e-2, 1e-2, 6e-2], [0.5, -2.0, 1.0], [40.0, -39.0, 38.0]])
+    fs = np.array([5e-2, 0.0, 4 * 9.80665])  # stroke +-50 mm, velocity unlimited, +-4 g
+    lsb = np.array([0.0, 0.0, 8 * 9.80665 / 2**16])  # a 16-bit ADC over +-4 g
+    out = healthy_reading(true, np.zeros((3, 3)), np.zeros(3), lsb, fs)
+    assert_array_equal(out[0], [-3e-2, 1e-2, 5e-2])  # only the stroke beyond 50 mm is cut
+    assert_array_equal(out[1], true[1])
+    assert out[2, 0] == pytest.approx(4 * 9.80665) and out[2, 1] == pytest.approx(-39.0,
+                                                                                  abs=lsb[2])
+    # without a full scale (the default), nothing is limited
+    assert_array_equal(healthy_reading(true, np.zeros((3, 3)), np.zeros(3), np.zeros(3)), true)
+
+
+def test_a_negative_full_scale_is_refused_naming_it():
+    with pytest.raises(ControlParameterError, match="'a_full_scale'.*out of range"):
+        SensorParameters(a_full_scale=-1.0)

@@ -130,3 +130,14 @@ def test_a_bad_parameter_is_refused_naming_it(harness, name, value, expected):
     fmu = harness("Sensor")
     with pytest.raises(InitializationRefused, match=rf"'{name}'.*{expected}"):
         fmu.initialize(**{name: value})
+
+
+def test_the_full_scale_limits_the_reading_of_its_quantity_only(harness):
+    fmu = harness("Sensor")
+    fmu.initialize(a_full_scale=0.5, x_full_scale=5e-4)
+    readings = _run(fmu, 200)
+    true = np.array([_true(k) for k in range(200)])
+    assert_array_equal(readings[:, 0], np.clip(true[:, 0], -5e-4, 5e-4))
+    assert_array_equal(readings[:, 1], true[:, 1])
+    assert_array_equal(readings[:, 2], np.clip(true[:, 2], -0.5, 0.5))
+    assert np.any(np.abs(true[:, 2]) > 0.5)  # the clip did act

@@ -3,7 +3,10 @@
 The reading of quantity q (stroke x in m, velocity v in m/s, acceleration a in m/s^2) on
 channel i (actuators x1 x2 y1 y2 z1 z2 z3 z4) at communication step k is
 
-    y = Q_lsb(q_true + bias + rms * n_k),     Q_lsb(y) = lsb * round(y / lsb)  (lsb > 0)
+    y = Q_lsb(clip_fs(q_true + bias + rms * n_k)),   Q_lsb(y) = lsb * round(y / lsb)  (lsb > 0)
+
+where clip_fs limits to the full-scale range [-fs, fs] of the transducer and its ADC
+(fs > 0; fs = 0: unlimited).
 
 with n_k standard normal draws that are a function of (seed, k) only: Philox with key
 ``seed`` and counter (0, k, 0, 0), so each step has its own non-overlapping stream and a
@@ -43,6 +46,9 @@ class SensorParameters:
     x_lsb: float = 0.0  # m, ADC quantisation step; 0 = not quantised
     v_lsb: float = 0.0  # m/s
     a_lsb: float = 0.0  # m/s^2
+    x_full_scale: float = 0.0  # m, reading limited to [-fs, fs]; 0 = unlimited
+    v_full_scale: float = 0.0  # m/s
+    a_full_scale: float = 0.0  # m/s^2
     x_bias: float = 0.0  # m, constant offset added to every channel
     v_bias: float = 0.0  # m/s
     a_bias: float = 0.0  # m/s^2
@@ -57,6 +63,8 @@ class SensorParameters:
                         unit=unit, low_inclusive=True)
             check_range(f"{q}_lsb", getattr(self, f"{q}_lsb"), 0.0, unit=unit,
                         low_inclusive=True)
+            check_range(f"{q}_full_scale", getattr(self, f"{q}_full_scale"), 0.0,
+                        unit=unit, low_inclusive=True)
             check_range(f"{q}_bias", getattr(self, f"{q}_bias"), -BIAS_MAX, BIAS_MAX,
                         unit=unit, low_inclusive=True)
         _check_integer("fault_channel", self.fault_channel, 0, CHANNELS)
@@ -67,7 +75,7 @@ class SensorParameters:
         check_range("fault_time", self.fault_time, 0.0, unit="s", low_inclusive=True)
 
     def per_quantity(self, name: str) -> np.ndarray:
-        """(3,) array of ``x_<name>, v_<name>, a_<name>`` (name: noise_rms, lsb, bias)."""
+        """(3,) array of ``x_<name>, v_<name>, a_<name>`` (noise_rms, lsb, full_scale, bias)."""
         return np.array([float(getattr(self, f"{q}_{name}")) for q in QUANTITIES])
 
     @property
@@ -109,10 +117,22 @@ def quantise(values, lsb) -> np.ndarray:
     return np.where(lsb > 0.0, safe * np.round(values / safe), values)
 
 
-def healthy_reading(true, noise, bias, lsb) -> np.ndarray:
-    """(3, 8) readings Q_lsb(true + bias + noise) of the true values (3, 8)."""
-    return quantise(np.asarray(true, dtype=float) + np.asarray(bias, dtype=float)[:, None]
-                    + noise, lsb)
+def clip_full_scale(values, full_scale) -> np.ndarray:
+    """Limit each row of ``values`` (3, n) to [-fs, fs] of its full scale (3,); fs 0 leaves it."""
+    values = np.asarray(values, dtype=float)
+    fs = np.asarray(full_scale, dtype=float)[:, None]
+    return np.where(fs > 0.0, np.clip(values, -fs, fs), values)
+
+
+def healthy_reading(true, noise, bias, lsb, full_scale=None) -> np.ndarray:
+    """(3, 8) readings Q_lsb(clip_fs(true + bias + noise)) of the true values (3, 8).
+
+    ``full_scale`` (3,): None or zeros leave the readings unlimited.
+    """
+    analog = np.asarray(true, dtype=float) + np.asarray(bias, dtype=float)[:, None] + noise
+    if full_scale is not None and np.any(full_scale):
+        analog = clip_full_scale(analog, full_scale)
+    return quantise(analog, lsb)
 
 
 def faulty_reading(reading, channel: int, kind: str, held=None) -> np.ndarray:
