@@ -3,9 +3,9 @@
 Bias, white noise, full-scale range, ADC quantisation and one faulty channel (drop or
 freeze) on the stroke, velocity and acceleration of the 8 actuators (ehst.control.sensor).
 Direct feedthrough: a reading is computed from the current inputs when it is read, channel
-by channel, so the block adds no communication-step delay. The noise of step k is a function of (seed, k): the
-step index and the frozen reading are the internal state, so save/step/restore/step replays
-the same readings.
+by channel, so the block adds no communication-step delay. The noise of step k is a function
+of (seed, k): the step index and the frozen reading are the internal state, so
+save/step/restore/step replays the same readings.
 """
 
 import dataclasses
