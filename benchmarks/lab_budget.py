@@ -134,7 +134,11 @@ def main(argv=None):
           "(truth.pose, truth.acc), statistics over the whole run\n")
     print("| variant | pose-error RMS X / Y / Z, um | acc-error RMS X / Y / Z, m/s2 |")
     print("| --- | --- | --- |")
+    last_group = None
     for group, key, label, _, _ in chosen:
+        if group != last_group:
+            print(f"| *{group}* | | |")
+            last_group = group
         data, err = results[key]
         if data is None:
             print(f"| {label} | failed: {' '.join(err)} | |")

@@ -52,8 +52,9 @@ def design(crossover, damping):
         h_y, h_a = frequency_response(gains, f)
         total = (h_y / jw + h_a * jw)[0]
         stroke = (h_y / jw)[0]
-        print(f"  {f:4g} Hz: v_hat/v gain {abs(total):.6f}, phase {math.degrees(np.angle(total)):+.4f}"
-              f" deg, delay {_delay_ms(total, f):+.4f} ms; stroke path alone: gain "
+        phase = math.degrees(np.angle(total))
+        print(f"  {f:4g} Hz: v_hat/v gain {abs(total):.6f}, phase {phase:+.4f} deg, delay"
+              f" {_delay_ms(total, f):+.4f} ms; stroke path alone: gain "
               f"{abs(stroke):.4f}, delay {_delay_ms(stroke, f):+.3f} ms")
     return gains
 
