@@ -11,7 +11,7 @@ acceleration-error RMS on X, Y, Z of each:
 * alone: each imperfection alone on the base "velocity estimator, ideal readings" (so the
   sensor rows see the estimator that a lab without velocity transducers uses);
 * the lab loop with the raw stroke reading into the synthesis instead of the estimator's
-  filtered stroke.
+  filtered stroke, and the lab loop with its latency left uncompensated.
 
     python benchmarks/lab_budget.py --jobs 2 --out out/lab_budget
     python benchmarks/lab_budget.py --stop-time 2 --only cumulative     # quick look
@@ -83,6 +83,8 @@ VARIANTS = [
     ("alone", "alone_mismatch", "base + model mismatch", None, _without(IDEAL, NOMINAL_PLANT)),
     ("variant", "raw_stroke", "lab loop, raw stroke reading into the synthesis", "raw_stroke",
      []),
+    ("variant", "uncompensated", "lab loop, latency not compensated", None,
+     ["controller.loop_delay_steps=0", "controller.delay_identification=false"]),
 ]
 
 
