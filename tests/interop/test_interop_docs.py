@@ -32,7 +32,7 @@ def ehst_prelude() -> str:
 
     if "export-ssp" in build_parser().format_help():
         return ""
-    return f'ehst() {{ "{sys.executable}" -m ehst.interop_cli "$@"; }}\n'
+    return f'ehst() {{ "{sys.executable}" -m ehst.cli "$@"; }}\n'
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +57,9 @@ def doc_runs(tmp_path_factory):
     return work, runs
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
+@pytest.mark.slow
 def test_every_block_runs(doc_runs):
     _, runs = doc_runs
     assert len(runs) == len(blocks()) >= 8
@@ -68,6 +71,9 @@ def output_of(runs, needle: str) -> subprocess.CompletedProcess:
     return next(done for _, code, done in runs if needle in code)
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
+@pytest.mark.slow
 def test_what_the_blocks_show(doc_runs):
     work, runs = doc_runs
     shown = output_of(runs, "ehst info").stdout  # ehst info, then ehst validate

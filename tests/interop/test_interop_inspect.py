@@ -11,9 +11,9 @@ import zipfile
 
 import pytest
 
+from ehst.cli.interop import register
 from ehst.fmi.build import builtin_fmu, fmu_scripts
 from ehst.fmi.inspect import CONTRACTS, ROLES, contract_problems, read_info
-from ehst.interop_cli import register
 
 
 def run(argv: list[str]) -> int:
@@ -24,7 +24,7 @@ def run(argv: list[str]) -> int:
 
 
 def child(*argv: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "ehst.interop_cli", *argv],
+    return subprocess.run([sys.executable, "-m", "ehst.cli", *argv],
                           capture_output=True, text=True, timeout=120)
 
 
@@ -54,6 +54,7 @@ def test_info_json_has_every_port(capsys):
     assert ports["substeps"]["type"] == "Integer" and ports["substeps"]["start"] == [0]
 
 
+@pytest.mark.slow
 def test_validate_every_builtin_fmu_is_clean(capsys):
     assert run(["validate"]) == 0
     lines = capsys.readouterr().out.splitlines()
@@ -93,6 +94,7 @@ def test_contract_names_a_wrong_unit(test_fmus):
 
 
 @pytest.mark.parametrize("command", ["info", "validate"], ids=["info", "validate"])
+@pytest.mark.subprocess
 def test_a_non_fmu_file_is_one_line(tmp_path, command):
     text = tmp_path / "notes.txt"
     text.write_text("hello", encoding="utf-8")
@@ -103,6 +105,7 @@ def test_a_non_fmu_file_is_one_line(tmp_path, command):
     assert done.stdout == ""
 
 
+@pytest.mark.subprocess
 def test_a_zip_without_model_description_is_one_line(tmp_path):
     fake = tmp_path / "fake.fmu"
     with zipfile.ZipFile(fake, "w") as z:
@@ -112,6 +115,7 @@ def test_a_zip_without_model_description_is_one_line(tmp_path):
         f"ehst: error: '{fake}' is not an FMU: no modelDescription.xml in the archive"])
 
 
+@pytest.mark.subprocess
 def test_a_missing_file_is_one_line(tmp_path):
     done = child("validate", str(tmp_path / "none.fmu"))
     assert (done.returncode, done.stderr.splitlines()) == (2, [
