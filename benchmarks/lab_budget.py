@@ -124,10 +124,16 @@ def main(argv=None):
     parser.add_argument("--stop-time", type=float, default=10.0, help="s")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--controller", help="swap this controller FMU in (default Aismc)")
-    parser.add_argument("--only", choices=["cumulative", "alone", "variant"], action="append")
+    parser.add_argument("--only", choices=["cumulative", "alone", "variant"], action="append",
+                        help="run this group only (repeatable)")
+    parser.add_argument("--key", action="append", help="run this variant only (repeatable)")
     args = parser.parse_args(argv)
     out = Path(args.out)
-    chosen = [v for v in VARIANTS if not args.only or v[0] in args.only]
+    chosen = [v for v in VARIANTS if (not args.only or v[0] in args.only)
+              and (not args.key or v[1] in args.key)]
+    if not chosen:
+        sys.exit("lab_budget: no variant chosen: expected --key among "
+                 + ", ".join(v[1] for v in VARIANTS))
     print("command: python benchmarks/lab_budget.py " + " ".join(sys.argv[1:]))
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         results = dict((key, (data, err)) for key, data, err in pool.map(
@@ -149,7 +155,8 @@ def main(argv=None):
         acc = " / ".join(f"{data['acc_error'][a]['rms']:.4f}" for a in "XYZ")
         note = "" if data.get("complete", True) else " (incomplete: " + " ".join(err) + ")"
         print(f"| {label}{note} | {pose} | {acc} |")
-    json.dump({k: v[0] for k, v in results.items()}, open(out / "budget.json", "w"), indent=1)
+    with open(out / "budget.json", "w", encoding="utf-8") as handle:
+        json.dump({k: v[0] for k, v in results.items()}, handle, indent=1)
 
 
 if __name__ == "__main__":
