@@ -42,6 +42,9 @@ from .units import UnitDefinition, fmu_unit_definitions, unit_definition
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, fmt, q
 
 SSD_NAME = "SystemStructure.ssd"
+#: the name of every component's parameter set: one name for the whole system, so that a
+#: host applying sets by name (Ecos: ``init(parameter_set="default")``) applies them all
+PARAMETER_SET = "default"
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 _KINDS = {"input": "input", "output": "output", "parameter": "parameter",
           "calculatedParameter": "calculatedParameter"}
@@ -167,13 +170,14 @@ def _component(comp, source: str, units: dict[str, UnitDefinition]) -> Element:
 
 
 def _parameter_binding(comp) -> Element:
-    """One inline ParameterBinding holding every value the scenario sets (libcosim applies
-    only a component's first parameter set, so there is exactly one)."""
+    """One inline ParameterBinding holding every value the scenario sets, in a set named
+    :data:`PARAMETER_SET` (libcosim applies only a component's first parameter set, so there
+    is exactly one; Ecos applies the sets of the name given to its ``init``)."""
     bindings = Element(q("ssd", "ParameterBindings"))
     binding = SubElement(bindings, q("ssd", "ParameterBinding"))
     values = SubElement(binding, q("ssd", "ParameterValues"))
     parameter_set = SubElement(values, q("ssv", "ParameterSet"),
-                               {"version": "1.0", "name": f"{comp.name}_parameters"})
+                               {"version": "1.0", "name": PARAMETER_SET})
     parameters = SubElement(parameter_set, q("ssv", "Parameters"))
     for assignment in comp.parameters:
         port = comp.interface.port(assignment.name)
