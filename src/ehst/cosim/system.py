@@ -84,6 +84,7 @@ class System:
     links: tuple[Link, ...]
     recorded: tuple[Recorded, ...]
     watched: tuple[Watched, ...] = ()
+    loop_delays: tuple = ()  # LoopDelay of every controller with loop_delay_steps
 
     def watched_of(self, ref) -> Watched:
         """The resolved :class:`Watched` of ``ref`` (a VariableRef or its string)."""
@@ -147,7 +148,10 @@ def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) 
     watched = _watched(scenario, components, by_name, links, problems)
     if problems:
         raise ScenarioError(problems)
-    return System(scenario, tuple(components), tuple(links), tuple(recorded), tuple(watched))
+    from .loop_delay import with_loop_delays
+
+    return with_loop_delays(System(scenario, tuple(components), tuple(links), tuple(recorded),
+                                   tuple(watched)))
 
 
 def _interface(spec, resolver, cache, problems, scenario) -> FmuInterface | None:

@@ -1,0 +1,193 @@
+"""The round-trip loop delay a controller sees, from the wiring, the algorithm and its latency.
+
+A controller FMU with a ``loop_delay_steps`` parameter compensates that many communication
+steps between the sampling of a measurement and the step whose valve current it changes.
+Where the scenario leaves it unset, :func:`with_loop_delays` computes it and sets it:
+
+* ``gauss-seidel``: every output is evaluated from the inputs of the same communication
+  point in dependency order, so the wiring adds nothing: the delay is the controller's own
+  ``latency_steps`` (L);
+* ``jacobi``: every output is read before any input is written, so each direct-feedthrough
+  FMU on the loop adds one step: the delay is L plus the number of direct-feedthrough hops
+  round the loop, from the controller's outputs through the other FMUs back to its
+  measurement inputs, and through the controller itself when it has direct feedthrough
+  (L = 0). The paper loop: mapping, controller, mapping: 3 steps.
+
+Everything comes from the model descriptions' ModelStructure, never from names:
+
+* a *hop* through an FMU goes from an input to an output; it is a direct-feedthrough hop
+  (one step under jacobi) if the output declares a dependency on that input, or declares no
+  dependency list at all (FMI: every input); an output declaring an empty list depends on
+  no input directly, only through the FMU's state: a hop of no step from every input (the
+  plant's continuous dynamics);
+* a controller with ``latency_steps`` >= 1 has no direct feedthrough, whatever its
+  ModelStructure says: its hop is no step, its latency is counted once;
+* the *measurement inputs* are the controller's inputs that its own outputs reach through
+  the wiring (the reference's are not); a ``truth`` mapping or anything else off the loop
+  does not count. Where several measurement inputs see different delays, the largest is
+  taken (each input's delay is that of its shortest path).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, replace
+
+from fmpy import read_model_description
+
+LOOP_DELAY = "loop_delay_steps"
+LATENCY = "latency_steps"
+
+
+@dataclass(frozen=True)
+class LoopDelay:
+    """The loop delay of one controller component (``steps`` in communication steps)."""
+
+    component: str
+    steps: int
+    latency: int  # the controller's latency_steps
+    algorithm: str
+    given: bool  # True: the scenario set loop_delay_steps itself (then ``steps`` is its value)
+    path: tuple[str, ...] = ()  # components round the loop, controller first and last
+    feedthrough: tuple[str, ...] = ()  # of those, the direct-feedthrough hops (jacobi steps)
+
+    def as_dict(self) -> dict:
+        """For run.json."""
+        return {"steps": self.steps, "latency_steps": self.latency,
+                "algorithm": self.algorithm,
+                "source": "scenario" if self.given else "computed",
+                "path": list(self.path), "feedthrough_hops": list(self.feedthrough)}
+
+
+def with_loop_delays(system):
+    """``system`` with ``loop_delay_steps`` set on every controller that has one and whose
+    scenario leaves it unset, and ``system.loop_delays`` saying what was found."""
+    from .system import ParameterAssignment
+
+    delays, components = [], list(system.components)
+    for index, comp in enumerate(system.components):
+        port = comp.interface.port(LOOP_DELAY)
+        if port is None or port.causality != "parameter":
+            continue
+        given = next((p for p in comp.parameters if p.name == LOOP_DELAY), None)
+        delay = loop_delay(system, index)
+        if given is not None:
+            delays.append(replace(delay, steps=int(given.values[0]), given=True))
+            continue
+        delays.append(delay)
+        assignment = ParameterAssignment(LOOP_DELAY, port.type, port.vrs, (delay.steps,))
+        components[index] = replace(comp, parameters=(*comp.parameters, assignment))
+    if not delays:
+        return system
+    return replace(system, components=tuple(components), loop_delays=tuple(delays))
+
+
+def latency_of(comp) -> int:
+    """The component's ``latency_steps``: the scenario's value, else its FMU's start value,
+    else 0 (an FMU without the parameter)."""
+    given = next((p for p in comp.parameters if p.name == LATENCY), None)
+    if given is not None:
+        return int(given.values[0])
+    if comp.interface.port(LATENCY) is None:
+        return 0
+    md = read_model_description(str(comp.interface.path), validate=False)
+    variable = next(v for v in md.modelVariables if v.name == LATENCY)
+    return int(variable.start) if variable.start is not None else 0
+
+
+def loop_delay(system, controller: int) -> LoopDelay:
+    """The loop delay of component ``controller`` under the system's algorithm."""
+    comp = system.components[controller]
+    algorithm = system.scenario.simulation.algorithm
+    latency = latency_of(comp)
+    jacobi = algorithm == "jacobi"
+    hops = _hops(system, controller, latency)
+    best = None  # (steps, path, feedthrough) of the loop through the worst measurement input
+    outputs = [s.vr for s in _scalars(comp, "output")]
+    for measured, through in _reached_inputs(system, controller, outputs, hops).items():
+        # the loop closes through the controller: from this input to the output it started at
+        candidates = []
+        for out_vr, (steps, trail) in through.items():
+            own = hops[controller].get((measured, out_vr))
+            if own is None:
+                continue
+            candidates.append((steps + own, trail, own))
+        if not candidates:
+            continue
+        steps, trail, own = min(candidates, key=lambda c: c[0])
+        if best is None or steps > best[0]:
+            names = tuple(system.components[c].name for c, _ in trail)
+            ft = tuple(system.components[c].name for c, w in trail if w)
+            if own:
+                ft = ft + (comp.name,)
+            best = (steps, (comp.name, *names, comp.name), ft)
+    if best is None:  # no loop through this controller: only its latency
+        return LoopDelay(comp.name, latency, latency, algorithm, False)
+    steps, path, feedthrough = best
+    if not jacobi:
+        return LoopDelay(comp.name, latency, latency, algorithm, False, path, ())
+    return LoopDelay(comp.name, latency + steps, latency, algorithm, False, path, feedthrough)
+
+
+def _scalars(comp, causality: str):
+    return [p.scalars[0] for p in comp.interface.ports.values()
+            if not p.vector and p.causality == causality and p.type == "Real"]
+
+
+def _hops(system, controller: int, latency: int) -> list[dict]:
+    """Per component: (input vr, output vr) -> steps under jacobi (1 direct feedthrough,
+    0 through the state); pairs that do not depend on each other are absent."""
+    result = []
+    for index, comp in enumerate(system.components):
+        inputs = [s.vr for s in _scalars(comp, "input")]
+        pairs: dict = {}
+        for out in _scalars(comp, "output"):
+            deps = comp.interface.feedthrough(out.vr)
+            if index == controller and latency >= 1:
+                deps = ()  # the latency holds every output: no direct feedthrough
+            if deps is None:
+                pairs.update({(i, out.vr): 1 for i in inputs})
+            elif deps:
+                pairs.update({(i, out.vr): 1 for i in deps})
+            else:
+                pairs.update({(i, out.vr): 0 for i in inputs})
+        result.append(pairs)
+    return result
+
+
+def _reached_inputs(system, controller: int, outputs: list[int], hops: list[dict]) -> dict:
+    """Controller input vr -> {controller output vr: (steps, trail)}: the fewest jacobi steps
+    from that output through the wiring to that input (0-1 breadth-first search), with the
+    trail of (component, hop steps) passed through."""
+    targets: dict = {}  # (component, output vr) -> [(component, input vr)]
+    for link in system.links:
+        for s, t in zip(link.source_vrs, link.target_vrs, strict=True):
+            targets.setdefault((link.source, s), []).append((link.target, t))
+    by_input: list[dict] = [{} for _ in system.components]
+    for index, pairs in enumerate(hops):
+        for (i, o), w in pairs.items():
+            by_input[index].setdefault(i, []).append((o, w))
+    reached: dict = {}
+    for start in outputs:
+        seen: dict = {(controller, start): 0}
+        queue = deque([((controller, start), 0, ())])
+        while queue:
+            (c, vr), steps, trail = queue.popleft()
+            if steps > seen.get((c, vr), steps):
+                continue
+            for tc, tvr in targets.get((c, vr), ()):
+                if tc == controller:
+                    known = reached.setdefault(tvr, {})
+                    if start not in known or steps < known[start][0]:
+                        known[start] = (steps, trail)
+                    continue
+                for out, w in by_input[tc].get(tvr, ()):
+                    key, total = (tc, out), steps + w
+                    if total < seen.get(key, total + 1):
+                        seen[key] = total
+                        step = (*trail, (tc, w))
+                        if w:
+                            queue.append((key, total, step))
+                        else:
+                            queue.appendleft((key, total, step))
+    return reached
