@@ -1,0 +1,114 @@
+"""The exported SSPs in Ecos, a second master no one here wrote (ecospy's binary, run in a
+child process by ``ehst.ssp.ecos``).
+
+Ecos steps every FMU from the outputs of the previous step (ehst's ``jacobi``), so with the
+same FMUs and parameters the plant moves exactly as under ehst's jacobi. What differs is what
+it *reports* of a direct-feedthrough output: after transferring the outputs it sets every
+input and gets every output once more, so its ``mapping.pose`` at t_k is computed from the
+strokes of t_k, where ehst and libcosim report the value the controller received, computed
+from the strokes of t_(k-1). That one step is the whole difference between their pose-error
+figures (docs/external-tools.md).
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+from interop_helpers import PAPER, make_folder, ssd_text, zip_folder
+from numpy.testing import assert_allclose, assert_array_equal
+
+from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.ssp import export_ssp
+from ehst.ssp.ecos import EcosError, run_ecos
+
+#: gains for the explicit (jacobi / Ecos) scheme's 3 steps of loop delay, as for libcosim
+JACOBI_GAINS = [("controller.c1", 150.0), ("controller.c2", 7500.0), ("controller.c3", 3e5),
+                ("controller.gamma", 200.0), ("controller.valve_compensation", False)]
+STOP = 0.4  # s: past the fade-in's first swing, short enough for a 2-core CI
+SETTINGS = [("simulation.stop_time", STOP), ("reference.duration", 1.0), *JACOBI_GAINS]
+RECORD = ["reference.pose_ref", "mapping.pose", "plant.pose_true"]
+
+
+@pytest.fixture(scope="module")
+def paper_runs(tmp_path_factory):
+    """The paper SSP in Ecos, and ehst's jacobi run of the same scenario."""
+    out = tmp_path_factory.mktemp("paper_ecos")
+    archive = export_ssp(load_scenario(PAPER, SETTINGS), out / "paper.ssp")
+    ecos = run_ecos(archive, RECORD, out / "ecos.csv", timeout=900)
+    scenario = load_scenario(PAPER, [*SETTINGS, ("simulation.algorithm", "jacobi"),
+                                     ("record.variables", RECORD)])
+    ours = simulate(resolve_system(scenario))
+    return ecos, ours
+
+
+def test_the_plant_moves_in_ecos_exactly_as_under_ehst_jacobi(paper_runs):
+    ecos, ours = paper_runs
+    assert ecos.rows.shape[0] == round(STOP / 0.0005) + 1
+    # the plant has no direct feedthrough: what Ecos reports is its state; the measured
+    # difference is below 1e-16 m (floating point only)
+    assert_allclose(ecos.vector("plant.pose_true"), ours.vector("plant.pose_true"),
+                    rtol=0, atol=1e-12)
+
+
+def test_ecos_reports_the_feedthrough_pose_one_step_fresher(paper_runs):
+    ecos, ours = paper_runs
+    fresh, consumed = ecos.vector("mapping.pose"), ours.vector("mapping.pose")
+    assert_allclose(fresh[:-1], consumed[1:], rtol=0, atol=1e-12)
+    # and that is a real difference at the same time stamp (micrometres, not rounding)
+    assert np.abs(fresh[1:] - consumed[1:]).max() > 1e-6
+
+
+def test_pose_error_in_ecos_equals_ehst_jacobi_within_one_percent(paper_runs):
+    ecos, ours = paper_runs
+    # the pose error of the table, on the same footing in both hosts (the plant's own pose)
+    theirs = ecos.vector("reference.pose_ref")[:, :3] - ecos.vector("plant.pose_true")[:, :3]
+    mine = ours.vector("reference.pose_ref")[:, :3] - ours.vector("plant.pose_true")[:, :3]
+    rms = np.sqrt(np.mean(theirs ** 2, axis=0))
+    assert_allclose(rms, np.sqrt(np.mean(mine ** 2, axis=0)), rtol=0.01)
+    # the trajectory itself, sample by sample, within 1 % of its RMS
+    assert np.all(np.abs(theirs - mine).max(axis=0) <= 0.01 * rms)
+    reference = ecos.vector("reference.pose_ref")[:, :3]
+    assert np.all(rms < 0.25 * np.sqrt(np.mean(reference ** 2, axis=0)))  # it tracks
+
+
+def test_ecos_applies_parameter_sets_by_name_and_ignores_units(tmp_path, test_fmus):
+    """On a system made for the purpose: 'src' holds sets 'first' (scale 2, offset 1) and
+    'second' (scale 3), 'g' a set 'gain' (k = 10); speed (m/s) -> g.u (m) is refused by ehst."""
+    folder = tmp_path / "sys"
+    make_folder(folder, test_fmus, ssd_text(start="speed"))
+    archive = zip_folder(folder, tmp_path / "foreign.ssp")
+    shutil.rmtree(folder)
+    named = run_ecos(archive, ["src.y", "src.speed", "g.y"], tmp_path / "first.csv",
+                     parameter_set="first", timeout=300)
+    k = np.round(named.rows[:, 0] / 0.001)
+    assert_array_equal(named.column("src.y"), 2.0 * (k + 1))  # set 'first' only
+    # g's set has another name: not applied, k stays 2; and Ecos reports g.y from the
+    # speed of the same step (its extra set/get after the transfer)
+    assert_array_equal(named.column("g.y"), 2.0 * named.column("src.speed"))
+    other = run_ecos(archive, ["src.y", "g.y"], tmp_path / "gain.csv", parameter_set="gain",
+                     timeout=300)
+    assert_array_equal(other.column("src.y"), k)  # scale 1, offset 0: FMU defaults
+    assert_array_equal(other.column("g.y"), 10.0 * k)
+
+
+def test_the_export_gives_ecos_one_set_for_the_whole_system(tmp_path):
+    scenario = load_scenario(PAPER, [("simulation.stop_time", 0.05),
+                                     ("reference.rms", 0.0005)])
+    archive = export_ssp(scenario, tmp_path / "paper.ssp")
+    applied = run_ecos(archive, ["reference.pose_ref"], tmp_path / "a.csv", timeout=300)
+    ignored = run_ecos(archive, ["reference.pose_ref"], tmp_path / "b.csv",
+                       parameter_set=None, timeout=300)
+    ours = simulate(resolve_system(scenario)).vector("reference.pose_ref")
+    assert_allclose(applied.vector("reference.pose_ref"), ours, rtol=0, atol=1e-15)
+    # without the name Ecos applies nothing: the reference's default RMS, another signal
+    assert np.abs(ignored.vector("reference.pose_ref") - ours).max() > 1e-9
+
+
+def test_an_unknown_variable_is_named(tmp_path):
+    archive = export_ssp(load_scenario(PAPER, [("simulation.stop_time", 0.002)]),
+                         tmp_path / "paper.ssp")
+    with pytest.raises(EcosError, match=r"'mapping.nothing': component 'mapping' has no "
+                       r"connector 'nothing'"):
+        run_ecos(archive, ["mapping.nothing"], tmp_path / "x.csv", timeout=300)
