@@ -1,4 +1,5 @@
-"""``ehst`` subcommands for third-party tools: ``export-ssp``, ``info``, ``validate``, and the
+"""``ehst`` subcommands for third-party tools: ``export-ssp``, ``export-fmu``, ``info``,
+``validate``, and the
 ``--cross-check DIR`` option of ``ehst build``.
 
 Wiring into ``ehst.cli``: call :func:`register` on the subparsers object; each subcommand
@@ -25,7 +26,7 @@ from pathlib import Path
 from .cosim.errors import CosimError, ScenarioError
 from .process import print_error, report_input_error
 
-COMMANDS = ("export-ssp", "info", "validate")
+COMMANDS = ("export-ssp", "export-fmu", "info", "validate")
 
 
 def register(subparsers) -> None:
@@ -39,6 +40,20 @@ def register(subparsers) -> None:
     export.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
                         help="replace a component's FMU before export")
     export.set_defaults(handler=export_ssp_command)
+    container = subparsers.add_parser("export-fmu", help="write a scenario as one FMU "
+                                      "(an FMU container of its FMUs)")
+    container.add_argument("scenario", type=Path, help="scenario TOML file (or .ssp/.ssd)")
+    container.add_argument("-o", "--output", type=Path, default=None,
+                           help="FMU to write (default <scenario name>.fmu)")
+    container.add_argument("--expose", default="", metavar="COMP.PARAM,...",
+                           help="parameters made settable from the host")
+    container.add_argument("--parallel", action="store_true",
+                           help="parallel mode (ehst's jacobi) instead of sequential")
+    container.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
+                           dest="overrides", help="override a value before export")
+    container.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
+                           help="replace a component's FMU before export")
+    container.set_defaults(handler=export_fmu_command)
     info = subparsers.add_parser("info", help="list an FMU's ports, parameters and units")
     info.add_argument("fmu", type=Path, help=".fmu file")
     info.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -63,6 +78,25 @@ def export_ssp_command(args) -> int:
         print(export_ssp(scenario, out))
     except (ScenarioError, CosimError, OSError) as error:
         return report_input_error(error)
+    return 0
+
+
+def export_fmu_command(args) -> int:
+    """``ehst export-fmu SCENARIO -o loop.fmu``: print the order, the delayed links and the
+    FMU's path."""
+    from .fmi.container import ContainerExportError, export_fmu
+    from .ssp import load_any
+
+    expose = [name.strip() for name in args.expose.split(",") if name.strip()]
+    try:
+        scenario = load_any(args.scenario, args.overrides, args.swap)
+        out = args.output if args.output is not None else Path(args.scenario.stem + ".fmu")
+        plan = export_fmu(scenario, out, expose, sequential=not args.parallel)
+    except (ScenarioError, CosimError, ContainerExportError, OSError) as error:
+        return report_input_error(error)
+    for line in plan.describe():
+        print(line)
+    print(out)
     return 0
 
 

@@ -40,10 +40,12 @@ import logging
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass, field
+import zipfile
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..cosim.errors import CosimError
+from ..cosim.loop_delay import LOOP_DELAY
 from ..cosim.model import Scenario
 from ..cosim.system import System, resolve_system
 
@@ -56,7 +58,7 @@ class ContainerExportError(CosimError):
 class Instance:
     """One embedded FMU: a component, or one output group of it."""
 
-    name: str  # the container's name for it, e.g. 'mapping' or 'mapping.2'
+    name: str  # the container's name for it, e.g. 'mapping' or 'mapping_2'
     component: int  # index in the system
     outputs: frozenset  # output vrs it serves
     inputs: frozenset  # input vrs it is given
@@ -112,6 +114,35 @@ def container_plan(system: System) -> ContainerPlan:
     return plan
 
 
+def container_system(scenario: Scenario, sequential: bool) -> System:
+    """The scenario resolved with the ``loop_delay_steps`` the container's mode gives, where
+    the scenario leaves it unset.
+
+    Parallel mode is ehst's jacobi (:mod:`ehst.cosim.loop_delay` computes it). In sequential
+    mode an FMU placed after another sees that one's outputs at the end of the same step:
+    a controller with ``latency_steps`` L >= 1 steps from the inputs of the step's end, and
+    its held output reaches the plant one step earlier than under ehst's gauss-seidel: the
+    loop delay is L - 1 (0 for L = 0).
+    """
+    algorithm = "gauss-seidel" if sequential else "jacobi"
+    scenario = replace(scenario, simulation=replace(scenario.simulation, algorithm=algorithm))
+    system = resolve_system(scenario)
+    if not sequential:
+        return system
+    components = list(system.components)
+    delays = []
+    for delay in system.loop_delays:
+        if not delay.given and delay.latency >= 1:
+            index = system.index(delay.component)
+            comp = components[index]
+            parameters = tuple(replace(p, values=(delay.latency - 1,)) if p.name == LOOP_DELAY
+                               else p for p in comp.parameters)
+            components[index] = replace(comp, parameters=parameters)
+            delay = replace(delay, steps=delay.latency - 1)
+        delays.append(delay)
+    return replace(system, components=tuple(components), loop_delays=tuple(delays))
+
+
 def _direct_inputs(system: System) -> set:
     """(component, input vr) that some output of the component depends on directly."""
     found = set()
@@ -149,7 +180,7 @@ def _instances(system: System) -> list[Instance]:
         parts = sorted(merged.values(), key=lambda g: min(g[0]))
         rest = inputs - set().union(*(ins for _, ins in parts))
         for k, (outs, ins) in enumerate(parts):
-            name = comp.name if k == 0 else f"{comp.name}.{k + 1}"
+            name = comp.name if k == 0 else f"{comp.name}_{k + 1}"
             given = ins | rest if k == 0 else ins
             result.append(Instance(name, c, frozenset(outs), frozenset(given)))
     return result
@@ -262,7 +293,7 @@ def export_fmu(scenario: Scenario, out_path, expose=(), sequential: bool = True,
     """
     from fmu_manipulation_toolbox.container import FMUContainer, FMUContainerError
 
-    system = system if system is not None else resolve_system(scenario)
+    system = system if system is not None else container_system(scenario, sequential)
     exposed = _check_expose(system, expose)
     plan = container_plan(system)
     out_path = Path(out_path)
@@ -312,6 +343,10 @@ def export_fmu(scenario: Scenario, out_path, expose=(), sequential: bool = True,
                         container.add_start_value(f"{inst.name}.fmu", scalar.name, text)
         built = staging / f"{identifier}.fmu"
         container.make_fmu(built.name, sim.step_size, sequential=sequential)
+        units = {name: _unit(system, c, vr) for c, vr, name in plan.outputs}
+        units.update({name: _unit(system, c, system.components[c].interface.port(scalar)
+                                  .scalars[0].vr) for c, scalar, name in exposed})
+        _complete_model_description(built, system, units)
         os.replace(built, out_path)
     except FMUContainerError as error:
         raise ContainerExportError(f"FMU container: {error.reason}") from None
@@ -319,6 +354,56 @@ def export_fmu(scenario: Scenario, out_path, expose=(), sequential: bool = True,
         toolbox_log.setLevel(level)
         shutil.rmtree(staging, ignore_errors=True)
     return plan
+
+
+def _unit(system: System, component: int, vr: int) -> str | None:
+    comp = system.components[component]
+    return next(p.scalars[0].unit for p in comp.interface.ports.values()
+                if not p.vector and p.scalars[0].vr == vr)
+
+
+def _complete_model_description(fmu: Path, system: System, units: dict) -> None:
+    """Give the container's variables the embedded FMUs' units (with their UnitDefinitions)
+    and its outputs an empty dependency list (they depend on no container input: the
+    container has parameters only), which the toolbox leaves out."""
+    from xml.etree import ElementTree
+
+    from fmpy import read_model_description
+
+    from ..ssp.units import fmu_unit_definitions, unit_definition
+
+    with zipfile.ZipFile(fmu) as archive:
+        members = {info.filename: archive.read(info) for info in archive.infolist()}
+    root = ElementTree.fromstring(members["modelDescription.xml"])
+    used = {u for u in units.values() if u}
+    definitions = {}
+    for comp in system.components:
+        md = read_model_description(str(comp.interface.path), validate=False)
+        for name, definition in fmu_unit_definitions(md).items():
+            if name in used:
+                definitions.setdefault(name, definition)
+    for name in used - set(definitions):
+        parsed = unit_definition(name)
+        if parsed is not None:
+            definitions[name] = parsed
+    if definitions:
+        element = ElementTree.Element("UnitDefinitions")
+        for name in sorted(definitions):
+            unit = ElementTree.SubElement(element, "Unit", {"name": name})
+            ElementTree.SubElement(unit, "BaseUnit", definitions[name].base_attributes())
+        root.insert(list(root).index(root.find("CoSimulation")) + 1, element)  # FMI order
+    for variable in root.iter("ScalarVariable"):
+        unit = units.get(variable.get("name"))
+        real = variable.find("Real")
+        if unit and real is not None and variable.get("causality") in ("output", "parameter"):
+            real.set("unit", unit)
+    for unknown in root.iter("Unknown"):
+        unknown.set("dependencies", "")
+    members["modelDescription.xml"] = (b'<?xml version="1.0" encoding="UTF-8"?>\n'
+                                       + ElementTree.tostring(root, encoding="utf-8"))
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name, data in members.items():
+            archive.writestr(name, data)
 
 
 def _identifier(stem: str) -> str:
