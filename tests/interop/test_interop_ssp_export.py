@@ -146,6 +146,13 @@ def test_scenario_values_are_one_inline_parameter_set(small):
                       "axes": ("Integer", "3")}
 
 
+def test_every_component_set_has_the_one_shared_name(small):
+    """A host applying sets by name (Ecos) applies the whole system with one name."""
+    _, _, ssd = small
+    names = {s.get("name") for s in ssd.iterfind(".//ssv:ParameterSet", NS)}
+    assert names == {"default"}
+
+
 def test_default_experiment_and_libcosim_step(small):
     _, _, ssd = small
     experiment = ssd.find("ssd:DefaultExperiment", NS)
@@ -201,3 +208,27 @@ def test_paper_scenario_round_trip_is_exact(tmp_path):
     assert first.ok and second.ok
     assert second.columns == first.columns
     assert_array_equal(second.rows, first.rows)
+
+
+def test_an_archive_with_per_component_set_names_still_runs(tmp_path):
+    """The layout ehst wrote before: one set per component named '<component>_parameters'."""
+    scenario = load_scenario(PAPER, [("simulation.stop_time", 0.02),
+                                     ("reference.rms", 0.0005), ("controller.c1", 500.0)])
+    archive = export_ssp(scenario, tmp_path / "paper.ssp")
+    with zipfile.ZipFile(archive) as z:
+        members = {name: z.read(name) for name in z.namelist()}
+    ssd = etree.fromstring(members["SystemStructure.ssd"])
+    for component in ssd.iterfind(".//ssd:Component", NS):
+        for parameter_set in component.iterfind(".//ssv:ParameterSet", NS):
+            parameter_set.set("name", f"{component.get('name')}_parameters")
+    members["SystemStructure.ssd"] = etree.tostring(ssd, xml_declaration=True,
+                                                    encoding="UTF-8")
+    old = tmp_path / "old.ssp"
+    with zipfile.ZipFile(old, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    assert b"controller_parameters" in zipfile.ZipFile(old).read("SystemStructure.ssd")
+    loaded = load_system(old)
+    assert dict(loaded.component("controller").parameters)["c1"] == 500.0
+    assert_array_equal(simulate(resolve_system(loaded)).rows,
+                       simulate(resolve_system(scenario)).rows)
