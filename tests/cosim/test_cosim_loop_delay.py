@@ -1,0 +1,74 @@
+"""The master's loop-delay computation (ehst.cosim.loop_delay) for each algorithm and wiring.
+
+Closed forms, from the model descriptions (scenarios/paper_random.toml and the fault
+scenarios' wiring): under gauss-seidel the loop adds nothing; under jacobi each
+direct-feedthrough hop round the controller's loop adds one step: mapping (u_dof -> u_act),
+the plant (none: its outputs depend on its inputs only through its state), the Sensor
+(strokes -> measurements), the mapping again (strokes -> pose) and the controller itself.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ehst.cosim import load_scenario, resolve_system
+from ehst.cosim.loop_delay import loop_delay
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "scenarios" / "paper_random.toml"
+SENSOR = ROOT / "scenarios" / "faults" / "sensor_noise.toml"
+
+
+def delay_of(path, algorithm, overrides=(), swaps=(), controller="controller"):
+    system = resolve_system(load_scenario(path, [("simulation.algorithm", algorithm),
+                                                 *overrides], swaps))
+    return loop_delay(system, system.index(controller))
+
+
+@pytest.mark.parametrize(("path", "algorithm", "steps"), [
+    (PAPER, "gauss-seidel", 0), (PAPER, "jacobi", 3),
+    (SENSOR, "gauss-seidel", 0), (SENSOR, "jacobi", 4)])
+def test_delay_per_algorithm_and_wiring(path, algorithm, steps):
+    assert delay_of(path, algorithm).steps == steps
+
+
+def test_the_paper_loop_under_jacobi_names_its_hops():
+    delay = delay_of(PAPER, "jacobi")
+    assert delay.path == ("controller", "mapping", "plant", "mapping", "controller")
+    assert delay.feedthrough == ("mapping", "mapping", "controller")
+    assert (delay.latency, delay.given, delay.algorithm) == (0, False, "jacobi")
+
+
+def test_the_sensor_is_on_the_loop_and_the_truth_mapping_is_not():
+    delay = delay_of(SENSOR, "jacobi")
+    # the truth mapping reads the plant's own strokes for the metrics only
+    assert "truth" in [c.name for c in resolve_system(load_scenario(SENSOR)).components]
+    assert delay.path == ("controller", "mapping", "plant", "sensor", "mapping", "controller")
+    assert delay.feedthrough == ("mapping", "sensor", "mapping", "controller")
+
+
+def test_the_computation_reads_structure_not_names(tmp_path):
+    """The paper loop with every component renamed, and another controller swapped in."""
+    text = PAPER.read_text(encoding="utf-8")
+    for old, new in (("controller", "ctl"), ("mapping", "kin"), ("plant", "rig"),
+                     ("reference", "src"), ("stabilizer", "stab")):
+        text = text.replace(f"components.{old}]", f"components.{new}]")
+        text = text.replace(f'"{old}.', f'"{new}.')
+    renamed = tmp_path / "renamed.toml"
+    renamed.write_text(text, encoding="utf-8")
+    delay = delay_of(renamed, "jacobi", controller="ctl", swaps=[("ctl", "Smc")])
+    assert delay.steps == 3
+    assert delay.path == ("ctl", "kin", "rig", "kin", "ctl")
+
+
+def test_a_controller_off_the_loop_sees_only_its_latency(tmp_path):
+    """Its command drives nothing: no path back to its inputs, no jacobi steps."""
+    text = PAPER.read_text(encoding="utf-8").replace(
+        'from = "controller.u_dof"\nto = "mapping.u_dof"\n', 'from = "reference.acc_ref"\n'
+        'to = "mapping.u_dof"\ncheck_units = false\n')
+    open_loop = tmp_path / "open.toml"
+    open_loop.write_text(text, encoding="utf-8")
+    delay = delay_of(open_loop, "jacobi")
+    assert (delay.steps, delay.path) == (0, ())
