@@ -16,7 +16,7 @@ from interop_helpers import PAPER, ROOT
 from numpy.testing import assert_allclose
 
 from ehst.cosim import load_scenario, resolve_system, simulate
-from ehst.fmi.container import container_plan, export_fmu
+from ehst.fmi.container import container_plan, container_system, export_fmu
 from ehst.fmi.inspect import validation_problems
 from ehst.interop_cli import main
 
@@ -50,10 +50,10 @@ def parallel_run(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def sequential_run(tmp_path_factory):
-    settings = [*BASE, ("controller.valve_compensation", False)]
+    """The paper scenario itself (paper gains, latency 0), sequential: ehst's gauss-seidel."""
     out = tmp_path_factory.mktemp("container_sequential") / "paper.fmu"
-    export_fmu(load_scenario(PAPER, settings), out)
-    return out, fmpy.simulate_fmu(str(out)), ehst_run(settings, "gauss-seidel")
+    export_fmu(load_scenario(PAPER, BASE), out)
+    return out, fmpy.simulate_fmu(str(out)), ehst_run(BASE, "gauss-seidel")
 
 
 def test_parallel_container_equals_ehst_jacobi(parallel_run):
@@ -69,9 +69,24 @@ def test_parallel_container_equals_ehst_jacobi(parallel_run):
 def test_sequential_container_equals_ehst_gauss_seidel_within_one_percent(sequential_run):
     _, theirs, ours = sequential_run
     rms = pose_error_rms(theirs)
+    # the same loop; the container's controller skips the update on the inputs of t0 (its
+    # held output starts at zero), a transient of about 1e-7 m
     assert_allclose(rms, pose_error_rms(ours), rtol=0.01)
     ref = np.column_stack([theirs[f"reference.pose_ref[{k}]"] for k in (1, 2, 3)])
-    assert np.all(rms < 0.2 * np.sqrt(np.mean(ref ** 2, axis=0)))  # it tracks
+    assert np.all(rms < 0.005 * np.sqrt(np.mean(ref ** 2, axis=0)))  # the paper's accuracy
+
+
+def test_the_sequential_container_holds_the_controller_one_step_more(sequential_run):
+    path, _, _ = sequential_run
+    md = fmpy.read_model_description(str(path))
+    assert md.defaultExperiment.stopTime == str(STOP) or float(md.defaultExperiment.stopTime) \
+        == STOP
+    text = zipfile.ZipFile(path).read("resources/container.txt").decode()
+    assert text  # the start values are in the container's own configuration
+    system = container_system(load_scenario(PAPER, BASE), sequential=True)
+    controller = system.components[system.index("controller")]
+    values = {p.name: p.values[0] for p in controller.parameters}
+    assert (values["latency_steps"], values["loop_delay_steps"]) == (1, 0)
 
 
 def test_the_container_validates_and_runs_sequentially(sequential_run):

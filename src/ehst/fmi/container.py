@@ -45,7 +45,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..cosim.errors import CosimError
-from ..cosim.loop_delay import LOOP_DELAY
 from ..cosim.model import Scenario
 from ..cosim.system import System, resolve_system
 
@@ -115,32 +114,38 @@ def container_plan(system: System) -> ContainerPlan:
 
 
 def container_system(scenario: Scenario, sequential: bool) -> System:
-    """The scenario resolved with the ``loop_delay_steps`` the container's mode gives, where
-    the scenario leaves it unset.
+    """The scenario resolved for the container's mode.
 
-    Parallel mode is ehst's jacobi (:mod:`ehst.cosim.loop_delay` computes it). In sequential
-    mode an FMU placed after another sees that one's outputs at the end of the same step:
-    a controller with ``latency_steps`` L >= 1 steps from the inputs of the step's end, and
-    its held output reaches the plant one step earlier than under ehst's gauss-seidel: the
-    loop delay is L - 1 (0 for L = 0).
+    Parallel mode is ehst's jacobi: ``loop_delay_steps``, where the scenario leaves it
+    unset, is what :mod:`ehst.cosim.loop_delay` computes for jacobi.
+
+    Sequential mode: each embedded FMU sets its inputs, steps, then gets its outputs, so a
+    controller placed after its measurement sources steps from t_k with the inputs of
+    t_(k+1), and a direct-feedthrough controller then computes its output from a state that
+    already took those inputs: its state runs one step ahead of ehst's gauss-seidel, which
+    the paper gains' valve-lag inverse does not tolerate. A controller with a latency holds
+    its output computed in the step instead, and the sequential order hands that output on
+    within the same step, one step early. So every controller with ``latency_steps`` gets
+    the scenario's latency plus one, and ``loop_delay_steps`` stays gauss-seidel's: the
+    container then steps the same loop as ``ehst run`` of the scenario.
     """
+    from ..cosim.loop_delay import LATENCY, latency_of
+    from ..cosim.system import ParameterAssignment
+
     algorithm = "gauss-seidel" if sequential else "jacobi"
     scenario = replace(scenario, simulation=replace(scenario.simulation, algorithm=algorithm))
     system = resolve_system(scenario)
     if not sequential:
         return system
     components = list(system.components)
-    delays = []
-    for delay in system.loop_delays:
-        if not delay.given and delay.latency >= 1:
-            index = system.index(delay.component)
-            comp = components[index]
-            parameters = tuple(replace(p, values=(delay.latency - 1,)) if p.name == LOOP_DELAY
-                               else p for p in comp.parameters)
-            components[index] = replace(comp, parameters=parameters)
-            delay = replace(delay, steps=delay.latency - 1)
-        delays.append(delay)
-    return replace(system, components=tuple(components), loop_delays=tuple(delays))
+    for index, comp in enumerate(components):
+        port = comp.interface.port(LATENCY)
+        if port is None or port.causality != "parameter":
+            continue
+        held = ParameterAssignment(LATENCY, port.type, port.vrs, (latency_of(comp) + 1,))
+        parameters = tuple(p for p in comp.parameters if p.name != LATENCY) + (held,)
+        components[index] = replace(comp, parameters=parameters)
+    return replace(system, components=tuple(components))
 
 
 def _direct_inputs(system: System) -> set:
