@@ -86,3 +86,38 @@ def test_what_the_blocks_show(doc_runs):
     assert (work / "out" / "libcosim.csv").stat().st_size > 0
     assert (work / "out" / "paper_ssp" / "results.csv").is_file()
     assert len(list((work / "build" / "cross-check").rglob("*_ref.opt"))) == len(models)
+
+
+def test_the_ecos_blocks(doc_runs):
+    work, runs = doc_runs
+    snippet = output_of(runs, "from ecospy import EcosSimulation").stdout.strip().splitlines()
+    assert snippet[-1].startswith("pose X at 0.05 s:") and snippet[-1].endswith(" m")
+    from ehst.ssp.libcosim import read_csv
+
+    columns, rows = read_csv(work / "out" / "ecos.csv")
+    assert "plant.pose_true[1]" in columns and rows.shape[0] == 101  # t0 and 100 steps
+
+
+def test_the_container_blocks(doc_runs):
+    work, runs = doc_runs
+    shown = output_of(runs, "ehst export-fmu").stdout.splitlines()
+    assert shown[0] == "order: reference, plant, mapping, stabilizer, controller, mapping_2"
+    assert "one-step delay: mapping.u_act -> plant.i_valve" in shown
+    assert shown[-1] == "out/paper.fmu: OK"  # ehst validate
+    printed = output_of(runs, "fmpy.simulate_fmu").stdout.strip().splitlines()
+    assert printed[0].startswith("pose X at 0.05 s:")
+    assert printed[-1] == "exposed controller.c1: set"
+
+
+def test_the_documented_names_are_the_code_s():
+    from ehst.ssp.export import PARAMETER_SET
+
+    text = DOC.read_text(encoding="utf-8")
+    assert f"`{PARAMETER_SET}`" in text and f'init(parameter_set="{PARAMETER_SET}")' in text
+    table = text[text.index("## Which loop delay each host adds"):]
+    hosts = [line.split("|")[1].strip() for line in table.splitlines()
+             if line.startswith("| ") and not line.startswith("| host") and "---" not in line]
+    assert len(hosts) == 9
+    for name in ("ehst (default)", "libcosim", "Ecos", "sequential", "--parallel",
+                 "OMSimulator", "Simulink", "Dymola"):
+        assert any(name in host for host in hosts), name

@@ -27,7 +27,8 @@ from ehst.ssp.ecos import EcosError, run_ecos
 JACOBI_GAINS = [("controller.c1", 150.0), ("controller.c2", 7500.0), ("controller.c3", 3e5),
                 ("controller.gamma", 200.0), ("controller.valve_compensation", False)]
 STOP = 0.4  # s: past the fade-in's first swing, short enough for a 2-core CI
-SETTINGS = [("simulation.stop_time", STOP), ("reference.duration", 1.0), *JACOBI_GAINS]
+SETTINGS = [("simulation.stop_time", STOP), ("reference.duration", 1.0), *JACOBI_GAINS,
+            ("simulation.algorithm", "jacobi")]  # the archive gets jacobi's loop delay
 RECORD = ["reference.pose_ref", "mapping.pose", "plant.pose_true"]
 
 
@@ -37,8 +38,7 @@ def paper_runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper_ecos")
     archive = export_ssp(load_scenario(PAPER, SETTINGS), out / "paper.ssp")
     ecos = run_ecos(archive, RECORD, out / "ecos.csv", timeout=900)
-    scenario = load_scenario(PAPER, [*SETTINGS, ("simulation.algorithm", "jacobi"),
-                                     ("record.variables", RECORD)])
+    scenario = load_scenario(PAPER, [*SETTINGS, ("record.variables", RECORD)])
     ours = simulate(resolve_system(scenario))
     return ecos, ours
 

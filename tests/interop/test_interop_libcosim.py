@@ -29,26 +29,36 @@ from ehst.ssp.libcosim import LibcosimError, run_libcosim
 JACOBI_GAINS = ["controller.c1=150", "controller.c2=7500", "controller.c3=3e5",
                 "controller.gamma=200", "controller.valve_compensation=false"]
 STOP = 0.6  # s: long enough to leave the fade-in, short enough for a 2-core CI
-PAPER_SETTINGS = [f"simulation.stop_time={STOP}", "reference.duration=1.0", *JACOBI_GAINS]
+PAPER_SETTINGS = [f"simulation.stop_time={STOP}", "reference.duration=1.0", *JACOBI_GAINS,
+                  "simulation.algorithm=jacobi"]
 AXES = ("X", "Y", "Z")
 
 
 @pytest.fixture(scope="module")
 def paper_runs(tmp_path_factory):
-    """The paper SSP (0.6 s, jacobi gains) in libcosim, and ehst run on the TOML with
-    --set simulation.algorithm=jacobi: (libcosim result, ehst metrics, ehst CSV rows)."""
+    """The paper SSP exported for jacobi (0.6 s, jacobi gains, the loop_delay_steps ehst
+    computes for jacobi) in libcosim, and ehst run on the TOML with the same --sets:
+    (libcosim result, ehst metrics, ehst CSV rows)."""
     out = tmp_path_factory.mktemp("paper_libcosim")
     args = [a for s in PAPER_SETTINGS for a in ("--set", s)]
     assert main(["export-ssp", str(PAPER), "-o", str(out / "paper.ssp"), *args]) == 0
     lib = run_libcosim(out / "paper.ssp", ["reference.pose_ref", "mapping.pose"],
                        out / "libcosim.csv", timeout=900)
-    assert main(["run", str(PAPER), "--out", str(out / "ehst"), *args,
-                 "--set", "simulation.algorithm=jacobi"]) == 0
+    assert main(["run", str(PAPER), "--out", str(out / "ehst"), *args]) == 0
     metrics = json.loads((out / "ehst" / "metrics.json").read_text())
     from ehst.cosim.recorder import read_results_csv
 
     columns, rows = read_results_csv(out / "ehst" / "results.csv")
     return lib, metrics, columns, rows
+
+
+def test_the_jacobi_archive_carries_the_loop_delay(tmp_path):
+    archive = export_ssp(load_scenario(PAPER, [("simulation.algorithm", "jacobi"),
+                                               ("simulation.stop_time", 0.01)]),
+                         tmp_path / "paper.ssp")
+    scenario = load_system(archive)
+    # mapping, controller, mapping: three direct-feedthrough hops, with no --set
+    assert dict(scenario.component("controller").parameters)["loop_delay_steps"] == 3
 
 
 def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):

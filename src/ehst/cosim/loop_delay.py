@@ -191,3 +191,8 @@ def _reached_inputs(system, controller: int, outputs: list[int], hops: list[dict
                         else:
                             queue.appendleft((key, total, step))
     return reached
+
+
+def loop_delay_record(system) -> dict:
+    """For run.json: component -> what its ``loop_delay_steps`` is and where it came from."""
+    return {delay.component: delay.as_dict() for delay in system.loop_delays}
