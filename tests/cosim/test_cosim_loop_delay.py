@@ -72,3 +72,33 @@ def test_a_controller_off_the_loop_sees_only_its_latency(tmp_path):
     open_loop.write_text(text, encoding="utf-8")
     delay = delay_of(open_loop, "jacobi")
     assert (delay.steps, delay.path) == (0, ())
+
+
+@pytest.mark.parametrize(("algorithm", "latency", "steps"), [
+    ("gauss-seidel", 1, 1), ("gauss-seidel", 2, 2), ("jacobi", 1, 3), ("jacobi", 2, 4)])
+def test_a_controller_with_latency_has_no_feedthrough_hop(algorithm, latency, steps):
+    """L >= 1: the controller's outputs are held, it no longer adds jacobi's step; the
+    mapping's two hops remain."""
+    delay = delay_of(PAPER, algorithm, [("controller.latency_steps", latency)])
+    assert (delay.steps, delay.latency) == (steps, latency)
+    if algorithm == "jacobi":
+        assert delay.feedthrough == ("mapping", "mapping")
+
+
+def test_the_sensor_loop_with_latency_under_jacobi():
+    delay = delay_of(SENSOR, "jacobi", [("controller.latency_steps", 1)])
+    assert delay.steps == 1 + 3  # mapping, sensor, mapping
+
+
+def test_the_master_sets_the_delay_only_where_the_scenario_leaves_it_unset():
+    system = resolve_system(load_scenario(PAPER, [("simulation.algorithm", "jacobi")]))
+    controller = system.components[system.index("controller")]
+    assert [p.values for p in controller.parameters if p.name == "loop_delay_steps"] == [(3,)]
+    (delay,) = system.loop_delays
+    assert not delay.given and delay.as_dict()["source"] == "computed"
+    given = resolve_system(load_scenario(PAPER, [("simulation.algorithm", "jacobi"),
+                                                 ("controller.loop_delay_steps", 1)]))
+    controller = given.components[given.index("controller")]
+    assert [p.values for p in controller.parameters if p.name == "loop_delay_steps"] == [(1,)]
+    (delay,) = given.loop_delays
+    assert delay.given and delay.steps == 1 and delay.as_dict()["source"] == "scenario"
