@@ -104,7 +104,8 @@ def test_the_container_blocks(doc_runs):
     assert shown[0] == "order: reference, plant, mapping, stabilizer, controller, mapping_2"
     assert "one-step delay: mapping.u_act -> plant.i_valve" in shown
     assert shown[-1] == "out/paper.fmu: OK"  # ehst validate
-    printed = output_of(runs, "fmpy.simulate_fmu").stdout.strip().splitlines()
+    printed = [line for line in output_of(runs, "fmpy.simulate_fmu").stdout.splitlines()
+               if not line.startswith("[")]  # the container's own log lines: '[WARNING] ...'
     assert printed[0].startswith("pose X at 0.05 s:")
     assert printed[-1] == "exposed controller.c1: set"
 

@@ -6,11 +6,16 @@ What the archive holds (``ehst export-ssp SCENARIO -o system.ssp``):
   build cache, files as they are);
 * ``SystemStructure.ssd``: one ``Component`` per scenario component with a ``Connector`` for
   every input, output and parameter of its FMU (kind, type, unit), the scenario's parameter
-  values as *one* inline ``ParameterBinding`` per component, one ``Connection`` per scalar
+  values as *one* inline ``ParameterBinding`` per component, in a set named ``default``
+  for every component (Ecos applies sets by name), one ``Connection`` per scalar
   (vectors element by element: SSP has no vectors), ``Units`` for every unit used, and a
   ``DefaultExperiment`` with start and stop time.
 
-Designed to run as intended in libcosim too, which reads less of SSP than the standard says:
+Where the scenario leaves a controller's ``loop_delay_steps`` unset, the value ehst computes
+for the scenario's algorithm (:mod:`ehst.cosim.loop_delay`) is among the written values.
+
+Designed to run as intended in libcosim and Ecos too, which read less of SSP than the
+standard says:
 
 * libcosim applies only the *first* parameter set of a component (``ssp_loader.cpp``): the
   export writes exactly one, holding every scenario value;
