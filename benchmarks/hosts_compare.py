@@ -3,10 +3,10 @@ wall time of each (the table of docs/external-tools.md).
 
     python benchmarks/hosts_compare.py
 
-Exports ``scenarios/paper_random.toml`` for jacobi with the gains that hold under Jacobi,
-runs the archive in libcosim and in Ecos (child processes, ehst's wrappers), then ``ehst run``
-on the TOML under jacobi and gauss-seidel, with those gains and with the paper's. Runs one
-after the other; wall times on a shared machine are indicative only.
+Exports ``scenarios/paper_random.toml`` for jacobi (the paper's gains, the loop_delay_steps
+ehst computes for jacobi), runs the archive in libcosim and in Ecos (child processes, ehst's
+wrappers), then ``ehst run`` on the TOML under jacobi (compensated, and uncompensated) and
+gauss-seidel. Runs one after the other; wall times on a shared machine are indicative only.
 """
 
 from __future__ import annotations
@@ -25,8 +25,7 @@ from ehst.ssp.libcosim import run_libcosim
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(ROOT / "scenarios" / "paper_random.toml")
-GAINS = ["controller.c1=150", "controller.c2=7500", "controller.c3=3e5",
-         "controller.gamma=200", "controller.valve_compensation=false"]
+UNCOMPENSATED = ["controller.loop_delay_steps=0", "controller.delay_identification=false"]
 BASE = ["simulation.stop_time=1", "reference.duration=1"]
 EHST = [sys.executable, "-m", "ehst.interop_cli"]
 
@@ -50,21 +49,21 @@ def main() -> None:
         out = Path(work)
         archive = out / "jacobi.ssp"
         subprocess.run([*EHST, "export-ssp", PAPER, "-o", str(archive),
-                        *sets([*BASE, *GAINS, "simulation.algorithm=jacobi"])], check=True,
+                        *sets([*BASE, "simulation.algorithm=jacobi"])], check=True,
                        capture_output=True)
         lib = run_libcosim(archive, ["reference.pose_ref", "mapping.pose"], out / "lib.csv",
                            timeout=3000)
-        print(f"libcosim, jacobi gains         {um(rms(lib, 'mapping.pose'))} um  "
+        print(f"libcosim                       {um(rms(lib, 'mapping.pose'))} um  "
               f"{lib.wall_time:.1f} s")
         ecos = run_ecos(archive, ["reference.pose_ref", "mapping.pose", "plant.pose_true"],
                         out / "ecos.csv", timeout=3000)
         print(f"Ecos, mapping.pose             {um(rms(ecos, 'mapping.pose'))} um  "
               f"{ecos.wall_time:.1f} s")
         print(f"Ecos, plant.pose_true          {um(rms(ecos, 'plant.pose_true'))} um")
-        for name, extra in [("ehst jacobi, jacobi gains", [*GAINS, "simulation.algorithm=jacobi"]),
-                            ("ehst gauss-seidel, jacobi gains", GAINS),
-                            ("ehst gauss-seidel, paper gains", []),
-                            ("ehst jacobi, paper gains", ["simulation.algorithm=jacobi"])]:
+        for name, extra in [("ehst jacobi", ["simulation.algorithm=jacobi"]),
+                            ("ehst jacobi, uncompensated",
+                             ["simulation.algorithm=jacobi", *UNCOMPENSATED]),
+                            ("ehst gauss-seidel", [])]:
             folder = out / name.replace(" ", "_").replace(",", "")
             started = time.perf_counter()
             subprocess.run([*EHST, "run", PAPER, "--out", str(folder), *sets([*BASE, *extra])],

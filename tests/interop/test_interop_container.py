@@ -20,8 +20,6 @@ from ehst.fmi.container import container_plan, container_system, export_fmu
 from ehst.fmi.inspect import validation_problems
 from ehst.interop_cli import main
 
-JACOBI_GAINS = [("controller.c1", 150.0), ("controller.c2", 7500.0), ("controller.c3", 3e5),
-                ("controller.gamma", 200.0), ("controller.valve_compensation", False)]
 STOP = 0.4  # s
 BASE = [("simulation.stop_time", STOP), ("reference.duration", 1.0)]
 
@@ -44,8 +42,8 @@ def ehst_run(settings, algorithm):
 @pytest.fixture(scope="module")
 def parallel_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("container_parallel") / "paper.fmu"
-    export_fmu(load_scenario(PAPER, [*BASE, *JACOBI_GAINS]), out, sequential=False)
-    return out, fmpy.simulate_fmu(str(out)), ehst_run([*BASE, *JACOBI_GAINS], "jacobi")
+    export_fmu(load_scenario(PAPER, BASE), out, sequential=False)
+    return out, fmpy.simulate_fmu(str(out)), ehst_run(BASE, "jacobi")
 
 
 @pytest.fixture(scope="module")

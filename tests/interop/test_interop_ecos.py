@@ -23,12 +23,9 @@ from ehst.cosim import load_scenario, resolve_system, simulate
 from ehst.ssp import export_ssp
 from ehst.ssp.ecos import EcosError, run_ecos
 
-#: gains for the explicit (jacobi / Ecos) scheme's 3 steps of loop delay, as for libcosim
-JACOBI_GAINS = [("controller.c1", 150.0), ("controller.c2", 7500.0), ("controller.c3", 3e5),
-                ("controller.gamma", 200.0), ("controller.valve_compensation", False)]
 STOP = 0.4  # s: past the fade-in's first swing, short enough for a 2-core CI
-SETTINGS = [("simulation.stop_time", STOP), ("reference.duration", 1.0), *JACOBI_GAINS,
-            ("simulation.algorithm", "jacobi")]  # the archive gets jacobi's loop delay
+SETTINGS = [("simulation.stop_time", STOP), ("reference.duration", 1.0),
+            ("simulation.algorithm", "jacobi")]  # the paper's gains; jacobi's loop delay
 RECORD = ["reference.pose_ref", "mapping.pose", "plant.pose_true"]
 
 
@@ -70,7 +67,7 @@ def test_pose_error_in_ecos_equals_ehst_jacobi_within_one_percent(paper_runs):
     # the trajectory itself, sample by sample, within 1 % of its RMS
     assert np.all(np.abs(theirs - mine).max(axis=0) <= 0.01 * rms)
     reference = ecos.vector("reference.pose_ref")[:, :3]
-    assert np.all(rms < 0.25 * np.sqrt(np.mean(reference ** 2, axis=0)))  # it tracks
+    assert np.all(rms < 0.01 * np.sqrt(np.mean(reference ** 2, axis=0)))  # paper accuracy
 
 
 def test_ecos_applies_parameter_sets_by_name_and_ignores_units(tmp_path, test_fmus):

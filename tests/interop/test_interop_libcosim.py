@@ -4,9 +4,10 @@ child process by ``ehst.ssp.libcosim``).
 libcosim's fixed-step algorithm is ehst's ``jacobi`` (every FMU steps, then all outputs are
 transferred), so with the same FMUs and parameters the two give the same trajectories. Under
 that scheme every direct-feedthrough block (mapping, controller, mapping again) adds one
-step of loop delay: 1.5 ms around the paper loop. The paper's gains are tuned for the
-gauss-seidel order and do not tolerate it; the gains below (lower surface poles, no
-valve-lag inverse) are the ones the libcosim run uses (docs/external-tools.md).
+step of loop delay: 1.5 ms around the paper loop. ``ehst export-ssp --set
+simulation.algorithm=jacobi`` writes that delay into the archive as the controller's
+``loop_delay_steps`` (3), which the controller compensates: the paper's own gains then track
+in libcosim (docs/external-tools.md).
 """
 
 from __future__ import annotations
@@ -25,18 +26,16 @@ from ehst.interop_cli import main
 from ehst.ssp import export_ssp, load_system
 from ehst.ssp.libcosim import LibcosimError, run_libcosim
 
-#: gains for the explicit (jacobi / libcosim) scheme's 3 steps of loop delay
-JACOBI_GAINS = ["controller.c1=150", "controller.c2=7500", "controller.c3=3e5",
-                "controller.gamma=200", "controller.valve_compensation=false"]
 STOP = 0.6  # s: long enough to leave the fade-in, short enough for a 2-core CI
-PAPER_SETTINGS = [f"simulation.stop_time={STOP}", "reference.duration=1.0", *JACOBI_GAINS,
+#: the paper's gains; the only setting for libcosim is the algorithm the archive is for
+PAPER_SETTINGS = [f"simulation.stop_time={STOP}", "reference.duration=1.0",
                   "simulation.algorithm=jacobi"]
 AXES = ("X", "Y", "Z")
 
 
 @pytest.fixture(scope="module")
 def paper_runs(tmp_path_factory):
-    """The paper SSP exported for jacobi (0.6 s, jacobi gains, the loop_delay_steps ehst
+    """The paper SSP exported for jacobi (0.6 s, the paper's gains, the loop_delay_steps ehst
     computes for jacobi) in libcosim, and ehst run on the TOML with the same --sets:
     (libcosim result, ehst metrics, ehst CSV rows)."""
     out = tmp_path_factory.mktemp("paper_libcosim")
@@ -80,16 +79,19 @@ def test_the_loop_tracks_in_libcosim(paper_runs):
     reference = lib.vector("reference.pose_ref")[:, :3]
     error = reference - lib.vector("mapping.pose")[:, :3]
     ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
-    # tracking: the error is a small fraction of the motion on every excited axis (the
-    # gauss-seidel loop gets about 0.1 %; 3 steps of delay cost accuracy but not stability)
-    assert np.all(ratio < 0.25), ratio
+    # the paper's accuracy: below 1 % of the motion on every excited axis (gauss-seidel
+    # gets about 0.1-0.2 %; compensated, the 3 steps of delay cost a factor of about 2)
+    assert np.all(ratio < 0.01), ratio
     assert np.all(np.isfinite(lib.rows))
 
 
-def test_paper_gains_are_unstable_with_the_jacobi_delay():
-    """Why the libcosim run needs other gains: the paper's own diverge under jacobi."""
+def test_paper_gains_are_unstable_with_the_jacobi_delay_uncompensated():
+    """Why the archive carries the loop delay: without compensation the paper's gains
+    diverge under jacobi."""
     scenario = load_scenario(PAPER, [("simulation.stop_time", 0.2),
                                      ("simulation.algorithm", "jacobi"),
+                                     ("controller.loop_delay_steps", 0),
+                                     ("controller.delay_identification", False),
                                      ("record.variables", ["mapping.pose"])])
     result = simulate(resolve_system(scenario))
     reference = result.vector("reference.pose_ref")[:, :3]
