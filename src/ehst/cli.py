@@ -34,6 +34,7 @@ from types import MappingProxyType
 
 from .cosim.errors import CosimError, ScenarioError
 from .cosim.loader import is_fmu_path, load_scenario
+from .cosim.loop_delay import loop_delay_record
 from .cosim.master import RunResult, plan_order, simulate
 from .cosim.report import markdown_tables
 from .cosim.stopping import SignalStop
@@ -390,6 +391,7 @@ def _outcome(system, result: RunResult) -> dict:
         "stopped_at": sim.start_time + simulated,
         "scenario": system.scenario.source,
         "algorithm": sim.algorithm,
+        "loop_delay_steps": loop_delay_record(system),
         "start_time": sim.start_time, "stop_time": sim.stop_time, "step_size": sim.step_size,
         "steps_done": result.steps, "steps": sim.n_steps,
         "components": {c.name: {"model": c.interface.model_name, "fmu": str(c.interface.path)}
