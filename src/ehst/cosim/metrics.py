@@ -24,7 +24,7 @@ import math
 import numpy as np
 from scipy import signal
 
-from .model import AXES
+from ..physics.kinematics import AXES
 
 _QUIET = 1e-9  # an axis with less reference RMS than this fraction of the largest is idle
 
@@ -116,7 +116,7 @@ def tracking_metrics(time: np.ndarray, reference_pose: np.ndarray, pose: np.ndar
 
 
 def run_metrics(result, spec) -> dict:
-    """:func:`tracking_metrics` of a :class:`~ehst.cosim.master.RunResult` per a
+    """:func:`tracking_metrics` of a :class:`~ehst.cosim.result.RunResult` per a
     :class:`~ehst.cosim.model.MetricsSpec`, loading two recorded columns at a time (the
     memory needed does not grow with the number of axes; a 600-s run at 2 kHz needs a few
     columns of 9.6 MB each)."""

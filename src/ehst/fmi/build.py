@@ -4,7 +4,8 @@ Each FMU carries, in its ``resources/``:
 
 * its slave script, renamed ``<stem>_<hash>.py`` so that module names stay unique across all
   FMUs (and across ehst versions) loaded in one process;
-* the parts of ehst it needs (``physics``, ``control``, ``fmi.slave``, ``fmi.units``) vendored
+* the parts of ehst it needs (``errors``, ``physics``, ``control``, and of ``fmi`` the slave
+  modules ``slave``, ``ports``, ``description``, ``units``, ``controller_slave``) vendored
   as the package ``ehst_<hash>_<script>`` (one per FMU); the script's ``from ehst.`` imports
   are rewritten to it;
 * ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``.
@@ -25,18 +26,20 @@ import uuid
 import zipfile
 from pathlib import Path
 
+from ..errors import EhstError
+from ..files import write_reproducible_zip
+
 SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
 FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
-VENDORED = ("physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/units.py",
-            "fmi/controller_slave.py")
+VENDORED = ("errors.py", "physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/ports.py",
+            "fmi/description.py", "fmi/units.py", "fmi/controller_slave.py")
 REQUIREMENTS = "numpy\nscipy\nnumba\n"
 GUID_NAMESPACE = uuid.UUID("6f1c1d2e-5b0a-4c39-9a53-0e55b1a1e457")
 _IMPORT = re.compile(r"^(\s*from\s+)ehst(\.)", re.MULTILINE)
 _CLASS = re.compile(r"^class\s+(\w+)\s*\(\s*\w*Slave\s*\)", re.MULTILINE)
-_ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 
 
-class BuildError(ValueError):
+class BuildError(ValueError, EhstError):
     """An FMU that cannot be built (unknown name, missing script, broken slave)."""
 
 
@@ -177,12 +180,8 @@ def _make_reproducible(raw: Path, out: Path) -> None:
     guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest())) + "}"
     description = description.replace('guid="{GUID}"', f'guid="{guid}"')
     entries["modelDescription.xml"] = description.encode()
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name in sorted(entries):
-            info = zipfile.ZipInfo(name, date_time=_ZIP_TIME)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o644 << 16
-            archive.writestr(info, entries[name])
+    write_reproducible_zip(out, [(name, entries[name], zipfile.ZIP_DEFLATED)
+                                 for name in sorted(entries)])
 
 
 def build_all(out_dir: Path) -> list[Path]:

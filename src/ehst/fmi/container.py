@@ -375,7 +375,7 @@ def _complete_model_description(fmu: Path, system: System, units: dict) -> None:
 
     from fmpy import read_model_description
 
-    from ..ssp.units import fmu_unit_definitions, unit_definition
+    from .units import fmu_unit_definitions, unit_definition
 
     with zipfile.ZipFile(fmu) as archive:
         members = {info.filename: archive.read(info) for info in archive.infolist()}

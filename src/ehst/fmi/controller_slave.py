@@ -38,7 +38,8 @@ from pythonfmu.enums import Fmi2Status
 from ..control.latency import MAX_LATENCY, OutputLatency
 from ..control.predictor import MAX_DELAY, DelaySettings
 from ..control.sliding_mode import SlidingModeController, SlidingModeGains
-from .slave import EhstSlave, pose_units
+from .slave import EhstSlave
+from .units import pose_units
 
 REFERENCE_INPUTS = ("pose_ref", "vel_ref", "acc_ref", "jerk_ref")
 MEASURED_INPUTS = ("pose", "vel", "acc")
