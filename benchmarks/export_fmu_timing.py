@@ -40,7 +40,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=1.0)
     parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "paper_random.toml"))
     args = parser.parse_args()
-    ehst = [sys.executable, "-m", "ehst.interop_cli"]
+    ehst = [sys.executable, "-m", "ehst.cli"]
     stop = ["--set", f"simulation.stop_time={args.seconds}"]
     with tempfile.TemporaryDirectory() as work:
         out, fmu = Path(work) / "run", Path(work) / "loop.fmu"

@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PAPER = str(ROOT / "scenarios" / "paper_random.toml")
 UNCOMPENSATED = ["controller.loop_delay_steps=0", "controller.delay_identification=false"]
 BASE = ["simulation.stop_time=1", "reference.duration=1"]
-EHST = [sys.executable, "-m", "ehst.interop_cli"]
+EHST = [sys.executable, "-m", "ehst.cli"]
 
 
 def sets(values):

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-from ..physics._jit import kernel
+from ..physics.jit import kernel
 from .nominal import NominalModel
 from .validation import ControlParameterError
 
