@@ -54,6 +54,7 @@ def sequential_run(tmp_path_factory):
     return out, fmpy.simulate_fmu(str(out)), ehst_run(BASE, "gauss-seidel")
 
 
+@pytest.mark.slow
 def test_parallel_container_equals_ehst_jacobi(parallel_run):
     _, theirs, ours = parallel_run
     assert len(theirs) == round(STOP / 0.0005) + 1  # the default experiment: the scenario's
@@ -64,6 +65,7 @@ def test_parallel_container_equals_ehst_jacobi(parallel_run):
     assert_allclose(pose, ours.vector("mapping.pose"), rtol=0, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_sequential_container_equals_ehst_gauss_seidel_within_one_percent(sequential_run):
     _, theirs, ours = sequential_run
     rms = pose_error_rms(theirs)
@@ -74,6 +76,7 @@ def test_sequential_container_equals_ehst_gauss_seidel_within_one_percent(sequen
     assert np.all(rms < 0.005 * np.sqrt(np.mean(ref ** 2, axis=0)))  # the paper's accuracy
 
 
+@pytest.mark.slow
 def test_the_sequential_container_holds_the_controller_one_step_more(sequential_run):
     path, _, _ = sequential_run
     md = fmpy.read_model_description(str(path))
@@ -87,6 +90,7 @@ def test_the_sequential_container_holds_the_controller_one_step_more(sequential_
     assert (values["latency_steps"], values["loop_delay_steps"]) == (1, 0)
 
 
+@pytest.mark.slow
 def test_the_container_validates_and_runs_sequentially(sequential_run):
     path, _, _ = sequential_run
     assert validation_problems(path) == []
@@ -94,6 +98,7 @@ def test_the_container_validates_and_runs_sequentially(sequential_run):
     assert flags.split() == ["0", "0", "1"]  # <MT> <Profiling> <Sequential>
 
 
+@pytest.mark.slow
 def test_outputs_are_what_record_and_metrics_name(sequential_run):
     path, result, _ = sequential_run
     md = fmpy.read_model_description(str(path))
