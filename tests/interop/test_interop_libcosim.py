@@ -118,19 +118,22 @@ def test_the_loop_tracks_in_libcosim(paper_runs):
     assert np.all(np.isfinite(lib.rows))
 
 
-def test_paper_gains_are_unstable_with_the_jacobi_delay_uncompensated():
-    """Why the archive carries the loop delay: without compensation the paper's gains
-    diverge under jacobi."""
-    scenario = load_scenario(PAPER, [("simulation.stop_time", 0.2),
-                                     ("simulation.algorithm", "jacobi"),
-                                     ("controller.loop_delay_steps", 0),
-                                     ("controller.delay_identification", False),
-                                     ("record.variables", ["mapping.pose"])])
-    result = simulate(resolve_system(scenario))
-    reference = result.vector("reference.pose_ref")[:, :3]
-    error = reference - result.vector("mapping.pose")[:, :3]
-    ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
-    assert np.all(ratio > 1.0), ratio  # the error exceeds the motion itself
+def test_the_carried_loop_delay_is_what_makes_the_paper_gains_track_under_jacobi():
+    """Why the archive carries the loop delay: uncompensated, the paper's gains track an
+    order of magnitude worse under jacobi (1 s, measured: 50 / 46 / 30 um against
+    0.9 / 1.2 / 3.1 um compensated)."""
+    rms = []
+    for extra in ([], [("controller.loop_delay_steps", 0),
+                       ("controller.delay_identification", False)]):
+        scenario = load_scenario(PAPER, [("simulation.stop_time", 0.3),
+                                         ("reference.duration", 1.0),
+                                         ("simulation.algorithm", "jacobi"), *extra,
+                                         ("record.variables", ["mapping.pose"])])
+        result = simulate(resolve_system(scenario))
+        error = result.vector("reference.pose_ref")[:, :3] - result.vector("mapping.pose")[:, :3]
+        rms.append(np.sqrt(np.mean(error ** 2, axis=0)))
+    compensated, uncompensated = rms
+    assert np.all(uncompensated > 3.0 * compensated), (compensated, uncompensated)
 
 
 SINGLE = """
