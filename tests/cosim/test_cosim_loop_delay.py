@@ -102,3 +102,18 @@ def test_the_master_sets_the_delay_only_where_the_scenario_leaves_it_unset():
     assert [p.values for p in controller.parameters if p.name == "loop_delay_steps"] == [(1,)]
     (delay,) = given.loop_delays
     assert delay.given and delay.steps == 1 and delay.as_dict()["source"] == "scenario"
+
+
+@pytest.mark.parametrize(("path", "algorithm", "latency", "age"), [
+    (PAPER, "gauss-seidel", 0, 0), (PAPER, "jacobi", 0, 1), (PAPER, "jacobi", 1, 1),
+    (SENSOR, "gauss-seidel", 0, 0), (SENSOR, "jacobi", 0, 2)])
+def test_the_measurement_is_older_than_the_reference_by_its_own_hops(path, algorithm,
+                                                                      latency, age):
+    """Under jacobi the measurement passes the mapping (and the Sensor) after the plant; the
+    reference comes straight from the Reference: the difference is its age."""
+    delay = delay_of(path, algorithm, [("controller.latency_steps", latency)])
+    assert delay.measurement == age
+    system = resolve_system(load_scenario(path, [("simulation.algorithm", algorithm)]))
+    controller = system.components[system.index("controller")]
+    assert [p.values for p in controller.parameters
+            if p.name == "measurement_delay_steps"] == [(age,)]

@@ -13,6 +13,16 @@ Where the scenario leaves it unset, :func:`with_loop_delays` computes it and set
   measurement inputs, and through the controller itself when it has direct feedthrough
   (L = 0). The paper loop: mapping, controller, mapping: 3 steps.
 
+The controllers also take ``measurement_delay_steps``, the steps by which the measurement is
+older than the reference when both arrive: under jacobi, the direct-feedthrough hops between
+the last state on the loop (the plant) and the measurement inputs (the mapping: 1; with a
+``Sensor``: 2), less those between a state and the reference inputs (0: the Reference drives
+them itself); 0 under gauss-seidel. It is set the same way, where the scenario leaves it
+unset. Without it a compensated controller makes the one-step-old measurement track the
+reference, and the table itself runs a step of motion ahead (measured, 1 s of the paper
+loop under jacobi: pose-error RMS of the plant's true pose 17.5 / 17.5 / 14.2 um with 0,
+1.9 / 1.9 / 3.5 um with 1).
+
 Everything comes from the model descriptions' ModelStructure, never from names:
 
 * a *hop* through an FMU goes from an input to an output; it is a direct-feedthrough hop
@@ -37,6 +47,7 @@ from fmpy import read_model_description
 
 LOOP_DELAY = "loop_delay_steps"
 LATENCY = "latency_steps"
+MEASUREMENT_DELAY = "measurement_delay_steps"
 
 
 @dataclass(frozen=True)
@@ -50,13 +61,17 @@ class LoopDelay:
     given: bool  # True: the scenario set loop_delay_steps itself (then ``steps`` is its value)
     path: tuple[str, ...] = ()  # components round the loop, controller first and last
     feedthrough: tuple[str, ...] = ()  # of those, the direct-feedthrough hops (jacobi steps)
+    measurement: int = 0  # steps the measurement is older than the reference (jacobi hops)
+    measurement_given: bool = False
 
     def as_dict(self) -> dict:
         """For run.json."""
         return {"steps": self.steps, "latency_steps": self.latency,
                 "algorithm": self.algorithm,
                 "source": "scenario" if self.given else "computed",
-                "path": list(self.path), "feedthrough_hops": list(self.feedthrough)}
+                "path": list(self.path), "feedthrough_hops": list(self.feedthrough),
+                "measurement_delay_steps": self.measurement,
+                "measurement_source": "scenario" if self.measurement_given else "computed"}
 
 
 def with_loop_delays(system):
@@ -69,14 +84,24 @@ def with_loop_delays(system):
         port = comp.interface.port(LOOP_DELAY)
         if port is None or port.causality != "parameter":
             continue
-        given = next((p for p in comp.parameters if p.name == LOOP_DELAY), None)
         delay = loop_delay(system, index)
+        added = []
+        given = next((p for p in comp.parameters if p.name == LOOP_DELAY), None)
         if given is not None:
-            delays.append(replace(delay, steps=int(given.values[0]), given=True))
-            continue
+            delay = replace(delay, steps=int(given.values[0]), given=True)
+        else:
+            added.append(ParameterAssignment(LOOP_DELAY, port.type, port.vrs, (delay.steps,)))
+        measured = comp.interface.port(MEASUREMENT_DELAY)
+        if measured is not None and measured.causality == "parameter":
+            given = next((p for p in comp.parameters if p.name == MEASUREMENT_DELAY), None)
+            if given is not None:
+                delay = replace(delay, measurement=int(given.values[0]), measurement_given=True)
+            else:
+                added.append(ParameterAssignment(MEASUREMENT_DELAY, measured.type, measured.vrs,
+                                                 (delay.measurement,)))
         delays.append(delay)
-        assignment = ParameterAssignment(LOOP_DELAY, port.type, port.vrs, (delay.steps,))
-        components[index] = replace(comp, parameters=(*comp.parameters, assignment))
+        if added:
+            components[index] = replace(comp, parameters=(*comp.parameters, *added))
     if not delays:
         return system
     return replace(system, components=tuple(components), loop_delays=tuple(delays))
@@ -104,7 +129,9 @@ def loop_delay(system, controller: int) -> LoopDelay:
     hops = _hops(system, controller, latency)
     best = None  # (steps, path, feedthrough) of the loop through the worst measurement input
     outputs = [s.vr for s in _scalars(comp, "output")]
-    for measured, through in _reached_inputs(system, controller, outputs, hops).items():
+    reached = _reached_inputs(system, controller, outputs, hops)
+    reached_inputs = tuple(reached)
+    for measured, through in reached.items():
         # the loop closes through the controller: from this input to the output it started at
         candidates = []
         for out_vr, (steps, trail) in through.items():
@@ -120,13 +147,42 @@ def loop_delay(system, controller: int) -> LoopDelay:
             ft = tuple(system.components[c].name for c, w in trail if w)
             if own:
                 ft = ft + (comp.name,)
-            best = (steps, (comp.name, *names, comp.name), ft)
+            # the measurement's own age: the hops after the last one through a state
+            last_state = max((k for k, (_, w) in enumerate(trail) if not w), default=-1)
+            age = sum(w for _, w in trail[last_state + 1:])
+            best = (steps, (comp.name, *names, comp.name), ft, age, reached_inputs)
     if best is None:  # no loop through this controller: only its latency
         return LoopDelay(comp.name, latency, latency, algorithm, False)
-    steps, path, feedthrough = best
+    steps, path, feedthrough = best[:3]
     if not jacobi:
         return LoopDelay(comp.name, latency, latency, algorithm, False, path, ())
-    return LoopDelay(comp.name, latency + steps, latency, algorithm, False, path, feedthrough)
+    return LoopDelay(comp.name, latency + steps, latency, algorithm, False, path, feedthrough,
+                     measurement=max(0, best[3] - _reference_hops(system, controller, hops,
+                                                                  set(best[4]))))
+
+
+def _reference_hops(system, controller: int, hops: list[dict], measured: set) -> int:
+    """Jacobi steps between a state and the controller's other (reference) inputs: the
+    direct-feedthrough hops back from each to an output that depends on its FMU's state or
+    on nothing; the largest (0 when a stateful source drives them directly)."""
+    drivers = {}
+    for link in system.links:
+        for s, t in zip(link.source_vrs, link.target_vrs, strict=True):
+            drivers[(link.target, t)] = (link.source, s)
+
+    def age(component: int, vr: int, seen: frozenset) -> int:
+        source = drivers.get((component, vr))
+        if source is None or source in seen:
+            return 0
+        c, out = source
+        through = [(i, w) for (i, o), w in hops[c].items() if o == out]
+        if not through or any(w == 0 for _, w in through):
+            return 0
+        return 1 + max(age(c, i, seen | {source}) for i, _ in through)
+
+    references = [s.vr for s in _scalars(system.components[controller], "input")
+                  if s.vr not in measured]
+    return max((age(controller, vr, frozenset()) for vr in references), default=0)
 
 
 def _scalars(comp, causality: str):
