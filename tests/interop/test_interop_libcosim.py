@@ -42,8 +42,9 @@ def runs(out, settings):
     (libcosim result, ehst metrics, ehst CSV rows)."""
     args = [a for s in settings for a in ("--set", s)]
     assert main(["export-ssp", str(PAPER), "-o", str(out / "paper.ssp"), *args]) == 0
-    lib = run_libcosim(out / "paper.ssp", ["reference.pose_ref", "mapping.pose"],
-                       out / "libcosim.csv", timeout=900)
+    lib = run_libcosim(out / "paper.ssp", ["reference.pose_ref", "mapping.pose",
+                                           "plant.pose_true"], out / "libcosim.csv",
+                       timeout=900)
     assert main(["run", str(PAPER), "--out", str(out / "ehst"), *args]) == 0
     metrics = json.loads((out / "ehst" / "metrics.json").read_text())
     from ehst.cosim.recorder import read_results_csv
@@ -110,27 +111,28 @@ def test_libcosim_steps_the_same_trajectory_as_ehst_jacobi(tolerant_runs):
 def test_the_loop_tracks_in_libcosim(paper_runs):
     lib, _, _, _ = paper_runs
     reference = lib.vector("reference.pose_ref")[:, :3]
-    error = reference - lib.vector("mapping.pose")[:, :3]
+    error = reference - lib.vector("plant.pose_true")[:, :3]  # the table's true motion
     ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
     # the paper's accuracy: below 1 % of the motion on every excited axis (gauss-seidel
-    # gets about 0.1-0.2 %; compensated, the 3 steps of delay cost a factor of about 2)
+    # gets about 0.1-0.3 %; compensated, the 3 steps of delay cost a factor of about 2)
     assert np.all(ratio < 0.01), ratio
     assert np.all(np.isfinite(lib.rows))
 
 
 def test_the_carried_loop_delay_is_what_makes_the_paper_gains_track_under_jacobi():
     """Why the archive carries the loop delay: uncompensated, the paper's gains track an
-    order of magnitude worse under jacobi (1 s, measured: 50 / 46 / 30 um against
-    0.9 / 1.2 / 3.1 um compensated)."""
+    order of magnitude worse under jacobi (the table's true pose; docs/external-tools.md)."""
     rms = []
     for extra in ([], [("controller.loop_delay_steps", 0),
+                       ("controller.measurement_delay_steps", 0),
                        ("controller.delay_identification", False)]):
         scenario = load_scenario(PAPER, [("simulation.stop_time", 0.3),
                                          ("reference.duration", 1.0),
                                          ("simulation.algorithm", "jacobi"), *extra,
-                                         ("record.variables", ["mapping.pose"])])
+                                         ("record.variables", ["plant.pose_true"])])
         result = simulate(resolve_system(scenario))
-        error = result.vector("reference.pose_ref")[:, :3] - result.vector("mapping.pose")[:, :3]
+        error = (result.vector("reference.pose_ref")[:, :3]
+                 - result.vector("plant.pose_true")[:, :3])
         rms.append(np.sqrt(np.mean(error ** 2, axis=0)))
     compensated, uncompensated = rms
     assert np.all(uncompensated > 3.0 * compensated), (compensated, uncompensated)
