@@ -138,6 +138,29 @@ def test_the_carried_loop_delay_is_what_makes_the_paper_gains_track_under_jacobi
     assert np.all(uncompensated > 3.0 * compensated), (compensated, uncompensated)
 
 
+@pytest.mark.parametrize("identify", [False, True])
+def test_paper_gains_need_the_delay_compensated_under_jacobi(identify):
+    """The paper's own gains diverge under jacobi unless the controller identifies (or is
+    told) the loop delay: here it is not told (both delays 0, where the master would set
+    3 and 1)."""
+    scenario = load_scenario(PAPER, [("simulation.stop_time", 0.2),
+                                     ("simulation.algorithm", "jacobi"),
+                                     ("controller.loop_delay_steps", 0),
+                                     ("controller.measurement_delay_steps", 0),
+                                     ("controller.delay_identification", identify),
+                                     ("interlocks.pose_error_max", 1.0),
+                                     ("record.variables", ["mapping.pose"])])
+    result = simulate(resolve_system(scenario))
+    reference = result.vector("reference.pose_ref")[:, :3]
+    error = reference - result.vector("mapping.pose")[:, :3]
+    ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
+    if identify:  # identified before it rings (measured: 0.2-2.3 % over the 0.2 s)
+        assert np.all(ratio < 0.1), ratio
+    else:  # it rings: measured 13 / 37 / 59 % of the motion here (0.3 % compensated);
+        # whether it also exceeds the motion within 0.2 s varies with last-bit changes
+        assert np.all(ratio > 0.1), ratio
+
+
 SINGLE = """
 [simulation]
 stop_time = 0.05
