@@ -148,16 +148,17 @@ def test_paper_gains_need_the_delay_compensated_under_jacobi(identify):
                                      ("controller.loop_delay_steps", 0),
                                      ("controller.measurement_delay_steps", 0),
                                      ("controller.delay_identification", identify),
-                                     ("interlocks.pose_error_max", 1.0),
+                                     ("interlocks.pose_error_max", 1.0),  # no trip
                                      ("record.variables", ["mapping.pose"])])
     result = simulate(resolve_system(scenario))
     reference = result.vector("reference.pose_ref")[:, :3]
     error = reference - result.vector("mapping.pose")[:, :3]
     ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
-    if identify:  # identified before it rings (measured: 0.2-2.3 % over the 0.2 s)
+    # measured over the 0.2 s (interlock off): identified before it rings, 0.2-2.3 % of the
+    # motion; not compensated, the loop rings at 13-59 %
+    if identify:
         assert np.all(ratio < 0.1), ratio
-    else:  # it rings: measured 13 / 37 / 59 % of the motion here (0.3 % compensated);
-        # whether it also exceeds the motion within 0.2 s varies with last-bit changes
+    else:
         assert np.all(ratio > 0.1), ratio
 
 
