@@ -12,6 +12,7 @@ import dataclasses
 import signal
 from pathlib import Path
 
+from .cosim.loop_delay import loop_delay_record
 from .cosim.master import simulate
 from .cosim.result import RunResult
 from .cosim.stopping import SignalStop
@@ -122,6 +123,7 @@ def outcome(system, result: RunResult) -> dict:
         "stopped_at": sim.start_time + simulated,
         "scenario": system.scenario.source,
         "algorithm": sim.algorithm,
+        "loop_delay_steps": loop_delay_record(system),
         "start_time": sim.start_time, "stop_time": sim.stop_time, "step_size": sim.step_size,
         "steps_done": result.steps, "steps": sim.n_steps,
         "components": {c.name: {"model": c.interface.model_name, "fmu": str(c.interface.path)}
