@@ -17,8 +17,8 @@ from numpy.testing import assert_allclose
 
 from ehst.cli import main
 from ehst.cosim import load_scenario, resolve_system, simulate
-from ehst.fmi.container import container_plan, container_system, export_fmu
 from ehst.fmi.inspect import validation_problems
+from ehst.ssp.container import container_plan, container_system, export_fmu
 
 STOP = 0.4  # s
 BASE = [("simulation.stop_time", STOP), ("reference.duration", 1.0)]

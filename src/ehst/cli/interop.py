@@ -83,7 +83,7 @@ def export_ssp_command(args) -> int:
 def export_fmu_command(args) -> int:
     """``ehst export-fmu SCENARIO -o loop.fmu``: print the order, the delayed links and the
     FMU's path."""
-    from ..fmi.container import export_fmu
+    from ..ssp.container import export_fmu
 
     expose = [name.strip() for name in args.expose.split(",") if name.strip()]
     try:

@@ -22,6 +22,16 @@ class FmuLoadError(CosimError):
 
 
 @dataclass(frozen=True)
+class ParameterAssignment:
+    """Values written to a parameter (one scalar or a whole vector) before initialization."""
+
+    name: str
+    type: str
+    vrs: tuple[int, ...]
+    values: tuple
+
+
+@dataclass(frozen=True)
 class Scalar:
     """One FMI scalar variable."""
 

@@ -45,6 +45,8 @@ from dataclasses import dataclass, replace
 
 from fmpy import read_model_description
 
+from .interface import ParameterAssignment
+
 LOOP_DELAY = "loop_delay_steps"
 LATENCY = "latency_steps"
 MEASUREMENT_DELAY = "measurement_delay_steps"
@@ -77,8 +79,6 @@ class LoopDelay:
 def with_loop_delays(system):
     """``system`` with ``loop_delay_steps`` set on every controller that has one and whose
     scenario leaves it unset, and ``system.loop_delays`` saying what was found."""
-    from .system import ParameterAssignment
-
     delays, components = [], list(system.components)
     for index, comp in enumerate(system.components):
         port = comp.interface.port(LOOP_DELAY)

@@ -15,19 +15,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import Problem, ScenarioError
-from .interface import FmuInterface, FmuLoadError, Port
+from .interface import FmuInterface, FmuLoadError, ParameterAssignment, Port
+from .loop_delay import with_loop_delays
 from .model import ComponentSpec, Scenario, VariableRef
 from .scenario_limits import record_size_problem
-
-
-@dataclass(frozen=True)
-class ParameterAssignment:
-    """Values written to a parameter (one scalar or a whole vector) before initialization."""
-
-    name: str
-    type: str
-    vrs: tuple[int, ...]
-    values: tuple
 
 
 @dataclass(frozen=True)
@@ -148,8 +139,6 @@ def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) 
     watched = _watched(scenario, components, by_name, links, problems)
     if problems:
         raise ScenarioError(problems)
-    from .loop_delay import with_loop_delays
-
     return with_loop_delays(System(scenario, tuple(components), tuple(links), tuple(recorded),
                                    tuple(watched)))
 

@@ -27,11 +27,8 @@ steps the embedded FMUs); this module only decides what goes in:
 Parallel mode (``sequential=False``, the toolbox's default) steps every FMU from the outputs
 of the previous step: every link keeps a one-step delay, ehst's ``jacobi``.
 
-Why ``fmucontainer -container paper.ssp -sequential`` gave no outputs and ran in parallel
-mode (toolbox 2.0, ``assembly.py`` ``Assembly.read_ssp``): the SSP reader builds its node with
-``auto_input``/``auto_output`` forced off and without passing the ``sequential`` default on,
-and an SSD with no system connectors declares nothing to expose; nor does it read parameter
-bindings. This module therefore drives ``FMUContainer`` directly.
+Why the toolbox's own ``fmucontainer -container paper.ssp -sequential`` route is not used
+(it exposes no outputs and runs in parallel mode): docs/external-tools.md.
 """
 
 from __future__ import annotations
@@ -40,13 +37,13 @@ import logging
 import os
 import shutil
 import tempfile
-import zipfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..cosim.errors import CosimError
 from ..cosim.model import Scenario
 from ..cosim.system import System, resolve_system
+from .container_description import complete_model_description, unit_of
 
 
 class ContainerExportError(CosimError):
@@ -129,8 +126,8 @@ def container_system(scenario: Scenario, sequential: bool) -> System:
     the scenario's latency plus one, and ``loop_delay_steps`` stays gauss-seidel's: the
     container then steps the same loop as ``ehst run`` of the scenario.
     """
+    from ..cosim.interface import ParameterAssignment
     from ..cosim.loop_delay import LATENCY, latency_of
-    from ..cosim.system import ParameterAssignment
 
     algorithm = "gauss-seidel" if sequential else "jacobi"
     scenario = replace(scenario, simulation=replace(scenario.simulation, algorithm=algorithm))
@@ -348,10 +345,10 @@ def export_fmu(scenario: Scenario, out_path, expose=(), sequential: bool = True,
                         container.add_start_value(f"{inst.name}.fmu", scalar.name, text)
         built = staging / f"{identifier}.fmu"
         container.make_fmu(built.name, sim.step_size, sequential=sequential)
-        units = {name: _unit(system, c, vr) for c, vr, name in plan.outputs}
-        units.update({name: _unit(system, c, system.components[c].interface.port(scalar)
+        units = {name: unit_of(system, c, vr) for c, vr, name in plan.outputs}
+        units.update({name: unit_of(system, c, system.components[c].interface.port(scalar)
                                   .scalars[0].vr) for c, scalar, name in exposed})
-        _complete_model_description(built, system, units)
+        complete_model_description(built, system, units)
         os.replace(built, out_path)
     except FMUContainerError as error:
         raise ContainerExportError(f"FMU container: {error.reason}") from None
@@ -359,56 +356,6 @@ def export_fmu(scenario: Scenario, out_path, expose=(), sequential: bool = True,
         toolbox_log.setLevel(level)
         shutil.rmtree(staging, ignore_errors=True)
     return plan
-
-
-def _unit(system: System, component: int, vr: int) -> str | None:
-    comp = system.components[component]
-    return next(p.scalars[0].unit for p in comp.interface.ports.values()
-                if not p.vector and p.scalars[0].vr == vr)
-
-
-def _complete_model_description(fmu: Path, system: System, units: dict) -> None:
-    """Give the container's variables the embedded FMUs' units (with their UnitDefinitions)
-    and its outputs an empty dependency list (they depend on no container input: the
-    container has parameters only), which the toolbox leaves out."""
-    from xml.etree import ElementTree
-
-    from fmpy import read_model_description
-
-    from .units import fmu_unit_definitions, unit_definition
-
-    with zipfile.ZipFile(fmu) as archive:
-        members = {info.filename: archive.read(info) for info in archive.infolist()}
-    root = ElementTree.fromstring(members["modelDescription.xml"])
-    used = {u for u in units.values() if u}
-    definitions = {}
-    for comp in system.components:
-        md = read_model_description(str(comp.interface.path), validate=False)
-        for name, definition in fmu_unit_definitions(md).items():
-            if name in used:
-                definitions.setdefault(name, definition)
-    for name in used - set(definitions):
-        parsed = unit_definition(name)
-        if parsed is not None:
-            definitions[name] = parsed
-    if definitions:
-        element = ElementTree.Element("UnitDefinitions")
-        for name in sorted(definitions):
-            unit = ElementTree.SubElement(element, "Unit", {"name": name})
-            ElementTree.SubElement(unit, "BaseUnit", definitions[name].base_attributes())
-        root.insert(list(root).index(root.find("CoSimulation")) + 1, element)  # FMI order
-    for variable in root.iter("ScalarVariable"):
-        unit = units.get(variable.get("name"))
-        real = variable.find("Real")
-        if unit and real is not None and variable.get("causality") in ("output", "parameter"):
-            real.set("unit", unit)
-    for unknown in root.iter("Unknown"):
-        unknown.set("dependencies", "")
-    members["modelDescription.xml"] = (b'<?xml version="1.0" encoding="UTF-8"?>\n'
-                                       + ElementTree.tostring(root, encoding="utf-8"))
-    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
-        for name, data in members.items():
-            archive.writestr(name, data)
 
 
 def _identifier(stem: str) -> str:
