@@ -1,5 +1,10 @@
 """DofMapping FMU: DOF synthesis (Eq. 6) of actuator signals and decomposition (Eq. 7) of u_dof.
 
+It also outputs the redundancy residual of the readings (ehst.physics.redundancy): the
+scissor x1 - x2 - y1 + y2 and the twist z1 - z2 + z3 - z4 of the strokes, velocities and
+accelerations, zero for a rigid table (up to finite-rotation terms) and +-e for an error e
+on one channel.
+
 Direct feedthrough: every output is computed from the current inputs when it is read, so the
 block adds no communication-step delay.
 """
@@ -8,6 +13,11 @@ import numpy as np
 
 from ehst.fmi.slave import EhstSlave, pose_units
 from ehst.physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS, synthesis_matrix
+from ehst.physics.redundancy import PATTERNS
+
+_RESIDUALS = (("stroke_residual", "x_act", "m", "strokes"),
+              ("velocity_residual", "v_act", "m/s", "velocities"),
+              ("acceleration_residual", "a_act", "m/s2", "accelerations"))
 
 
 class DofMapping(EhstSlave):
@@ -31,6 +41,10 @@ class DofMapping(EhstSlave):
                         depends_on={"a_act": PAPER_SYNTHESIS != 0})
         self.add_output("u_act", 8, "A", "Valve current per actuator, J u_dof",
                         depends_on={"u_dof": PAPER_DECOMPOSITION != 0})
+        for name, reading, unit, what in _RESIDUALS:
+            self.add_output(name, 2, unit, f"Redundancy residual of the {what}: scissor "
+                            "x1-x2-y1+y2, twist z1-z2+z3-z4; 0 for a rigid table",
+                            depends_on={reading: PATTERNS != 0})
         self.synthesis = synthesis_matrix(0.32)
 
     def initialize(self):
@@ -42,6 +56,9 @@ class DofMapping(EhstSlave):
         np.dot(self.synthesis, self.v_act, out=self.vel)
         np.dot(self.synthesis, self.a_act, out=self.acc)
         np.dot(PAPER_DECOMPOSITION, self.u_dof, out=self.u_act)
+        np.dot(PATTERNS, self.x_act, out=self.stroke_residual)
+        np.dot(PATTERNS, self.v_act, out=self.velocity_residual)
+        np.dot(PATTERNS, self.a_act, out=self.acceleration_residual)
 
     def advance(self, t, h):
         """Stateless: nothing to integrate."""
