@@ -19,9 +19,9 @@ import pytest
 from interop_helpers import PAPER, make_folder, ssd_text, write_text
 from numpy.testing import assert_allclose, assert_array_equal
 
+from ehst.cli import main
 from ehst.cosim import load_scenario, resolve_system, simulate
 from ehst.fmi.build import fmu_scripts
-from ehst.interop_cli import main
 from ehst.ssp import export_ssp, load_system
 from ehst.ssp.libcosim import LibcosimError, run_libcosim
 
@@ -51,13 +51,16 @@ def paper_runs(tmp_path_factory):
     return lib, metrics, columns, rows
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
+@pytest.mark.slow
 def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
     lib, metrics, columns, rows = paper_runs
     assert lib.rows.shape[0] == round(STOP / 0.0005) + 1
     error = lib.vector("reference.pose_ref")[:, :3] - lib.vector("mapping.pose")[:, :3]
     rms = np.sqrt(np.mean(error ** 2, axis=0))
     ours = [metrics["pose_error"][axis]["rms"] for axis in AXES]
-    # the brief's criterion: pose-error RMS on X, Y, Z within 1 % of ehst's jacobi run
+    # the agreement asked of libcosim: pose-error RMS on X, Y, Z within 1 % of ehst's jacobi run
     assert_allclose(rms, ours, rtol=0.01)
     # and, stronger: the same trajectories (same FMUs, same transfer order; the measured
     # difference is 0; 1e-12 m allows for floating-point reordering only)
@@ -65,6 +68,9 @@ def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
     assert_allclose(lib.vector("mapping.pose"), pose, rtol=0, atol=1e-12)
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
+@pytest.mark.slow
 def test_the_loop_tracks_in_libcosim(paper_runs):
     lib, _, _, _ = paper_runs
     reference = lib.vector("reference.pose_ref")[:, :3]
@@ -101,6 +107,8 @@ variables = ["it.*"]
 
 
 @pytest.mark.parametrize("model", sorted(fmu_scripts()), ids=sorted(fmu_scripts()))
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_each_fmu_runs_in_libcosim_with_its_defaults(tmp_path, model):
     """Only the SSD's connectors (the documented ports) and the FMU's defaults: no other
     configuration, and libcosim computes what ehst does."""
@@ -119,6 +127,8 @@ def test_each_fmu_runs_in_libcosim_with_its_defaults(tmp_path, model):
     assert np.all(np.isfinite(lib.rows))
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_libcosim_applies_the_first_parameter_set_and_ignores_units(tmp_path, test_fmus):
     """What libcosim ignores, on a system made for the purpose: the second binding of
     'src' (scale = 3) and the m/s -> m mismatch of speed -> g.u, which ehst refuses."""
@@ -135,6 +145,8 @@ def test_libcosim_applies_the_first_parameter_set_and_ignores_units(tmp_path, te
     shutil.rmtree(folder)
 
 
+@pytest.mark.subprocess
+@pytest.mark.libcosim
 def test_a_controller_refuses_another_step_in_libcosim_and_says_why(tmp_path):
     archive = export_ssp(load_scenario(PAPER, [("simulation.stop_time", 0.01)]),
                          tmp_path / "paper.ssp")

@@ -28,12 +28,12 @@ import os
 import tempfile
 
 import pytest
-from reliability_kit import PAPER_SCENARIO, import_fmu_harness
+from fmu_harness import FmuHarness
+from reliability_kit import PAPER_SCENARIO
 
 from ehst.cosim import load_scenario, resolve_system, simulate
 from ehst.fmi.build import builtin_fmu
 
-FmuHarness = import_fmu_harness()
 MB = 2 ** 20
 PAGE = os.sysconf("SC_PAGE_SIZE")
 
@@ -103,6 +103,7 @@ def _fifty_alive_then_freed(path) -> int:
     return peak
 
 
+@pytest.mark.slow
 def test_fifty_instances_alive_then_freed(plant_fmu, private_tmp):
     _stepped_plant(plant_fmu).close()  # warm-up: first load, imports, numpy/scipy caches
     gc.collect()
@@ -119,6 +120,7 @@ def test_fifty_instances_alive_then_freed(plant_fmu, private_tmp):
     assert list(private_tmp.iterdir()) == []  # every extraction folder removed
 
 
+@pytest.mark.slow
 def test_hundred_instantiate_step_free_cycles(plant_fmu, private_tmp):
     _stepped_plant(plant_fmu).close()
     gc.collect()
