@@ -56,3 +56,26 @@ def test_resume_from_a_checkpoint_gives_the_uninterrupted_rows(scenario_file, tm
     assert_array_equal(resumed.rows, expected)
     assert csv.read_bytes() == (tmp_path / "full.csv").read_bytes()
     assert latest_checkpoint(folder).step == 40
+
+
+def test_a_resumed_run_keeps_the_interlock_hold_counter(scenario_file, tmp_path):
+    # i.x grows: beyond max from t = 6 ms on, trip once held 10 ms; the checkpoint at step 10
+    # falls inside the hold. A resume that restarted the counter there would trip 4 ms late.
+    overrides = ["interlocks.limit=[{variable = 'i.x', max = 1e-6, hold_time = 0.01}]"]
+    system = resolve_system(load_scenario(scenario_file("delay_gain_integrator", overrides)))
+    with simulate(system) as full:
+        assert full.interlock is not None
+        expected_time, expected_held = full.interlock.time, full.interlock.held
+        beyond = full.time[full.column("i.x") > 1e-6]
+    assert beyond[0] < 0.010 < expected_time  # the checkpoint is inside the hold
+    folder = tmp_path / "checkpoints"
+    policy = Checkpointing(folder, 10, fingerprint(system))
+    stopped = simulate(system, stop=StopAt(12), spool_dir=folder / "rows",
+                       checkpoint_policy=policy)
+    assert stopped.stopped_by == "test" and stopped.interlock is None
+    checkpoint = latest_checkpoint(folder)
+    assert checkpoint.step == 10 and checkpoint.interlock_counts.max() > 0
+    resumed = simulate(system, spool_dir=folder / "rows", resume=checkpoint)
+    assert resumed.interlock is not None
+    assert resumed.interlock.time == pytest.approx(expected_time, abs=1e-12)
+    assert resumed.interlock.held == pytest.approx(expected_held, abs=1e-12)

@@ -2,14 +2,17 @@
 
 A checkpoint taken at communication point ``t_k`` (before the FMUs step from it) holds
 every FMU's state serialised by ``fmi2SerializeFMUstate`` (after its step to ``t_k``), the
-master's state (``k``, the value buffer of connected outputs it holds) and the recorder's
+master's state (``k``, the value buffer of connected outputs it holds, the interlocks' hold
+counters and onset readings) and the recorder's
 position (rows recorded, bytes of the CSV, rows of the spool), plus a fingerprint of what ran
 (scenario text, --set and --swap values, FMU files, step size, stop time) so that a resume of
 something else is refused.
 
 File: ``<folder>/checkpoint-<k>.npz`` (numpy's zip of arrays, read with
 ``allow_pickle=False``): ``meta`` (UTF-8 JSON), ``values`` (float64), ``state<i>`` (uint8, the
-i-th component's serialised state). Written to a temporary name, fsynced, then renamed: a
+i-th component's serialised state), ``interlock_counts`` (int64) and ``interlock_onset``
+(float64; both absent in files written before they were kept: a resume from such a file starts
+the hold counters from 0). Written to a temporary name, fsynced, then renamed: a
 checkpoint file is complete or absent. The recorder's files are fsynced before it, so the rows
 it points to are on disk. Older checkpoint files are removed once the new one is in place.
 """
@@ -39,6 +42,8 @@ class Checkpoint:
     values: np.ndarray  # the master's value buffer (connected and recorded scalars)
     states: tuple[bytes, ...]  # serialised FMU state, one per component in system order
     fingerprint: dict  # what ran (see fingerprint())
+    interlock_counts: np.ndarray | None = None  # Interlocks.state(): hold counters (n,)
+    interlock_onset: np.ndarray | None = None  # and onset readings (n, 8)
 
 
 @dataclass(frozen=True)
@@ -103,6 +108,9 @@ def write_checkpoint(folder: Path, checkpoint: Checkpoint) -> Path:
               "values": np.asarray(checkpoint.values, dtype=float)}
     for i, state in enumerate(checkpoint.states):
         arrays[f"state{i}"] = np.frombuffer(state, dtype=np.uint8)
+    if checkpoint.interlock_counts is not None:
+        arrays["interlock_counts"] = np.asarray(checkpoint.interlock_counts, dtype=np.int64)
+        arrays["interlock_onset"] = np.asarray(checkpoint.interlock_onset, dtype=float)
     with open(partial, "wb") as handle:
         np.savez(handle, **arrays)
         handle.flush()
@@ -137,8 +145,11 @@ def read_checkpoint(path: Path) -> Checkpoint:
             while f"state{len(states)}" in data.files:
                 states.append(bytes(data[f"state{len(states)}"]))
             values = np.array(data["values"])
+            kept = "interlock_counts" in data.files
+            counts = np.array(data["interlock_counts"]) if kept else None
+            onset = np.array(data["interlock_onset"]) if kept else None
         return Checkpoint(int(meta["step"]), int(meta["rows"]), int(meta["csv_bytes"]), values,
-                          tuple(states), meta["fingerprint"])
+                          tuple(states), meta["fingerprint"], counts, onset)
     except (OSError, KeyError, ValueError) as error:
         raise ValueError(f"{path}: not a readable checkpoint ({error})") from None
 

@@ -13,6 +13,11 @@ values every FMU reported at ``t_k``, after the row there was recorded):
     A watched variable (an output, or an input driven by a connection) outside
     ``[min, max]`` (``max_abs``: ``[-max_abs, max_abs]``) on any element.
 
+A limit on a redundancy residual of a DofMapping (``stroke_residual``, ``velocity_residual``,
+``acceleration_residual``; docs/model.md, "Redundancy residual") also names the likely faulty
+channel in its trip message (:func:`ehst.physics.redundancy.likely_channel`), from the
+mapping's readings at the trip and where the residual first went beyond its limit.
+
 A pose-error bound or a limit with ``hold_time`` trips only once its quantity has been beyond
 the limit at every communication point over at least ``hold_time`` (s): at the first ``t_k``
 with the quantity beyond at ``t_k-m .. t_k``, ``m = ceil(hold_time / h)``. A NaN quantity is
@@ -30,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.kinematics import AXES
+from ..physics.redundancy import likely_channel
 from .plan import Plan
 from .system import System, Watched
 
@@ -63,6 +69,7 @@ class InterlockTrip:
     model: str
     unit: str | None
     detail: str
+    diagnosis: str = ""  # e.g. the likely faulty channel of a redundancy residual
 
     def describe(self) -> str:
         """One line: which interlock, when, which value against which limit."""
@@ -75,7 +82,9 @@ class InterlockTrip:
         what = self.variable if not self.detail else f"{self.variable} = {self.detail}"
         held = (f" (beyond it for {self.held:.6g} s, hold_time {self.hold_time:.6g} s)"
                 if self.hold_time > 0 else "")
-        return head + f"{what} = {self.value:.6g}{unit}, {_bound_text(self, unit)}{held}"
+        diagnosis = f"; {self.diagnosis}" if self.diagnosis else ""
+        return (head + f"{what} = {self.value:.6g}{unit}, {_bound_text(self, unit)}{held}"
+                + diagnosis)
 
 
 def _bound_text(trip: InterlockTrip, unit: str) -> str:
@@ -99,6 +108,13 @@ class _Bound:
     component: int
     unit: str | None
     hold_time: float
+    readings: tuple[int, ...] = ()  # slots of the 8 readings behind a redundancy residual
+    pattern: int = 0  # its pattern: 0 scissor, 1 twist
+
+
+#: DofMapping's redundancy residual outputs and the readings (inputs) they are made of
+RESIDUAL_READINGS = {"stroke_residual": "x_act", "velocity_residual": "v_act",
+                     "acceleration_residual": "a_act"}
 
 
 class Interlocks:
@@ -146,6 +162,23 @@ class Interlocks:
         self._excess = np.zeros(n)
         self._counts = np.zeros(n, dtype=np.int64)
         self._counting = False
+        # readings of a residual bound when it first went beyond (for the channel naming)
+        self._onset = np.zeros((n, 8))
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The hold counters (n,) and the residual bounds' onset readings (n, 8): what a
+        checkpoint keeps so that a resumed run trips where the whole run would."""
+        return self._counts.copy(), self._onset.copy()
+
+    def set_state(self, counts, onset) -> None:
+        """Restore :meth:`state` (ValueError if the shapes do not fit these interlocks)."""
+        counts, onset = np.asarray(counts), np.asarray(onset, dtype=float)
+        if counts.shape != self._counts.shape or onset.shape != self._onset.shape:
+            raise ValueError(f"interlock state of {counts.shape[0]} counters: expected "
+                             f"{self._counts.shape[0]}")
+        self._counts[:] = counts
+        self._onset[:] = onset
+        self._counting = bool(self._counts.any())
 
     @property
     def watching(self) -> bool:
@@ -202,17 +235,25 @@ class Interlocks:
         self._counts[~over] = 0
         self._counts[over] += 1
         self._counting = True
+        for i in np.flatnonzero(over & (self._counts == 1)):
+            if self._bounds[i].readings:
+                self._onset[i] = self._values[list(self._bounds[i].readings)]
         due = np.flatnonzero(over & (self._counts > self._hold_steps))
         if not len(due):
             return None
         i = int(due[0])
         bound = self._bounds[i]
         comp = self.system.components[bound.component]
+        diagnosis = ""
+        if bound.readings:
+            diagnosis = likely_channel(bound.pattern, float(self._q[i]),
+                                       self._values[list(bound.readings)],
+                                       self._onset[i]).text
         self.trip = InterlockTrip(
             bound.interlock, bound.key, bound.variable, float(self._q[i]), float(self._low[i]),
             float(self._high[i]), self._time(k), bound.hold_time,
             float(self._counts[i] - 1) * self._h, comp.name, comp.interface.model_name,
-            bound.unit, bound.detail)
+            bound.unit, bound.detail, diagnosis)
         return "interlock"
 
 
@@ -247,10 +288,28 @@ def _bounds(system: System, plan: Plan):
     for limit in spec.limits:
         watched = system.watched_of(limit.variable)
         for i, name in enumerate(watched.names):
+            readings, pattern = _residual_readings(system, plan, watched, i)
             bound = _Bound(limit.key, "limit", name, "", watched.component, watched.units[i],
-                           limit.hold_time)
+                           limit.hold_time, readings, pattern)
             plain.append((_slot(plan, watched, i), None, limit.low, limit.high, bound))
     return differences, plain
+
+
+def _residual_readings(system: System, plan: Plan, watched: Watched,
+                       i: int) -> tuple[tuple[int, ...], int]:
+    """(slots of the 8 connected readings, pattern) if element ``i`` of ``watched`` is a
+    DofMapping redundancy residual, else ((), 0)."""
+    comp = system.components[watched.component]
+    ports = comp.interface.ports
+    residual = next((p for p in ports.values() if watched.vrs[i] in p.vrs), None)
+    reading = ports.get(RESIDUAL_READINGS.get(residual.name if residual else "", ""))
+    if watched.causality != "output" or reading is None or reading.size != 8:
+        return (), 0
+    keys = [(watched.component, vr) for vr in reading.vrs]
+    if not all(key in plan.sources for key in keys):
+        return (), 0
+    return (tuple(plan.slot[plan.sources[key]] for key in keys),
+            residual.vrs.index(watched.vrs[i]))
 
 
 def _unit(component, vr: int) -> str | None:

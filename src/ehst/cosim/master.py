@@ -149,9 +149,9 @@ def simulate(system: System, csv_path: Path | None = None,
         now = t0
         try:
             initialize(system, instances, plan, t0, sim.stop_time, messages)
-            start = 0 if resume is None else restore(instances, plan, resume)
+            start = 0 if resume is None else restore(instances, plan, resume, interlocks)
             taker = None if checkpoint_policy is None else CheckpointTaker(
-                checkpoint_policy, instances, plan, recorder, start)
+                checkpoint_policy, instances, plan, recorder, start, interlocks)
             run = run_jacobi if sim.algorithm == "jacobi" else run_gauss_seidel
             interlock = interlocks.check if interlocks.watching else _never_at
             done = run(instances, plan, recorder, t0, h, n_steps, every, progress,
