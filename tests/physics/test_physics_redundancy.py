@@ -17,10 +17,10 @@ from ehst.physics.redundancy import (
 )
 
 GEOMETRY = actuator_geometry(PlantParameters())
-#: the paper test's pose range (measured over the 10-s run, docs/model.md "Redundancy
-#: residual"): |X|, |Y|, |Z| <= 3.5 mm, rotations <= 20 urad; bounds stated with margin
-TRANSLATION, ROTATION = 5e-3, 5e-5
-FINITE_ROTATION_BOUND = 5e-9  # m, stated in docs/model.md
+#: the paper test's pose range, rounded up (measured over the 10-s run: |X|, |Y|, |Z| <= 3.23
+#: mm, |Rx| <= 4.5 urad; docs/model.md "Redundancy residual"); the bound stated with margin
+TRANSLATION, ROTATION = 3.5e-3, 5e-6
+FINITE_ROTATION_BOUND = 3e-8  # m (the box corners reach 2.25e-8), stated in docs/model.md
 
 
 def test_patterns_span_the_left_null_space_of_the_decomposition():
