@@ -1,6 +1,6 @@
 """Sensor FMU: the actuator transducers between EhstPlant and DofMapping.
 
-Bias, white noise, ADC quantisation and one faulty channel (drop or freeze) on the stroke,
+Bias, white noise, ADC quantisation and one faulty channel (drop, freeze or drift) on the stroke,
 velocity and acceleration of the 8 actuators (ehst.control.sensor). Direct feedthrough: a
 reading is computed from the current inputs when it is read, channel by channel, so the
 block adds no communication-step delay. The noise of step k is a function of (seed, k): the
@@ -32,7 +32,7 @@ class Sensor(EhstSlave):
     """Stroke, velocity and acceleration transducers of the 8 actuators, with faults."""
 
     description = ("Actuator sensors between plant and DOF mapping: bias, white noise, ADC "
-                   "quantisation and a dropped or frozen channel")
+                   "quantisation and a dropped, frozen or drifting channel")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -42,8 +42,11 @@ class Sensor(EhstSlave):
         self.add_parameter("fault_channel", 0, "1", "Faulty channel 1..8 (x1 x2 y1 y2 z1 z2 "
                            "z3 z4); 0 = none")
         self.add_parameter("fault_kind", "none", description="none, drop (the channel reads "
-                           "0) or freeze (it holds its last reading before fault_time)")
+                           "0), freeze (it holds its last reading before fault_time) or drift "
+                           "(its stroke reading drifts at drift_rate)")
         self.add_parameter("fault_time", 0.0, "s", "Time at which the channel fails")
+        self.add_parameter("drift_rate", 0.0, "m/s", "Growth rate of the stroke offset of a "
+                           "drifting channel (fault_kind drift) from fault_time on")
         self.add_parameter("seed", 0, "1", "Seed of the noise (0 .. 2^31-1); the noise of "
                            "step k depends on (seed, k) only")
         diagonal = np.eye(8, dtype=bool)
@@ -93,7 +96,8 @@ class Sensor(EhstSlave):
         if s.fault_active(self.time):
             if self.held is None:  # failed at (or before) the start: holds the first reading
                 self.held = reading[:, s.fault_channel - 1].copy()
-            reading = faulty_reading(reading, s.fault_channel, s.fault_kind, self.held)
+            reading = faulty_reading(reading, s.fault_channel, s.fault_kind, self.held,
+                                     s.drift_rate * (self.time - s.fault_time))
         self.x_meas[:] = reading[0]
         self.v_meas[:] = reading[1]
         self.a_meas[:] = reading[2]

@@ -32,6 +32,10 @@ DECOMPOSITION = np.array([
     [0, 0, 1, -1, 1, 0],
     [0, 0, 1, 1, 1, 0],
 ], dtype=float)
+# the redundancy residual written out by hand: scissor x1 - x2 - y1 + y2, twist z1 - z2 + z3 - z4
+RESIDUAL = np.array([[1, -1, -1, 1, 0, 0, 0, 0], [0, 0, 0, 0, 1, -1, 1, -1]], dtype=float)
+RESIDUALS = (("stroke_residual", "x_act"), ("velocity_residual", "v_act"),
+             ("acceleration_residual", "a_act"))
 
 
 def test_synthesis_by_hand_without_a_step(harness):
@@ -72,7 +76,13 @@ def test_dependencies_are_exactly_the_nonzero_pattern(built_fmus):
                                                     for j in np.flatnonzero(row))
     for i, row in enumerate(DECOMPOSITION):
         expected[f"u_act[{i + 1}]"] = sorted(f"u_dof[{j + 1}]" for j in np.flatnonzero(row))
-    assert len(expected) == 26 and deps == expected
+    for output, source in RESIDUALS:
+        for i, row in enumerate(RESIDUAL):
+            expected[f"{output}[{i + 1}]"] = sorted(f"{source}[{j + 1}]"
+                                                    for j in np.flatnonzero(row))
+    assert len(expected) == 32 and deps == expected
+    units = {v.name: v.unit for v in md.modelVariables}
+    assert [units[f"{o}[2]"] for o, _ in RESIDUALS] == ["m", "m/s", "m/s2"]
 
 
 def test_every_output_is_the_hand_written_matrix_product(harness):
@@ -88,6 +98,22 @@ def test_every_output_is_the_hand_written_matrix_product(harness):
     for output, source in (("pose", "x_act"), ("vel", "v_act"), ("acc", "a_act")):
         assert_allclose(fmu.get(output), SYNTHESIS @ inputs[source], rtol=1e-12, atol=1e-15)
     assert_allclose(fmu.get("u_act"), DECOMPOSITION @ u_dof, rtol=1e-12, atol=1e-15)
+    for output, source in RESIDUALS:
+        assert_allclose(fmu.get(output), RESIDUAL @ inputs[source], rtol=1e-12, atol=1e-17)
+
+
+def test_rigid_strokes_give_zero_residual_and_one_offset_channel_reads_its_offset(harness):
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    strokes = DECOMPOSITION @ np.array([1e-3, -2e-3, 5e-4, 1e-4, -2e-4, 3e-4])
+    fmu.set("x_act", strokes)
+    assert np.abs(fmu.get("stroke_residual")).max() <= 1e-18  # rounding of +-1 sums
+    for channel in range(8):
+        faulty = strokes.copy()
+        faulty[channel] += 2.0 ** -12  # exact in binary: the residual is the offset
+        fmu.set("x_act", faulty)
+        assert_allclose(fmu.get("stroke_residual"), RESIDUAL[:, channel] * 2.0 ** -12,
+                        rtol=0, atol=1e-18)
 
 
 def test_nan_input_rejects_the_step_with_a_message(harness):

@@ -96,6 +96,19 @@ def test_a_failed_channel_drops_or_freezes_from_its_fault_time(harness, kind):
         == 0.0
 
 
+def test_a_drifting_channel_reads_its_stroke_off_by_the_rate_times_the_time(harness):
+    fmu = harness("Sensor")
+    fmu.initialize(fault_channel=6, fault_kind="drift", fault_time=0.01, drift_rate=2e-3)
+    readings = _run(fmu, 60)
+    true = np.stack([_true(k) for k in range(60)])
+    error = readings - true
+    # only the stroke of channel 6 is off: 2 mm/s * (t_k - 10 ms) from step 20 on
+    expected = np.where(np.arange(60) >= 20, 2e-3 * (np.arange(60) * 5e-4 - 0.01), 0.0)
+    assert_allclose(error[:, 0, 5], expected, rtol=0, atol=1e-15)
+    error[:, 0, 5] = 0.0
+    assert np.abs(error).max() <= 1e-15
+
+
 def test_a_channel_failed_from_the_start_freezes_at_its_first_reading(harness):
     fmu = harness("Sensor")
     fmu.initialize(fault_channel=8, fault_kind="freeze", fault_time=0.0)
@@ -122,7 +135,7 @@ def test_save_step_restore_step_is_bit_identical(harness):
 
 
 @pytest.mark.parametrize("name, value, expected", [
-    ("fault_kind", "stuck", "expected one of none, drop, freeze"),
+    ("fault_kind", "stuck", "expected one of none, drop, freeze, drift"),
     ("x_noise_rms", -1e-6, "out of range"), ("fault_channel", 9, r"\[0, 8\]"),
     ("a_lsb", float("nan"), "out of range")],
     ids=["kind", "negative-noise", "channel-9", "nan-lsb"])

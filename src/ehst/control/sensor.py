@@ -8,7 +8,9 @@ channel i (actuators x1 x2 y1 y2 z1 z2 z3 z4) at communication step k is
 with n_k standard normal draws that are a function of (seed, k) only: Philox with key
 ``seed`` and counter (0, k, 0, 0), so each step has its own non-overlapping stream and a
 restored step replays the same noise. A faulty channel then reads 0 ("drop") or holds its
-last reading before ``fault_time`` ("freeze"), for all three quantities. docs/model.md,
+last reading before ``fault_time`` ("freeze"), for all three quantities, or its stroke reading
+drifts away from the truth at ``drift_rate`` (m/s) from ``fault_time`` on ("drift": a growing
+offset of one transducer, its velocity and acceleration readings unchanged). docs/model.md,
 "Sensor", gives the reasons.
 """
 
@@ -25,7 +27,7 @@ from .validation import ControlParameterError, check_range
 QUANTITIES = ("x", "v", "a")
 UNITS = ("m", "m/s", "m/s2")
 CHANNELS = 8
-FAULT_KINDS = ("none", "drop", "freeze")
+FAULT_KINDS = ("none", "drop", "freeze", "drift")
 #: a fault time within this of a communication point counts from that point, s
 TIME_TOLERANCE = 1e-9
 SEED_MAX = 2**31 - 1  # an FMI Integer
@@ -47,8 +49,9 @@ class SensorParameters:
     v_bias: float = 0.0  # m/s
     a_bias: float = 0.0  # m/s^2
     fault_channel: int = 0  # -, faulty channel 1..8, 0 = none
-    fault_kind: str = "none"  # none | drop (reads 0) | freeze (holds its last reading)
+    fault_kind: str = "none"  # none | drop (reads 0) | freeze (holds its last reading) | drift
     fault_time: float = 0.0  # s, when the channel fails
+    drift_rate: float = 0.0  # m/s, growth of the stroke offset of a drifting channel
     seed: int = 0  # -, seed of the noise, 0 .. 2^31 - 1
 
     def __post_init__(self):
@@ -65,6 +68,8 @@ class SensorParameters:
             raise ControlParameterError(f"parameter 'fault_kind' = {self.fault_kind!r}: "
                                         f"expected one of {', '.join(FAULT_KINDS)}")
         check_range("fault_time", self.fault_time, 0.0, unit="s", low_inclusive=True)
+        check_range("drift_rate", self.drift_rate, -BIAS_MAX, BIAS_MAX, unit="m/s",
+                    low_inclusive=True)
 
     def per_quantity(self, name: str) -> np.ndarray:
         """(3,) array of ``x_<name>, v_<name>, a_<name>`` (name: noise_rms, lsb, bias)."""
@@ -115,13 +120,17 @@ def healthy_reading(true, noise, bias, lsb) -> np.ndarray:
                     + noise, lsb)
 
 
-def faulty_reading(reading, channel: int, kind: str, held=None) -> np.ndarray:
-    """A copy of ``reading`` (3, 8) with channel (1..8) dropped to 0 or frozen at ``held`` (3,)."""
+def faulty_reading(reading, channel: int, kind: str, held=None,
+                   drift: float = 0.0) -> np.ndarray:
+    """A copy of ``reading`` (3, 8) with channel (1..8) dropped to 0, frozen at ``held`` (3,),
+    or (``"drift"``) with ``drift`` (m) added to its stroke reading."""
     out = np.array(reading, dtype=float)
     if channel and kind == "drop":
         out[:, channel - 1] = 0.0
     elif channel and kind == "freeze":
         out[:, channel - 1] = held
+    elif channel and kind == "drift":
+        out[0, channel - 1] += drift
     return out
 
 
