@@ -3,7 +3,10 @@
 Runs, for the nominal paper scenario and each ``scenarios/faults/*.toml``::
 
     ehst compare SCENARIO --controllers smc,asmc,ismc,aismc,threestate --jobs 2 \
-        --set simulation.stop_time=3 --out OUT/<name>
+        --set simulation.stop_time=3 --set interlocks.enabled=false --out OUT/<name>
+
+(interlocks off: the table shows how far each fault degrades the tracking when nothing stops
+the run; the fault scenarios' redundancy interlock would end a sensor-fault run at its trip)
 
 then reads each ``OUT/<name>/comparison.json`` and prints Markdown tables of the pose-error
 and acceleration-error RMS of the true table motion per axis (pose X, Y, Z in mm and Rx, Ry
@@ -42,7 +45,8 @@ def scenarios() -> dict[str, Path]:
 def command(path: Path, out: Path, stop_time: float, jobs: int) -> list[str]:
     return [sys.executable, "-m", "ehst.cli", "compare", str(path.relative_to(REPO)),
             "--controllers", ",".join(CONTROLLERS), "--jobs", str(jobs),
-            "--set", f"simulation.stop_time={stop_time:g}", "--out", str(out)]
+            "--set", f"simulation.stop_time={stop_time:g}", "--set", "interlocks.enabled=false",
+            "--out", str(out)]
 
 
 def cell(metrics: dict | None, key: str, scale: float, digits: int) -> list[str]:

@@ -70,6 +70,7 @@ class InterlockTrip:
     unit: str | None
     detail: str
     diagnosis: str = ""  # e.g. the likely faulty channel of a redundancy residual
+    action: str = ""  # what the master did after the trip (on_trip = "hold")
 
     def describe(self) -> str:
         """One line: which interlock, when, which value against which limit."""
@@ -82,9 +83,9 @@ class InterlockTrip:
         what = self.variable if not self.detail else f"{self.variable} = {self.detail}"
         held = (f" (beyond it for {self.held:.6g} s, hold_time {self.hold_time:.6g} s)"
                 if self.hold_time > 0 else "")
-        diagnosis = f"; {self.diagnosis}" if self.diagnosis else ""
+        notes = "".join(f"; {note}" for note in (self.diagnosis, self.action) if note)
         return (head + f"{what} = {self.value:.6g}{unit}, {_bound_text(self, unit)}{held}"
-                + diagnosis)
+                + notes)
 
 
 def _bound_text(trip: InterlockTrip, unit: str) -> str:
@@ -301,7 +302,7 @@ def _residual_readings(system: System, plan: Plan, watched: Watched,
     DofMapping redundancy residual, else ((), 0)."""
     comp = system.components[watched.component]
     ports = comp.interface.ports
-    residual = next((p for p in ports.values() if watched.vrs[i] in p.vrs), None)
+    residual = next((p for p in ports.values() if p.vector and watched.vrs[i] in p.vrs), None)
     reading = ports.get(RESIDUAL_READINGS.get(residual.name if residual else "", ""))
     if watched.causality != "output" or reading is None or reading.size != 8:
         return (), 0

@@ -50,6 +50,7 @@ connections; a trip ends the run there just as cleanly, with ``RunResult.interlo
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 import tempfile
 import time as _time
@@ -68,6 +69,7 @@ from .spool import ColumnSpool, TemporaryFolder
 from .stepping import StepFailed, failure_of, initialize, run_gauss_seidel, run_jacobi
 from .stopping import SignalStop
 from .system import System
+from .trip_hold import TripHold
 
 __all__ = ["InterlockTrip", "LogMessage", "RunFailure", "RunResult", "SignalStop", "plan_order",
            "simulate"]
@@ -144,6 +146,7 @@ def simulate(system: System, csv_path: Path | None = None,
             instances.append(FmuInstance(index, comp.name, comp.interface, unzipped[path],
                                        messages))
         plan.bind(instances)
+        hold = TripHold(system, plan, interlocks)
         recorder = Recorder(plan.columns, spool, csv_path, flush_seconds, resume=None
                             if resume is None else (resume.rows, resume.csv_bytes))
         now = t0
@@ -153,7 +156,8 @@ def simulate(system: System, csv_path: Path | None = None,
             taker = None if checkpoint_policy is None else CheckpointTaker(
                 checkpoint_policy, instances, plan, recorder, start, interlocks)
             run = run_jacobi if sim.algorithm == "jacobi" else run_gauss_seidel
-            interlock = interlocks.check if interlocks.watching else _never_at
+            interlock = (hold.check if hold.holding else interlocks.check
+                         if interlocks.watching else _never_at)
             done = run(instances, plan, recorder, t0, h, n_steps, every, progress,
                        interlock, stop or _never, start, taker)
             if done == n_steps:
@@ -179,6 +183,8 @@ def simulate(system: System, csv_path: Path | None = None,
             shutil.rmtree(workdir, ignore_errors=True)
     rows = ColumnSpool(spool, 1 + len(plan.columns), recorder.count, owner)
     trip = interlocks.trip if failure is None else None
+    if trip is not None and hold.active:
+        trip = dataclasses.replace(trip, action=hold.note())
     stopped_by = ((stop() or "stop requested") if failure is None and trip is None
                   and done < n_steps else None)
     return RunResult(plan.columns, rows, done, _time.perf_counter() - started, failure,

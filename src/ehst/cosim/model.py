@@ -124,13 +124,18 @@ class InterlockSpec:
     ``pose_error_max`` (6 values in m, m, m, rad, rad, rad, or None: off) bounds
     ``|reference_pose - pose|`` per axis of the ``[metrics]`` signals, tripping after
     ``hold_time`` (s) beyond it; ``limits`` bound other variables. A non-finite value on a
-    connection always trips, whatever this says.
+    connection always trips, whatever this says. ``on_trip``: ``"stop"`` ends the run at the
+    trip; ``"hold"`` brings the reference to rest at its pose at the trip over ``ramp_time``
+    (s), holds it ``settle_time`` (s) more, then ends the run.
     """
 
     enabled: bool = True
     pose_error_max: tuple[float, ...] | None = None
     hold_time: float = 0.0  # s, for pose_error_max
     limits: tuple[LimitSpec, ...] = ()
+    on_trip: str = "stop"
+    ramp_time: float = 0.5  # s
+    settle_time: float = 0.5  # s
 
     @property
     def active(self) -> bool:

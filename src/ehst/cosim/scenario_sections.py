@@ -11,7 +11,9 @@ from .overrides import no_component
 
 METRICS_KEYS = ("enabled", "reference_pose", "pose", "reference_acc", "acc", "band_hz",
                 "start_time")
-INTERLOCK_KEYS = ("enabled", "pose_error_max", "hold_time", "limit")
+INTERLOCK_KEYS = ("enabled", "pose_error_max", "hold_time", "limit", "on_trip", "ramp_time",
+                  "settle_time")
+ON_TRIP = ("stop", "hold")
 LIMIT_KEYS = ("variable", "max_abs", "min", "max", "hold_time")
 GRID_TOLERANCE = 1e-9  # relative: a time that is a whole number of steps up to rounding
 
@@ -89,7 +91,21 @@ class SectionChecks:
             limit = self.limit(item, f"interlocks.limit[{index}]", components)
             if limit is not None:
                 limits.append(limit)
-        return InterlockSpec(enabled, bound, hold, tuple(limits))
+        on_trip = table.get("on_trip", "stop")
+        if on_trip not in ON_TRIP:
+            self.problem("interlocks.on_trip", f"expected one of {', '.join(ON_TRIP)}, got "
+                         f"{on_trip!r}")
+            on_trip = "stop"
+        times = {}
+        for key, default, strict in (("ramp_time", 0.5, True), ("settle_time", 0.5, False)):
+            value = self.number(table, "interlocks", key, default=default)
+            if value is not None and (value <= 0 if strict else value < 0):
+                self.problem(f"interlocks.{key}", f"expected a time {'>' if strict else '>='} "
+                             f"0 (s), got {value!r}")
+                value = None
+            times[key] = default if value is None else float(value)
+        return InterlockSpec(enabled, bound, hold, tuple(limits), on_trip, times["ramp_time"],
+                             times["settle_time"])
 
     def pose_error_bound(self, value) -> tuple[float, ...] | None:
         key = "interlocks.pose_error_max"

@@ -331,6 +331,8 @@ def _watched(scenario, components, by_name, links, problems) -> list[Watched]:
         wanted += [(ref, "interlocks.pose_error_max") for ref in
                    (scenario.metrics.reference_pose, scenario.metrics.pose)]
     wanted += [(limit.variable, f"{limit.key}.variable") for limit in spec.limits]
+    if spec.on_trip == "hold":
+        wanted += _hold_signals(scenario, components, by_name, problems)
     driven = {(link.target, vr) for link in links for vr in link.target_vrs}
     result: dict[str, Watched] = {}
     for ref, key in wanted:
@@ -360,3 +362,29 @@ def _watched(scenario, components, by_name, links, problems) -> list[Watched]:
             ci, str(ref), _columns(components[ci].name, port), port.vrs, port.units,
             port.causality))
     return list(result.values())
+
+
+#: the rates of a reference pose the hold after a trip brings to rest with it, if its
+#: component outputs them (the Reference FMU does)
+HOLD_RATES = ("vel_ref", "acc_ref", "jerk_ref")
+
+
+def _hold_signals(scenario, components, by_name, problems) -> list:
+    """(ref, key) of what ``on_trip = "hold"`` overrides: the [metrics] reference pose (an
+    output of 6) and its component's HOLD_RATES outputs of 6."""
+    source = scenario.source_of("interlocks.on_trip")
+    ref = scenario.metrics.reference_pose if scenario.metrics.enabled else None
+    port = None if ref is None else components[by_name[ref.component]].interface.port(
+        ref.variable)
+    if port is None or port.causality != "output" or port.size != 6:
+        problems.append(Problem(source, "interlocks.on_trip", "'hold' brings the [metrics] "
+                                "reference_pose to rest: expected it to name an output of 6 "
+                                f"(X Y Z Rx Ry Rz), got {str(ref) if ref else 'none'}"))
+        return []
+    interface = components[by_name[ref.component]].interface
+    wanted = [(ref, "interlocks.on_trip")]
+    for name in HOLD_RATES:
+        rate = interface.port(name)
+        if rate is not None and rate.causality == "output" and rate.size == 6:
+            wanted.append((VariableRef(ref.component, name), "interlocks.on_trip"))
+    return wanted

@@ -88,10 +88,10 @@ def likely_channel(pattern: int, residual: float, readings_now, readings_before)
     moved = len(unchanged) < len(group)
     if len(unchanged) == 1 and moved:
         i = unchanged[0]
-        how = "reads 0 (dropped)" if now[i] == 0.0 else "reading stale (frozen)"
+        how = "it reads 0 (dropped)" if now[i] == 0.0 else "its reading is stale (frozen)"
         return Suspect(pattern, (ACTUATORS[i],),
-                       f"likely channel {ACTUATORS[i]}: its {how} while the other "
-                       f"{GROUP_NAMES[pattern]} moved")
+                       f"likely channel {ACTUATORS[i]}: {how} while the other "
+                       f"{GROUP_NAMES[pattern].split()[0]} actuators moved")
     sign = 1.0 if residual >= 0.0 else -1.0
     high = tuple(ACTUATORS[i] for i in group if coefficients[i] * sign > 0)
     low = tuple(ACTUATORS[i] for i in group if coefficients[i] * sign < 0)
