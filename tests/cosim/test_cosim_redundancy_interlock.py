@@ -48,7 +48,7 @@ def test_each_sensor_fault_trips_in_its_stated_time_naming_z1(name):
 @pytest.mark.parametrize("channel", range(1, 9), ids=ACTUATORS)
 def test_a_frozen_channel_is_named_for_each_of_the_eight(channel):
     with _run(SCENARIOS / "faults" / "frozen_channel.toml",
-              [("components.sensor.parameters.fault_channel", channel)]) as result:
+              [("sensor.fault_channel", channel)]) as result:
         trip = result.interlock
         assert trip is not None, "no trip"
         assert trip.variable == f"mapping.stroke_residual[{1 if channel <= 4 else 2}]"
