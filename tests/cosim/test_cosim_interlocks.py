@@ -254,6 +254,9 @@ def test_hold_counter_restarts_when_the_quantity_comes_back_within_its_limit(sce
     ("interlocks.limit=[{variable = 'src.y', max_abs = 1.0, unit = 'm'}]",
      "interlocks.limit[0].unit: unknown key: expected one of variable, max_abs, min, max, "
      "hold_time"),
+    ("interlocks.on_trip='park'", "interlocks.on_trip: expected one of stop, hold, got 'park'"),
+    ("interlocks.ramp_time=0", "interlocks.ramp_time: expected a time > 0 (s), got 0"),
+    ("interlocks.settle_time=-1", "interlocks.settle_time: expected a time >= 0 (s), got -1"),
 ])
 def test_interlock_table_problems_name_file_key_and_expectation(scenario_file, override,
                                                               expected):
@@ -328,3 +331,11 @@ def test_the_paper_scenario_lab_limits_change_no_result():
     assert load_scenario(paper).interlocks.active
     assert runs["true"].complete and runs["false"].complete
     assert_array_equal(runs["true"].rows, runs["false"].rows)
+
+
+def test_hold_needs_a_reference_pose_output_of_six(scenario_file):
+    # counter_gain_pair has no [metrics]: nothing to bring to rest
+    path = scenario_file("counter_gain_pair", ["interlocks.on_trip='hold'"])
+    with pytest.raises(ScenarioError, match="interlocks.on_trip: 'hold' brings the \\[metrics\\] "
+                       "reference_pose to rest: expected it to name an output of 6"):
+        resolve_system(load_scenario(path))
