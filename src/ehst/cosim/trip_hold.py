@@ -49,10 +49,12 @@ class TripHold:
         ref = system.scenario.metrics.reference_pose
         component = system.index(ref.component)
         names = [str(ref)] + [f"{ref.component}.{n}" for n in HOLD_RATES]
-        signals = [system.watched_of(n) for n in names if any(w.ref == n for w in
-                                                                system.watched)]
-        self._slots = np.array([[plan.slot[(component, vr)] for vr in w.vrs]
-                                for w in signals], dtype=np.intp)  # (1..4, 6)
+        watched = {w.ref for w in system.watched}
+        # kind 0 pose, 1 velocity, 2 acceleration, 3 jerk: the rows of rest_ramp
+        self._kinds = [kind for kind, name in enumerate(names) if name in watched]
+        self._slots = np.array([[plan.slot[(component, vr)] for vr in
+                                 system.watched_of(names[kind]).vrs]
+                                for kind in self._kinds], dtype=np.intp)  # (1..4, 6)
         self._values = plan.values
         self._start = np.zeros((3, 6))
         self._now = 0.0
@@ -72,7 +74,7 @@ class TripHold:
             k_time = self._now
             ramp = rest_ramp(self._start[0], self._start[1], self._start[2], self._start[0],
                              self._ramp, k_time)
-            self._values[self._slots] = ramp[:len(self._slots)]
+            self._values[self._slots] = ramp[self._kinds]
         return 0
 
     def check(self, k: int) -> str | None:
@@ -95,7 +97,9 @@ class TripHold:
     def _begin(self, k: int) -> None:
         rows = self._values[self._slots]
         self._start[:] = 0.0
-        self._start[:min(3, len(rows))] = rows[:3]
+        for row, kind in zip(rows, self._kinds, strict=True):
+            if kind < 3:
+                self._start[kind] = row
         self.held_pose = rows[0].copy()
         self.active = True
         self._begun = k
