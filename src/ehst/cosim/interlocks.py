@@ -53,7 +53,8 @@ class InterlockTrip:
     ``non_finite`` for the always-on check); ``variable`` the scalar (``plant.x_act[3]``; for
     a pose error ``pose_error[Z]``, with ``detail`` naming the two signals); ``low``/``high``
     the limit (SI unit ``unit``); ``time`` (s) the communication point; ``held`` (s) how long
-    the quantity had been beyond the limit.
+    the quantity had been beyond the limit; ``diagnosis`` the likely faulty channel of a
+    redundancy-residual trip; ``action`` what ``on_trip = "hold"`` did after it.
     """
 
     interlock: str
@@ -304,7 +305,8 @@ def _residual_readings(system: System, plan: Plan, watched: Watched,
     ports = comp.interface.ports
     residual = next((p for p in ports.values() if p.vector and watched.vrs[i] in p.vrs), None)
     reading = ports.get(RESIDUAL_READINGS.get(residual.name if residual else "", ""))
-    if watched.causality != "output" or reading is None or reading.size != 8:
+    if (watched.causality != "output" or reading is None or reading.size != 8
+            or residual.size != 2):
         return (), 0
     keys = [(watched.component, vr) for vr in reading.vrs]
     if not all(key in plan.sources for key in keys):
