@@ -4,7 +4,8 @@ Each runs for 0.4 s with its interlocks off (the event faults start at 0.2 s; th
 and the leak are there from the start) next to the nominal paper scenario, and the pose error
 of the TRUE motion over 0.2-0.4 s must grow by a stated factor. The factors are below the
 measured ratios (in the table below, measured on this plant with AISMC) with a margin; the
-runs are deterministic, so the margin covers only changes of the model, not chance. """
+runs are deterministic, so the margin covers only changes of the model, not chance.
+"""
 
 from __future__ import annotations
 
