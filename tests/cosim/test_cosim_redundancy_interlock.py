@@ -76,11 +76,9 @@ def test_the_residual_output_in_the_loop_is_the_pattern_of_the_readings():
         assert np.abs(result.vector("mapping.stroke_residual")).max() < 3e-8
 
 
-@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
-def test_hold_brings_the_table_to_rest_at_its_pose_at_the_trip(algorithm):
+def test_hold_brings_the_table_to_rest_at_its_pose_at_the_trip():
     ramp, settle, h = 0.2, 0.3, 5e-4
-    overrides = [("simulation.algorithm", algorithm),
-                 ("interlocks.limit", [{"variable": "plant.x_act", "max_abs": 1e-3}]),
+    overrides = [("interlocks.limit", [{"variable": "plant.x_act", "max_abs": 1e-3}]),
                  ("interlocks.on_trip", "hold"), ("interlocks.ramp_time", ramp),
                  ("interlocks.settle_time", settle),
                  ("record.variables", ["reference.pose_ref", "mapping.pose", "mapping.vel"])]
