@@ -100,3 +100,26 @@ def test_hold_brings_the_table_to_rest_at_its_pose_at_the_trip():
         assert np.abs(vel[late, :3]).max() < 1e-4
         # before the trip the reference was moving: the hold changed it
         assert np.abs(vel[at_trip, :3]).max() > 1e-3
+
+
+def test_hold_under_jacobi_holds_the_reference_and_the_pose_stays_near_it():
+    # the paper gains diverge under jacobi (docs/results.md, "Under Jacobi"): its tuned gains,
+    # which at rest chatter at ~3 mm/s (measured), so only the pose is checked, 10x looser
+    ramp, settle, h = 0.2, 0.3, 5e-4
+    overrides = [("simulation.algorithm", "jacobi"), ("controller.c1", 150.0),
+                 ("controller.c2", 7500.0), ("controller.c3", 3e5), ("controller.gamma", 200.0),
+                 ("controller.valve_compensation", False),
+                 ("interlocks.limit", [{"variable": "plant.x_act", "max_abs": 1e-3}]),
+                 ("interlocks.on_trip", "hold"), ("interlocks.ramp_time", ramp),
+                 ("interlocks.settle_time", settle),
+                 ("record.variables", ["reference.pose_ref", "mapping.pose"])]
+    with _run(SCENARIOS / "paper_random.toml", overrides, stop=3.0) as result:
+        trip = result.interlock
+        assert trip is not None and "held" in trip.action
+        t, ref, pose = result.time, result.vector("reference.pose_ref"), result.vector(
+            "mapping.pose")
+        held = ref[np.flatnonzero(np.isclose(t, trip.time, atol=h / 2))[0]]
+        settled = t >= trip.time + ramp
+        assert_array_equal(ref[settled], np.broadcast_to(held, ref[settled].shape))
+        late = t >= trip.time + ramp + settle - 0.1
+        assert np.abs(pose[late, :3] - held[:3]).max() < 1e-4  # 61 um measured
