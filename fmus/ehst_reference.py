@@ -55,8 +55,11 @@ class Reference(EhstSlave):
         self.add_output("jerk_ref", 6, pose_units("/s3"), "Jerk reference")
         self.add_output("peak_stroke", 6, pose_units(), "Peak |pose| the signal needs "
                         "(records; 0 otherwise)")
+        # the four references are consecutive in their port pool: one (4, 6) view of them
+        self._references = _rows_view(self.pose_ref, self.vel_ref, self.acc_ref, self.jerk_ref)
         self.signal_model = None
         self.time = 0.0
+        self.step = 0.0  # s, the step the signal is tabulated for (0: none yet)
 
     def initialize(self):
         names = {f.name for f in dataclasses.fields(ReferenceParameters)}
@@ -66,27 +69,40 @@ class Reference(EhstSlave):
         for axis in "xyz":
             values[f"record_{axis}"] = getattr(self, f"record_{axis}") or None
         self.signal_model = ReferenceSignal(ReferenceParameters(**values))
+        self.step = 0.0  # a new signal: tabulated at the next step
         if self.signal_model.peak_stroke is not None:
             self.peak_stroke[:] = self.signal_model.peak_stroke
         self._publish(self.time)
 
     def _publish(self, t):
-        pose, vel, acc, jerk = self.signal_model.at(t)
-        self.pose_ref[:] = pose
-        self.vel_ref[:] = vel
-        self.acc_ref[:] = acc
-        self.jerk_ref[:] = jerk
+        self.signal_model.into(t, self._references)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.time = start_time
 
     def advance(self, t, h):
+        if not self.step:  # the first step: a random signal is tabulated on its time grid
+            self.step = h  # (a look-up per step after; other times are evaluated directly)
+            self.signal_model.tabulate(h)
         self.time = t + h
         self._publish(self.time)
 
     def get_internal_state(self):
-        return {"time": self.time}
+        return {"time": self.time, "step": self.step}
 
     def set_internal_state(self, state):
         self.time = state["time"]
+        self.step = state.get("step", 0.0)
+        if self.step:  # publish from the table, as the saved instance did
+            self.signal_model.tabulate(self.step)
         self._publish(self.time)
+
+
+def _rows_view(*ports):
+    """One (len(ports), n) array whose rows are the given consecutive port arrays (n,)."""
+    first = ports[0]
+    start = (first.ctypes.data - first.base.ctypes.data) // first.itemsize
+    view = first.base[start:start + first.size * len(ports)].reshape(len(ports), first.size)
+    if any(view[i].ctypes.data != port.ctypes.data for i, port in enumerate(ports)):
+        raise ValueError("the reference ports are not consecutive in their pool")
+    return view

@@ -8,7 +8,14 @@ Each FMU carries, in its ``resources/``:
   modules ``slave``, ``ports``, ``description``, ``units``, ``controller_slave``) vendored
   as the package ``ehst_<hash>_<script>`` (one per FMU); the script's ``from ehst.`` imports
   are rewritten to it;
-* ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``.
+* ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``;
+* the bytecode of every Python file for the building interpreter, as unchecked hash-based
+  ``__pycache__/*.pyc`` files (PEP 552): an FMU is extracted into a fresh folder for every
+  run, and without them each run compiled every imported source again (0.1-0.3 s of a run;
+  another Python version ignores them and compiles as before).
+
+The Linux shared library pythonfmu writes is repaired (:mod:`ehst.fmi.exit_patch`): as
+written, it corrupts the host's heap at process exit.
 
 ``<hash>`` is derived from the sources, and the GUID from the whole FMU content, so rebuilding
 the same source gives the same GUID. The archive itself is written with fixed timestamps.
@@ -17,7 +24,9 @@ the same source gives the same GUID. The archive itself is written with fixed ti
 from __future__ import annotations
 
 import hashlib
+import importlib.util
 import os
+import py_compile
 import re
 import shutil
 import sys
@@ -28,6 +37,7 @@ from pathlib import Path
 
 from ..errors import EhstError
 from ..files import write_reproducible_zip
+from .exit_patch import ExitPatchError, is_patched, patch_exit_reset
 
 SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
 FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
@@ -56,8 +66,10 @@ def _vendored_files() -> list[tuple[str, Path]]:
 
 
 def source_hash(script: Path | None = None) -> str:
-    """Short sha256 of the vendored sources (and ``script``, if given)."""
-    digest = hashlib.sha256()
+    """Short sha256 of the vendored sources (and ``script``, if given), of this module and of
+    the library repair (how an FMU is packaged is part of what it is)."""
+    packaging = Path(__file__), Path(__file__).with_name("exit_patch.py")
+    digest = hashlib.sha256(b"".join(path.read_bytes() + b"\0" for path in packaging))
     extra = [(script.name, script)] if script is not None else []
     for rel, path in _vendored_files() + extra:
         digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
@@ -149,13 +161,20 @@ def build_fmu(script: Path, out_dir: Path) -> Path:
     return final
 
 
-def _check_binaries(fmu: Path) -> None:
-    """BuildError unless the archive holds the Linux shared library of its model."""
+def _is_linux_library(name: str) -> bool:
+    return name.startswith("binaries/linux64/") and name.endswith(".so")
+
+
+def _check_binaries(fmu: Path, patched: bool = False) -> None:
+    """BuildError unless the archive holds the Linux shared library of its model (and, with
+    ``patched``, that library has the exit repair of :mod:`ehst.fmi.exit_patch`)."""
     with zipfile.ZipFile(fmu) as archive:
-        if not any(n.startswith("binaries/linux64/") and n.endswith(".so")
-                   for n in archive.namelist()):
+        libraries = [n for n in archive.namelist() if _is_linux_library(n)]
+        if not libraries:
             raise BuildError(f"built '{fmu.name}' without binaries/linux64: pythonfmu's "
                              "export library was not found")
+        if patched and not all(is_patched(archive.read(n)) for n in libraries):
+            raise BuildError(f"'{fmu.name}' has pythonfmu's unrepaired Linux library")
 
 
 def _forget_staged_modules(stage: Path, package: str, module: str) -> None:
@@ -168,9 +187,15 @@ def _forget_staged_modules(stage: Path, package: str, module: str) -> None:
 
 
 def _make_reproducible(raw: Path, out: Path) -> None:
-    """Rewrite the archive: content-derived GUID, no date, sorted entries, fixed timestamps."""
+    """Rewrite the archive: repaired Linux library, content-derived GUID, no date, sorted
+    entries, fixed timestamps."""
     with zipfile.ZipFile(raw) as archive:
         entries = {n: archive.read(n) for n in archive.namelist() if "__pycache__" not in n}
+    for name in [n for n in entries if _is_linux_library(n)]:
+        try:
+            entries[name] = patch_exit_reset(entries[name])
+        except ExitPatchError as error:
+            raise BuildError(f"{raw.name}: {name}: {error}") from error
     description = entries.pop("modelDescription.xml").decode("utf-8")
     description = re.sub(r'\s+generationDateAndTime="[^"]*"', "", description)
     description = re.sub(r'guid="[^"]*"', 'guid="{GUID}"', description, count=1)
@@ -180,8 +205,27 @@ def _make_reproducible(raw: Path, out: Path) -> None:
     guid = "{" + str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest())) + "}"
     description = description.replace('guid="{GUID}"', f'guid="{guid}"')
     entries["modelDescription.xml"] = description.encode()
+    entries.update(_bytecode(entries))  # after the GUID: derived from the sources alone
     write_reproducible_zip(out, [(name, entries[name], zipfile.ZIP_DEFLATED)
                                  for name in sorted(entries)])
+
+
+def _bytecode(entries: dict[str, bytes]) -> dict[str, bytes]:
+    """``{pyc member: bytes}`` of every ``resources/**.py`` member: unchecked hash-based
+    pycs, valid wherever the archive is extracted, whatever the files' times."""
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="ehst_pyc_") as tmp:
+        for name, source in entries.items():
+            if not (name.startswith("resources/") and name.endswith(".py")):
+                continue
+            path = Path(tmp, *name.split("/"))
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(source)
+            cached = Path(importlib.util.cache_from_source(str(path)))
+            py_compile.compile(str(path), cfile=str(cached), doraise=True,
+                               invalidation_mode=py_compile.PycInvalidationMode.UNCHECKED_HASH)
+            out[cached.relative_to(tmp).as_posix()] = cached.read_bytes()
+    return out
 
 
 def build_all(out_dir: Path) -> list[Path]:
@@ -211,8 +255,8 @@ def builtin_fmu(name: str) -> Path:
     target = target_dir / f"{model}.fmu"
     if target.exists():
         try:
-            _check_binaries(target)
-        except (BuildError, zipfile.BadZipFile):  # a broken earlier build: make it again
+            _check_binaries(target, patched=True)
+        except (BuildError, zipfile.BadZipFile):  # a broken or older build: make it again
             target.unlink()
     if not target.exists():
         build_fmu(script, target_dir)
