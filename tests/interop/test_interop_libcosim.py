@@ -4,9 +4,10 @@ child process by ``ehst.ssp.libcosim``).
 libcosim's fixed-step algorithm is ehst's ``jacobi`` (every FMU steps, then all outputs are
 transferred), so with the same FMUs and parameters the two give the same trajectories. Under
 that scheme every direct-feedthrough block (mapping, controller, mapping again) adds one
-step of loop delay: 1.5 ms around the paper loop. The paper's gains are tuned for the
-gauss-seidel order and do not tolerate it; the gains below (lower surface poles, no
-valve-lag inverse) are the ones the libcosim run uses (docs/external-tools.md).
+step of loop delay: 1.5 ms around the paper loop. ``ehst export-ssp --set
+simulation.algorithm=jacobi`` writes that delay into the archive as the controller's
+``loop_delay_steps`` (3), which the controller compensates: the paper's own gains then track
+in libcosim (docs/external-tools.md).
 """
 
 from __future__ import annotations
@@ -25,30 +26,55 @@ from ehst.fmi.build import fmu_scripts
 from ehst.ssp import export_ssp, load_system
 from ehst.ssp.libcosim import LibcosimError, run_libcosim
 
-#: gains for the explicit (jacobi / libcosim) scheme's 3 steps of loop delay
-JACOBI_GAINS = ["controller.c1=150", "controller.c2=7500", "controller.c3=3e5",
-                "controller.gamma=200", "controller.valve_compensation=false"]
 STOP = 0.6  # s: long enough to leave the fade-in, short enough for a 2-core CI
-PAPER_SETTINGS = [f"simulation.stop_time={STOP}", "reference.duration=1.0", *JACOBI_GAINS]
+#: the paper's gains; the only setting for libcosim is the algorithm the archive is for
+PAPER_SETTINGS = [f"simulation.stop_time={STOP}", "reference.duration=1.0",
+                  "simulation.algorithm=jacobi"]
+#: gains whose loop does not amplify last-bit differences (see tolerant_runs)
+TOLERANT = ["controller.c1=150", "controller.c2=7500", "controller.c3=3e5",
+            "controller.gamma=200", "controller.valve_compensation=false"]
 AXES = ("X", "Y", "Z")
 
 
-@pytest.fixture(scope="module")
-def paper_runs(tmp_path_factory):
-    """The paper SSP (0.6 s, jacobi gains) in libcosim, and ehst run on the TOML with
-    --set simulation.algorithm=jacobi: (libcosim result, ehst metrics, ehst CSV rows)."""
-    out = tmp_path_factory.mktemp("paper_libcosim")
-    args = [a for s in PAPER_SETTINGS for a in ("--set", s)]
+def runs(out, settings):
+    """The paper SSP exported for jacobi (the loop_delay_steps ehst computes for jacobi) in
+    libcosim, and ehst run on the TOML with the same --sets:
+    (libcosim result, ehst metrics, ehst CSV rows)."""
+    args = [a for s in settings for a in ("--set", s)]
     assert main(["export-ssp", str(PAPER), "-o", str(out / "paper.ssp"), *args]) == 0
-    lib = run_libcosim(out / "paper.ssp", ["reference.pose_ref", "mapping.pose"],
-                       out / "libcosim.csv", timeout=900)
-    assert main(["run", str(PAPER), "--out", str(out / "ehst"), *args,
-                 "--set", "simulation.algorithm=jacobi"]) == 0
+    lib = run_libcosim(out / "paper.ssp", ["reference.pose_ref", "mapping.pose",
+                                           "plant.pose_true"], out / "libcosim.csv",
+                       timeout=900)
+    assert main(["run", str(PAPER), "--out", str(out / "ehst"), *args]) == 0
     metrics = json.loads((out / "ehst" / "metrics.json").read_text())
     from ehst.cosim.recorder import read_results_csv
 
     columns, rows = read_results_csv(out / "ehst" / "results.csv")
     return lib, metrics, columns, rows
+
+
+@pytest.fixture(scope="module")
+def paper_runs(tmp_path_factory):
+    """The paper's gains."""
+    return runs(tmp_path_factory.mktemp("paper_libcosim"), PAPER_SETTINGS)
+
+
+@pytest.fixture(scope="module")
+def tolerant_runs(tmp_path_factory):
+    """libcosim derives t and h from integer nanoseconds, ehst computes t0 + k h: last-bit
+    differences. The compensated loop with the paper's gains amplifies them (the
+    trajectories part at the micrometre level after about 0.1 s, measured); with these gains
+    they stay at the last bit, and the same transfer order shows as the same trajectory."""
+    return runs(tmp_path_factory.mktemp("tolerant_libcosim"), [*PAPER_SETTINGS, *TOLERANT])
+
+
+def test_the_jacobi_archive_carries_the_loop_delay(tmp_path):
+    archive = export_ssp(load_scenario(PAPER, [("simulation.algorithm", "jacobi"),
+                                               ("simulation.stop_time", 0.01)]),
+                         tmp_path / "paper.ssp")
+    scenario = load_system(archive)
+    # mapping, controller, mapping: three direct-feedthrough hops, with no --set
+    assert dict(scenario.component("controller").parameters)["loop_delay_steps"] == 3
 
 
 @pytest.mark.subprocess
@@ -60,10 +86,21 @@ def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
     error = lib.vector("reference.pose_ref")[:, :3] - lib.vector("mapping.pose")[:, :3]
     rms = np.sqrt(np.mean(error ** 2, axis=0))
     ours = [metrics["pose_error"][axis]["rms"] for axis in AXES]
-    # the agreement asked of libcosim: pose-error RMS on X, Y, Z within 1 % of ehst's jacobi run
-    assert_allclose(rms, ours, rtol=0.01)
-    # and, stronger: the same trajectories (same FMUs, same transfer order; the measured
-    # difference is 0; 1e-12 m allows for floating-point reordering only)
+    # pose-error RMS on X, Y, Z as ehst's jacobi run. Not to 1 %: the compensated loop with
+    # the paper's gains is chaotic at the micrometre level (measured: ehst's own jacobi run
+    # with the payload mass changed by 4e-16 relative moves it by 0.5 / 0.7 / 3.4 % over
+    # 0.3 s), and libcosim's nanosecond time base differs from ehst's in the last bit;
+    # 20 % is the spread measured over 0.6 s (17 / 10 / 1.5 %)
+    assert_allclose(rms, ours, rtol=0.2)
+
+
+@pytest.mark.subprocess
+@pytest.mark.libcosim
+@pytest.mark.slow
+def test_libcosim_steps_the_same_trajectory_as_ehst_jacobi(tolerant_runs):
+    lib, _, columns, rows = tolerant_runs
+    # same FMUs, same transfer order; the measured difference is below 1e-16 m; 1e-12 m
+    # allows for floating-point reordering only
     pose = rows[:, [1 + columns.index(f"mapping.pose[{k}]") for k in range(1, 7)]]
     assert_allclose(lib.vector("mapping.pose"), pose, rtol=0, atol=1e-12)
 
@@ -74,20 +111,42 @@ def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
 def test_the_loop_tracks_in_libcosim(paper_runs):
     lib, _, _, _ = paper_runs
     reference = lib.vector("reference.pose_ref")[:, :3]
-    error = reference - lib.vector("mapping.pose")[:, :3]
+    error = reference - lib.vector("plant.pose_true")[:, :3]  # the table's true motion
     ratio = np.sqrt(np.mean(error ** 2, axis=0)) / np.sqrt(np.mean(reference ** 2, axis=0))
-    # tracking: the error is a small fraction of the motion on every excited axis (the
-    # gauss-seidel loop gets about 0.1 %; 3 steps of delay cost accuracy but not stability)
-    assert np.all(ratio < 0.25), ratio
+    # the paper's accuracy: below 1 % of the motion on every excited axis (gauss-seidel
+    # gets about 0.1-0.3 %; compensated, the 3 steps of delay cost a factor of about 2)
+    assert np.all(ratio < 0.01), ratio
     assert np.all(np.isfinite(lib.rows))
+
+
+def test_the_carried_loop_delay_is_what_makes_the_paper_gains_track_under_jacobi():
+    """Why the archive carries the loop delay: uncompensated, the paper's gains track an
+    order of magnitude worse under jacobi (the table's true pose; docs/external-tools.md)."""
+    rms = []
+    for extra in ([], [("controller.loop_delay_steps", 0),
+                       ("controller.measurement_delay_steps", 0),
+                       ("controller.delay_identification", False)]):
+        scenario = load_scenario(PAPER, [("simulation.stop_time", 0.3),
+                                         ("reference.duration", 1.0),
+                                         ("simulation.algorithm", "jacobi"), *extra,
+                                         ("record.variables", ["plant.pose_true"])])
+        result = simulate(resolve_system(scenario))
+        error = (result.vector("reference.pose_ref")[:, :3]
+                 - result.vector("plant.pose_true")[:, :3])
+        rms.append(np.sqrt(np.mean(error ** 2, axis=0)))
+    compensated, uncompensated = rms
+    assert np.all(uncompensated > 3.0 * compensated), (compensated, uncompensated)
 
 
 @pytest.mark.parametrize("identify", [False, True])
 def test_paper_gains_need_the_delay_compensated_under_jacobi(identify):
-    """Why the libcosim run needs other gains or the delay compensated: the paper's own
-    diverge under jacobi unless the controller identifies (or is told) the loop delay."""
+    """The paper's own gains diverge under jacobi unless the controller identifies (or is
+    told) the loop delay: here it is not told (both delays 0, where the master would set
+    3 and 1)."""
     scenario = load_scenario(PAPER, [("simulation.stop_time", 0.2),
                                      ("simulation.algorithm", "jacobi"),
+                                     ("controller.loop_delay_steps", 0),
+                                     ("controller.measurement_delay_steps", 0),
                                      ("controller.delay_identification", identify),
                                      ("interlocks.pose_error_max", 1.0),  # no trip
                                      ("record.variables", ["mapping.pose"])])

@@ -1,5 +1,5 @@
 """``ehst`` commands on FMUs and SSP archives: ``build`` (and ``--cross-check DIR``),
-``export-ssp``, ``info`` and ``validate``.
+``export-ssp``, ``export-fmu``, ``info`` and ``validate``.
 
 Exit codes as ``ehst``: 0 done; 1 problems found (``validate``) or a failure (``build``); 2 a
 usage or input error (a scenario that does not check, a file that is no FMU).
@@ -28,7 +28,8 @@ def register_build(subparsers) -> None:
 
 
 def register(subparsers) -> None:
-    """Add ``export-ssp``, ``info`` and ``validate`` to an argparse subparsers object."""
+    """Add ``export-ssp``, ``export-fmu``, ``info`` and ``validate`` to an argparse
+    subparsers object."""
     export = subparsers.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive")
     export.add_argument("scenario", type=Path, help="scenario TOML file (or .ssp/.ssd)")
     export.add_argument("-o", "--output", type=Path, default=None,
@@ -38,6 +39,20 @@ def register(subparsers) -> None:
     export.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
                         help="replace a component's FMU before export")
     export.set_defaults(handler=export_ssp_command)
+    container = subparsers.add_parser("export-fmu", help="write a scenario as one FMU "
+                                      "(an FMU container of its FMUs)")
+    container.add_argument("scenario", type=Path, help="scenario TOML file (or .ssp/.ssd)")
+    container.add_argument("-o", "--output", type=Path, default=None,
+                           help="FMU to write (default <scenario name>.fmu)")
+    container.add_argument("--expose", default="", metavar="COMP.PARAM,...",
+                           help="parameters made settable from the host")
+    container.add_argument("--parallel", action="store_true",
+                           help="parallel mode (ehst's jacobi) instead of sequential")
+    container.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
+                           dest="overrides", help="override a value before export")
+    container.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
+                           help="replace a component's FMU before export")
+    container.set_defaults(handler=export_fmu_command)
     info = subparsers.add_parser("info", help="list an FMU's ports, parameters and units")
     info.add_argument("fmu", type=Path, help=".fmu file")
     info.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -62,6 +77,24 @@ def export_ssp_command(args) -> int:
         print(export_ssp(scenario, out))
     except (EhstError, OSError) as error:
         return report_input_error(error)
+    return 0
+
+
+def export_fmu_command(args) -> int:
+    """``ehst export-fmu SCENARIO -o loop.fmu``: print the order, the delayed links and the
+    FMU's path."""
+    from ..fmi.container import export_fmu
+
+    expose = [name.strip() for name in args.expose.split(",") if name.strip()]
+    try:
+        scenario = load_any(args.scenario, args.overrides, args.swap)
+        out = args.output if args.output is not None else Path(args.scenario.stem + ".fmu")
+        plan = export_fmu(scenario, out, expose, sequential=not args.parallel)
+    except (EhstError, OSError) as error:
+        return report_input_error(error)
+    for line in plan.describe():
+        print(line)
+    print(out)
     return 0
 
 

@@ -206,6 +206,7 @@ class ReferenceSignal:
         p = params if params is not None else ReferenceParameters()
         self.params = p
         self.peak_stroke = None  # (6,) m|rad, only for records
+        self.record_step = None  # s, the records' sample step, only for records
         if p.signal == "random":
             self._active = [AXES.index(d) for d in p.dofs]
             self._source = _random_multisine(p, self._active)
@@ -235,6 +236,7 @@ class ReferenceSignal:
                          else a)
         self._table, self._table_step, self._period = None, None, 1
         if p.signal == "record":
+            self.record_step = sample_dt
             self.peak_stroke = self.peak_pose(self.duration, dt=0.25 * sample_dt)
         if p.signal == "random" and self.duration is not None:
             self._normalise_rms(p.rms)

@@ -8,9 +8,10 @@ import math
 from ..physics.kinematics import AXES
 from .model import InterlockSpec, LimitSpec, MetricsSpec
 from .overrides import no_component
+from .spectrum_keys import SPECTRUM_KEYS, spectrum_fields
 
 METRICS_KEYS = ("enabled", "reference_pose", "pose", "reference_acc", "acc", "band_hz",
-                "start_time")
+                "start_time") + SPECTRUM_KEYS
 INTERLOCK_KEYS = ("enabled", "pose_error_max", "hold_time", "limit", "on_trip", "ramp_time",
                   "settle_time")
 ON_TRIP = ("stop", "hold")
@@ -59,8 +60,10 @@ class SectionChecks:
                          f"got {start!r}")
         if None in refs.values():
             return MetricsSpec(enabled=False)
+        spectra = spectrum_fields(table, self.problem,
+                                  simulation.step_size if simulation is not None else None)
         return MetricsSpec(enabled, band_hz=(float(band[0]), float(band[1])),
-                           start_time=start if start is not None else 0.0, **refs)
+                           start_time=start if start is not None else 0.0, **refs, **spectra)
 
 
     def interlocks(self, table, components: dict, metrics: MetricsSpec) -> InterlockSpec:
