@@ -123,7 +123,7 @@ def outcome(system, result: RunResult) -> dict:
         "scenario": system.scenario.source,
         "algorithm": sim.algorithm,
         "start_time": sim.start_time, "stop_time": sim.stop_time, "step_size": sim.step_size,
-        "steps_done": result.steps, "steps": sim.n_steps,
+        "steps_done": result.steps, "steps": sim.n_steps, "steps_run": result.steps_run,
         "components": {c.name: {"model": c.interface.model_name, "fmu": str(c.interface.path)}
                        for c in system.components},
         "origins": dict(system.scenario.origins),

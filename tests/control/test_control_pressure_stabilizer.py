@@ -58,3 +58,43 @@ def test_default_gain_by_hand():
 def test_bad_gain(gain, match):
     with pytest.raises(ControlParameterError, match=match):
         PressureStabilizer(gain=gain)
+
+
+def _twist_decay_rate(stabilizer, h=5e-4, steps=200):
+    """Decay rate (1/s) of a 1 MPa twist z1 - z2 + z3 - z4 of the load pressures added to the
+    plant's static equilibrium, the valves held at the holding current (plus the
+    stabilizer's offsets from f_act at each step of h, as the master feeds them): the log
+    slope of the twist amplitude from 10 ms (past the valve's transient) to 100 ms."""
+    from ehst.physics.plant import PRESSURE, PlantModel
+
+    plant = PlantModel()
+    twist = np.array([0, 0, 0, 0, 1, -1, 1, -1]) / 2.0  # unit vector
+    x = plant.initial_state()
+    static = x[PRESSURE].copy()
+    x[PRESSURE] += 1e6 * 2.0 * twist  # +-1 MPa on each vertical actuator
+    hold = plant.holding_current()
+    amplitude = np.empty(steps)
+    for k in range(steps):
+        amplitude[k] = (x[PRESSURE] - static) @ twist
+        offsets = stabilizer.offsets(plant.outputs(x).f_act) if stabilizer else 0.0
+        x = plant.step(x, hold + offsets, h)
+    t = np.arange(steps) * h
+    assert np.all(amplitude > 0)
+    return -np.polyfit(t[20:], np.log(amplitude[20:]), 1)[0]
+
+
+def test_stabilizer_closes_the_internal_force_loop_at_its_bandwidth():
+    # The twist is an internal pattern: the rigid table cannot move along it, so its pressure
+    # decays only through the valves' pressure-flow slope and leakage (about 16 1/s), and,
+    # with the stabilizer, through i = -P/K as well: its default K adds
+    # 4 beta K_q A / (V_t K) = 2 pi f_p = 31.4 1/s for f_p = 5 Hz. Tolerance 2 % of that:
+    # the design neglects (a) the load dependence of the flow gain, K_q sqrt(1 -+ P_L/P_s)
+    # at the static 3.9 MPa (15.5 % of P_s), which the twist's two spool directions average
+    # to -0.3 %, and (b) the 120 Hz valve, whose phase lag at 5 Hz (about 0.06 rad) costs
+    # 0.2 % of loop gain. Measured: 16.09 and 47.57 1/s, a difference of 31.48 1/s (+0.2 %).
+    # A flipped sign of the offsets (+P/K) subtracts the 31 1/s and the twist grows.
+    bandwidth = 5.0
+    without = _twist_decay_rate(None)
+    with_stabilizer = _twist_decay_rate(PressureStabilizer(bandwidth=bandwidth))
+    assert 10.0 < without < 25.0  # leakage and pressure-flow slope alone: slow
+    assert_allclose(with_stabilizer - without, 2 * math.pi * bandwidth, rtol=0.02)

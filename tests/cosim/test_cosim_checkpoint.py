@@ -4,10 +4,19 @@ A run of delays and an integrator (states inside the FMUs) recording every 2nd s
 stopped at step 17 with a checkpoint every 10 steps: its last checkpoint is at step 10. A
 fresh ``simulate(..., resume=checkpoint)`` on the same CSV and spool must give exactly the
 rows and CSV bytes of a run that was never stopped (``assert_array_equal``: the same
-arithmetic on restored states gives the same doubles).
+arithmetic on restored states gives the same doubles), and step only the 40 steps left
+(``steps_run``: a run that ignored the checkpoint and started again at t_0 would write the
+same rows but step 50).
+
+A restart cannot pass for a resume in the second test either: the checkpoint's FMU states
+are replaced by those of a run whose gain is 1.0 instead of 0.5 (the gain's parameter is part
+of its serialised state), so the resumed rows must show g.y = d1.y from the checkpoint's step
+on, and g.y = 0.5 d1.y before it.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -52,7 +61,41 @@ def test_resume_from_a_checkpoint_gives_the_uninterrupted_rows(scenario_file, tm
 
     resumed = simulate(system, csv_path=csv, spool_dir=folder / "rows", checkpoint_policy=policy,
                        resume=checkpoint)
-    assert resumed.complete and resumed.steps == 50
+    assert resumed.complete and resumed.steps == 50 and resumed.steps_run == 40
+    assert full.steps_run == 50
     assert_array_equal(resumed.rows, expected)
     assert csv.read_bytes() == (tmp_path / "full.csv").read_bytes()
     assert latest_checkpoint(folder).step == 40
+
+
+
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+def test_a_resume_goes_on_from_the_checkpointed_states(scenario_file, tmp_path, algorithm):
+    def runs(gain, name):
+        """(system, checkpoint at step 10 of a run stopped at 17, rows of an uninterrupted run)"""
+        path = scenario_file("delay_gain_integrator", [f"simulation.algorithm={algorithm}",
+                                                       f"g.k={gain}"],
+                             name=f"{name}.toml")
+        system = resolve_system(load_scenario(path))
+        with simulate(system) as full:
+            rows = full.rows
+        folder = tmp_path / name
+        policy = Checkpointing(folder, 10, fingerprint(system))
+        simulate(system, csv_path=tmp_path / f"{name}.csv", stop=StopAt(17),
+                 spool_dir=folder / "rows", checkpoint_policy=policy).close()
+        return system, latest_checkpoint(folder), rows
+
+    system, checkpoint, half = runs(0.5, "half")
+    _, other, whole = runs(1.0, "whole")
+    assert checkpoint.step == other.step == 10 and checkpoint.states != other.states
+    resumed = simulate(system, csv_path=tmp_path / "half.csv", spool_dir=tmp_path / "half" / "rows",
+                       resume=dataclasses.replace(checkpoint, states=other.states))
+    assert resumed.complete and resumed.steps_run == 40
+    rows = resumed.rows
+    k = np.rint(rows[:, 0] / 0.001).astype(int)
+    before, after = k < 10, k > 10
+    assert before.sum() == 5 and after.sum() == 20
+    assert_array_equal(rows[before], half[before])  # cut back to the checkpoint's row
+    assert_array_equal(rows[after], whole[after])  # then the checkpointed states ran on
+    g = 1 + resumed.columns.index("g.y")
+    assert np.all(whole[after, g] != half[after, g])  # which a restart at t_0 cannot give

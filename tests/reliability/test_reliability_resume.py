@@ -8,7 +8,8 @@ a second of CPU, are still ahead, so the signal lands mid-run: asserted through 
 saying "running"), and each is resumed. The resumed ``results.csv`` and ``metrics.json`` must
 equal the uninterrupted ones byte for byte: the FMU states restored are complete (see
 test_reliability_rollback), the master goes on at the checkpoint's step with its values, and the
-CSV and the row spool are cut back to the checkpoint's row.
+CSV and the row spool are cut back to the checkpoint's row. run.json's ``steps_run`` (the steps
+the resuming process stepped) tells a resume from a restart, which writes the same bytes.
 
 Bad input (no checkpoint, a scenario changed since, an FMU that cannot serialize its state,
 --checkpoint-every <= 0 or not a whole number of steps) gives one ``ehst: error:`` line, exit
@@ -95,6 +96,10 @@ def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
     run = json.loads((resumed / "run.json").read_text())
     assert run["status"] == "completed" and run["steps_done"] == run["steps"] == 1000
     assert run["resumed_at"] >= 0.05
+    # only the steps after the checkpoint ran: a restart at t = 0 writes the same bytes but
+    # steps all 1000 (and says nothing of a checkpoint)
+    assert run["steps_run"] == 1000 - round(run["resumed_at"] / 5e-4) < 1000
+    assert json.loads((full / "run.json").read_text())["steps_run"] == 1000
     # a completed run keeps no checkpoints (the row spool inside them neither)
     assert not (resumed / "checkpoints").exists() and not (full / "checkpoints").exists()
     code, message = _refused("run", "--resume", str(resumed))

@@ -10,6 +10,7 @@ from ..compare import Controller, check_comparable, controller_system, run_contr
 from ..cosim.loader import is_fmu_path
 from ..cosim.report import markdown_tables
 from ..files import write_json
+from ..folder_lock import folder_lock
 from ..process import print_error
 from ..scenarios import load_any
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, UsageError
@@ -52,6 +53,13 @@ def compare_command(args) -> int:
                   f"{', '.join(dropped)}: not applied", file=sys.stderr)
         controllers[name] = Controller(given, system, label)
     out = out_dir(args)
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):  # one writer per folder: the runs, comparison.json, the figures
+        return _compare_into(args, controllers, out)
+
+
+def _compare_into(args, controllers: dict[str, Controller], out: Path) -> int:
+    """Run every controller into ``out`` and write the comparison; the exit code."""
     runs = run_controllers(args.scenario, args.overrides, controllers, out, args.jobs,
                            progress_for=run_progress)
     comparison, results, labels, failed, tripped = {}, {}, {}, [], []

@@ -14,6 +14,7 @@ from ..cosim.plan import plan_order
 from ..cosim.result import RunResult
 from ..cosim.system import resolve_system
 from ..files import write_json
+from ..folder_lock import folder_lock
 from ..process import print_error
 from ..runs import run_into
 from ..scenarios import load_any
@@ -77,10 +78,13 @@ def run_command(args) -> int:
     checkpointing = None
     if args.checkpoint_every is not None:
         checkpointing = _checkpointing(system, args.checkpoint_every, out, options)
-        shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)  # an earlier run's: stale
-    result = run_into(system, out, progress=_progress(system, args.scenario.name),
-                      options=options, checkpointing=checkpointing)
-    return _finish_run(system, out, result, args.plot, checkpointing is not None)
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):  # one writer per folder, until the last file is written
+        if checkpointing is not None:
+            shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)  # an earlier run's: stale
+        result = run_into(system, out, progress=_progress(system, args.scenario.name),
+                          options=options, checkpointing=checkpointing)
+        return _finish_run(system, out, result, args.plot, checkpointing is not None)
 
 
 def _progress(system, label: str):
@@ -111,14 +115,23 @@ def _checkpointing(system, every: float, out: Path, options: dict):
 
 def _resume(args) -> int:
     """``ehst run --resume DIR``: go on from DIR's last checkpoint with DIR's options."""
-    from ..cosim.checkpoint import differences, fingerprint, latest_checkpoint
-
     out = args.resume
     if args.scenario is not None or args.overrides or args.swap or args.out is not None \
             or args.checkpoint_every is not None:
         raise UsageError(f"--resume {out}: the scenario and its options come from "
                          f"{out / 'run.json'}: give no SCENARIO, --out, --set, --swap or "
                          "--checkpoint-every")
+    if not out.is_dir():
+        raise UsageError(f"--resume {out}: no run.json there (no such folder): expected the "
+                         "--out folder of an "
+                         "'ehst run --checkpoint-every'")
+    with folder_lock(out):  # the checkpoints are read and the files written by this one
+        return _resume_locked(args, out)
+
+
+def _resume_locked(args, out: Path) -> int:
+    from ..cosim.checkpoint import differences, fingerprint, latest_checkpoint
+
     try:
         recorded = json.loads((out / "run.json").read_text(encoding="utf-8"))
         options = recorded["options"]

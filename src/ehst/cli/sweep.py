@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from ..errors import EhstError
+from ..folder_lock import folder_lock
 from ..process import print_error, report_input_error
 from ..sweep import sweep
 from .errors import EXIT_FAILED, EXIT_OK
@@ -54,12 +55,9 @@ def handle(args) -> int:
     """Run ``ehst sweep`` with parsed ``args``; return the exit code."""
     bar = SweepProgress(ProgressBar(sys.stderr))
     try:
-        table = sweep(args.scenario, args.out, params=args.param, vary=args.vary,
-                      samples=args.samples, seed=args.seed, swaps=args.swap,
-                      overrides=args.overrides, workers=args.workers,
-                      scheduler=args.scheduler, connect_timeout=args.connect_timeout,
-                      keep_results=not args.no_results,
-                      progress=bar)
+        args.out.mkdir(parents=True, exist_ok=True)
+        with folder_lock(args.out):  # one writer per folder
+            table = _sweep(args, bar)
     except KeyboardInterrupt:
         print_error(f"interrupted; {args.out / 'runs'} keeps the completed runs (re-run to resume)")
         return 130
@@ -72,3 +70,11 @@ def handle(args) -> int:
     print(args.out / "sweep.csv")
     print(args.out / "sweep.json")
     return EXIT_FAILED if table.failed else EXIT_OK
+
+
+def _sweep(args, bar):
+    return sweep(args.scenario, args.out, params=args.param, vary=args.vary,
+                 samples=args.samples, seed=args.seed, swaps=args.swap,
+                 overrides=args.overrides, workers=args.workers, scheduler=args.scheduler,
+                 connect_timeout=args.connect_timeout, keep_results=not args.no_results,
+                 progress=bar)

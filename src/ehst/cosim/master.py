@@ -111,8 +111,9 @@ def simulate(system: System, csv_path: Path | None = None,
     -------
     RunResult
         The rows recorded (also those before a failure or a stop), read lazily from the
-        spool, the failure if any, and ``stopped_by`` if a stop was requested before the
-        stop time.
+        spool, the failure if any, ``stopped_by`` if a stop was requested before the
+        stop time, and ``steps_run``: the steps this call stepped (after a resume, those
+        from the checkpoint's step on).
 
     Raises
     ------
@@ -128,7 +129,7 @@ def simulate(system: System, csv_path: Path | None = None,
     instances: list[FmuInstance] = []
     recorder = None
     started = _time.perf_counter()
-    done = 0
+    done = start = 0
     failure = None
     plan = Plan(system)  # an algebraic loop is refused before any FMU is loaded
     interlocks = Interlocks(system, plan)
@@ -182,7 +183,7 @@ def simulate(system: System, csv_path: Path | None = None,
     stopped_by = ((stop() or "stop requested") if failure is None and trip is None
                   and done < n_steps else None)
     return RunResult(plan.columns, rows, done, _time.perf_counter() - started, failure,
-                     tuple(messages), stopped_by, trip)
+                     tuple(messages), stopped_by, trip, steps_run=done - start)
 
 
 def _never() -> None:

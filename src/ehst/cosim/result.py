@@ -61,10 +61,13 @@ class RunResult:
 
     def __init__(self, columns, rows, steps: int, wall_time: float,
                  failure: RunFailure | None = None, messages: tuple[LogMessage, ...] = (),
-                 stopped_by: str | None = None, interlock: InterlockTrip | None = None):
+                 stopped_by: str | None = None, interlock: InterlockTrip | None = None,
+                 steps_run: int | None = None):
         self.columns = tuple(columns)
         self._store = rows if hasattr(rows, "read") else ArrayRows(rows)
         self.steps = steps  # communication steps completed
+        # steps this call of simulate stepped (fewer than ``steps`` after a resume)
+        self.steps_run = steps if steps_run is None else steps_run
         self.wall_time = wall_time  # s
         self.failure = failure
         self.messages = tuple(messages)
