@@ -233,3 +233,41 @@ def test_the_ehst_process_on_a_fuzzed_file_exits_2_without_traceback(tmp_path, t
                            str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
     assert_refused(done.returncode, done.stderr, path)
     assert done.stdout == ""
+
+
+# ---------------------------------------------------------------------- ehst run, reaching runs
+#: the fuzzed runs' length, held by --set whatever the fuzz did to these keys: at most 10 steps
+BOUNDED = ["--set", "simulation.stop_time=0.01", "--set", "simulation.step_size=0.001"]
+
+
+def test_ehst_run_on_fuzzed_unmarked_files_runs_or_refuses_cleanly(tmp_path, test_fmus,
+                                                                   ehst_cli):
+    # The same edits of the base scenario as above but without the marker table, so an edit
+    # that leaves a valid scenario (a changed gain or record interval, a deleted record
+    # list, an edit inside a comment-free value) goes through resolve_system and the master.
+    # Exit 0 (ran), 2 (refused, every line "ehst: error:") or 3 (an interlock, e.g. a
+    # non-finite gain) are all clean; a traceback or any other code is not.
+    text = BASE.format(**{k: v.as_posix() for k, v in test_fmus.items()})
+    codes, examples = [], iter(range(10**6))
+
+    @fuzz(25)
+    @given(data=st.data())
+    def run_one(data):
+        folder = tmp_path / str(next(examples))
+        folder.mkdir()
+        path = folder / "fuzzed.toml"
+        path.write_text(mutate_text(data, text), encoding="utf-8", errors="surrogatepass")
+        ran = ehst_cli("run", path, "--out", folder / "out", *BOUNDED)
+        codes.append(ran.code)
+        assert ran.code in (0, 2, 3), ran.err
+        assert "Traceback" not in ran.err
+        if ran.code == 0:
+            rows = (folder / "out" / "results.csv").read_text().splitlines()
+            assert len(rows) == 1 + 11 and rows[0].startswith("time")  # t = 0 .. 0.01 s
+        else:
+            lines = ran.err.splitlines()
+            assert lines and all(line.startswith("ehst: error: ") for line in lines), ran.err
+
+    run_one()
+    assert len(codes) >= 25
+    assert codes.count(0) >= 3 and codes.count(2) >= 3, codes  # both sides were reached
