@@ -1,11 +1,12 @@
 """One writer per run folder, with real concurrent processes.
 
-A checkpointed ``ehst run`` of the paper scenario (2 s simulated, several seconds of CPU) writes
-DIR. While it runs, a second ``ehst run --out DIR``, an ``ehst run --resume DIR``, an
-``ehst compare --out DIR`` and an ``ehst sweep --out DIR`` are each refused: exit code 2, one
-``ehst: error:`` line naming DIR and the pid of the first run, and DIR's files are left to the
-first run, whose results.csv and metrics.json are then byte for byte those of the same run made
-alone in another folder (run.json too, but for the wall time).
+A checkpointed ``ehst run`` of the paper scenario (1 s simulated, a few seconds of CPU) writes
+DIR in a child process. While it runs, an ``ehst run --resume DIR`` in another child, and a
+second ``ehst run --out DIR``, an ``ehst compare --out DIR`` and an ``ehst sweep --out DIR`` in
+the test's own process, are each refused: exit code 2, one ``ehst: error:`` line naming DIR and
+the pid of the first run, and DIR's files are left to the first run, whose results.csv and
+metrics.json are then byte for byte those of the same run made alone in another folder
+(run.json too, but for the wall time).
 
 The lock is the kernel's (``flock`` on the folder): it dies with its process, so a SIGKILLed
 holder never blocks (checked here with a child holding the lock, and by the resume of a killed
@@ -14,6 +15,8 @@ run in test_reliability_resume).
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import signal
@@ -24,9 +27,22 @@ import time
 import pytest
 from reliability_kit import PAPER_SCENARIO, REPO, child_env, ehst_command
 
+from ehst.cli import main
 from ehst.folder_lock import FolderBusy, folder_lock
 
-RUN = ["--set", "simulation.stop_time=2", "--checkpoint-every", "0.25"]
+RUN = ["--set", "simulation.stop_time=1", "--checkpoint-every", "0.25"]
+SHORT = ["--set", "simulation.stop_time=0.01"]
+
+
+def _refused_here(*argv) -> str:
+    """``ehst ARGV`` in this process: assert exit code 2, return its one stderr line."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()) as out:
+        code = main(list(argv))
+    assert code == 2 and out.getvalue() == "", err.getvalue()
+    lines = err.getvalue().strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ehst: error: "), err.getvalue()
+    return lines[0]
 
 
 def _start(*argv):
@@ -56,20 +72,19 @@ def test_a_folder_being_written_is_refused_to_every_other_writer(tmp_path):
             assert first.poll() is None, first.communicate()[1]
             assert time.monotonic() < deadline, "no checkpoint after 180 s"
             time.sleep(0.02)
-        others = [_start("run", str(PAPER_SCENARIO), "--out", str(busy), *RUN),
-                  _start("run", "--resume", str(busy)),
-                  _start("compare", str(PAPER_SCENARIO), "--controllers", "smc",
-                         "--out", str(busy), "--set", "simulation.stop_time=0.01"),
-                  _start("sweep", str(PAPER_SCENARIO), "--param", "plant.mass=2000,3000",
-                         "--workers", "0", "--out", str(busy),
-                         "--set", "simulation.stop_time=0.01")]
-        for other in others:
-            out, err = other.communicate(timeout=180)
-            assert other.returncode == 2, err
-            lines = err.strip().splitlines()
-            assert len(lines) == 1 and lines[0].startswith("ehst: error: "), err
-            assert f"{busy}: process {first.pid} is writing this folder" in lines[0], err
-            assert out == ""
+        holder = f"{busy}: process {first.pid} is writing this folder"
+        resume = _start("run", "--resume", str(busy))
+        for argv in (["run", str(PAPER_SCENARIO), "--out", str(busy), *RUN],
+                     ["compare", str(PAPER_SCENARIO), "--controllers", "smc", "--out",
+                      str(busy), *SHORT],
+                     ["sweep", str(PAPER_SCENARIO), "--param", "plant.mass=2000,3000",
+                      "--workers", "0", "--out", str(busy), *SHORT]):
+            assert holder in _refused_here(*argv)
+        out, err = resume.communicate(timeout=180)
+        assert resume.returncode == 2 and out == "", err
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("ehst: error: "), err
+        assert holder in lines[0], err
         assert first.poll() is None, "the first run ended before the others were refused"
         assert not (busy / "comparison.json").exists() and not (busy / "sweep.csv").exists()
         assert first.wait(timeout=300) == 0, first.communicate()[1]

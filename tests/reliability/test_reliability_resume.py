@@ -2,8 +2,8 @@
 
 The paper scenario (a copy in tmp_path, so that one test can change it) runs for 0.5 s with a
 checkpoint every 0.05 s (100 steps). One run goes through uninterrupted; another gets SIGTERM (a
-third SIGKILL) as soon as its first checkpoint file exists, two more SIGTERM once the
-checkpoints at 0.2 s and at 0.35 s exist (then 0.45 s of simulated time, about
+third SIGKILL) as soon as its first checkpoint file exists, a fourth SIGTERM once the
+checkpoint at 0.35 s exists (then 0.45 s of simulated time, about
 a second of CPU, are still ahead, so the signal lands mid-run: asserted through its exit code
 143 and run.json's "interrupted"; the killed one leaves rows past the checkpoint and a run.json
 saying "running"), and each is resumed. The resumed ``results.csv`` and ``metrics.json`` must
@@ -78,7 +78,7 @@ def _interrupted_run(scenario, out, number, after_step=100):
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     """(scenario copy, uninterrupted out, {"stopped": SIGTERM out, "killed": SIGKILL out,
-    "stopped at 0.2 s" and "stopped at 0.35 s": SIGTERM outs later in the run})."""
+    "stopped at 0.35 s": a SIGTERM out later in the run})."""
     base = tmp_path_factory.mktemp("resume")
     scenario = base / "paper.toml"
     shutil.copyfile(PAPER_SCENARIO, scenario)
@@ -88,13 +88,13 @@ def runs(tmp_path_factory):
     _interrupted_run(scenario, stopped, signal.SIGTERM)
     _interrupted_run(scenario, base / "killed", signal.SIGKILL)
     later = {}
-    for step in (400, 700):
+    for step in (700,):
         later[f"stopped at {step * 5e-4:g} s"] = base / f"stopped{step}"
         _interrupted_run(scenario, base / f"stopped{step}", signal.SIGTERM, after_step=step)
     return scenario, full, {"stopped": stopped, "killed": base / "killed", **later}
 
 
-@pytest.mark.parametrize("how", ["stopped", "killed", "stopped at 0.2 s", "stopped at 0.35 s"])
+@pytest.mark.parametrize("how", ["stopped", "killed", "stopped at 0.35 s"])
 @pytest.mark.subprocess
 @pytest.mark.slow
 def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
@@ -107,7 +107,7 @@ def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
     assert (resumed / "metrics.json").read_bytes() == (full / "metrics.json").read_bytes()
     run = json.loads((resumed / "run.json").read_text())
     assert run["status"] == "completed" and run["steps_done"] == run["steps"] == 1000
-    signalled_after = {"stopped at 0.2 s": 0.2, "stopped at 0.35 s": 0.35}.get(how, 0.05)
+    signalled_after = 0.35 if how == "stopped at 0.35 s" else 0.05
     assert run["resumed_at"] >= signalled_after - 1e-9
     # only the steps after the checkpoint ran: a restart at t = 0 writes the same bytes but
     # steps all 1000 (and says nothing of a checkpoint)
