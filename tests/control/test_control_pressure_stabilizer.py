@@ -98,3 +98,11 @@ def test_stabilizer_closes_the_internal_force_loop_at_its_bandwidth():
     with_stabilizer = _twist_decay_rate(PressureStabilizer(bandwidth=bandwidth))
     assert 10.0 < without < 25.0  # leakage and pressure-flow slope alone: slow
     assert_allclose(with_stabilizer - without, 2 * math.pi * bandwidth, rtol=0.02)
+
+
+def test_the_static_law_has_an_empty_state_and_refuses_any_other():
+    stab = PressureStabilizer()
+    assert stab.get_state().shape == (0,)
+    stab.set_state(np.zeros(0))  # the empty state is accepted
+    with pytest.raises(ControlParameterError, match="has no state"):
+        stab.set_state(np.zeros(1))

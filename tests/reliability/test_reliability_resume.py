@@ -119,6 +119,61 @@ def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
     assert code == 2 and "the run completed: nothing to resume" in message
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
+def test_a_folder_being_written_is_refused_to_every_other_writer(runs, tmp_path):
+    # While a checkpointed run writes DIR (held still by SIGSTOP after its first checkpoint,
+    # so that no timing decides the test; it keeps its lock), an 'ehst run --resume DIR'
+    # child and, in this process, a second run, a compare and a sweep into DIR are each
+    # refused: exit 2, one line naming DIR and the pid of the writer. The writer's files are
+    # then byte for byte those of the same run made alone (run.json but for the wall time).
+    scenario, full, _interrupted = runs
+    busy = tmp_path / "busy"
+    first = subprocess.Popen(ehst_command("run", str(scenario), "--out", str(busy), *STOP,
+                                          *EVERY), cwd=REPO, env=child_env(),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while _latest_step(busy / "checkpoints") < 100:
+            assert first.poll() is None, first.communicate()[1]
+            assert time.monotonic() < deadline, "no checkpoint after 120 s"
+            time.sleep(0.01)
+        first.send_signal(signal.SIGSTOP)
+        holder = f"{busy}: process {first.pid} is writing this folder"
+        resume = subprocess.Popen(ehst_command("run", "--resume", str(busy)), cwd=REPO,
+                                  env=child_env(), stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+        short = ["--set", "simulation.stop_time=0.01"]
+        for argv in (["run", str(scenario), "--out", str(busy), *STOP],
+                     ["compare", str(scenario), "--controllers", "smc", "--out", str(busy),
+                      *short],
+                     ["sweep", str(scenario), "--param", "plant.mass=2000,3000", "--workers",
+                      "0", "--out", str(busy), *short]):
+            code, message = _refused(*argv)
+            assert code == 2 and holder in message, message
+        out, err = resume.communicate(timeout=120)
+        assert resume.returncode == 2 and out == "", err
+        assert len(err.splitlines()) == 1 and err.startswith("ehst: error: "), err
+        assert holder in err, err
+        first.send_signal(signal.SIGCONT)
+        _, err = first.communicate(timeout=300)
+        assert first.returncode == 0, err
+    finally:
+        if first.poll() is None:
+            first.send_signal(signal.SIGCONT)
+            first.kill()
+            first.communicate()
+    assert sorted(_files(busy)) == sorted(_files(full)) == ["metrics.json", "results.csv",
+                                                            "run.json"]
+    for name in ("results.csv", "metrics.json"):
+        assert (busy / name).read_bytes() == (full / name).read_bytes(), name
+    timing = ("wall_time_s", "real_time_factor")
+    assert ({k: v for k, v in json.loads((busy / "run.json").read_text()).items()
+             if k not in timing} ==
+            {k: v for k, v in json.loads((full / "run.json").read_text()).items()
+             if k not in timing})
+
+
 def _refused(*argv) -> tuple[int, str]:
     """Run ``ehst ARGV`` in this process: (exit code, its one ``ehst: error:`` line)."""
     err = io.StringIO()
