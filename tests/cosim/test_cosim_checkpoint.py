@@ -69,8 +69,8 @@ def test_resume_from_a_checkpoint_gives_the_uninterrupted_rows(scenario_file, tm
 
 
 
-@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
-def test_a_resume_goes_on_from_the_checkpointed_states(scenario_file, tmp_path, algorithm):
+def test_a_resume_goes_on_from_the_checkpointed_states(scenario_file, tmp_path):
+    algorithm = "gauss-seidel"  # restore() is the same for both (the test above runs both)
     def runs(gain, name):
         """(system, checkpoint at step 10 of a run stopped at 17, rows of an uninterrupted run)"""
         path = scenario_file("delay_gain_integrator", [f"simulation.algorithm={algorithm}",

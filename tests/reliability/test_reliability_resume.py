@@ -9,7 +9,9 @@ a second of CPU, are still ahead, so the signal lands mid-run: asserted through 
 saying "running"), and each is resumed. The resumed ``results.csv`` and ``metrics.json`` must
 equal the uninterrupted ones byte for byte: the FMU states restored are complete (see
 test_reliability_rollback), the master goes on at the checkpoint's step with its values, and the
-CSV and the row spool are cut back to the checkpoint's row. run.json's ``steps_run`` (the steps
+CSV and the row spool are cut back to the checkpoint's row. While the last of those runs writes
+its folder, every other writer (a resume, a run, a compare, a sweep) is refused: one writer
+per folder. run.json's ``steps_run`` (the steps
 the resuming process stepped) tells a resume from a restart, which writes the same bytes.
 
 Bad input (no checkpoint, a scenario changed since, an FMU that cannot serialize its state,
@@ -49,8 +51,12 @@ def _latest_step(folder) -> int:
     return max((int(p.stem.split("-")[1]) for p in folder.glob("checkpoint-*.npz")), default=-1)
 
 
-def _interrupted_run(scenario, out, number, after_step=100):
-    """Signal ``number`` once the checkpoint at ``after_step`` (or a later one) exists."""
+def _interrupted_run(scenario, out, number, after_step=100, while_writing=None):
+    """Signal ``number`` once the checkpoint at ``after_step`` (or a later one) exists.
+
+    ``while_writing(pid)``, if given, is called once the first checkpoint exists, with the run
+    held still by SIGSTOP (it keeps its lock and its files), and the run then goes on.
+    """
     child = subprocess.Popen(ehst_command("run", str(scenario), "--out", str(out), *STOP, *EVERY),
                              cwd=REPO, env=child_env(), stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
@@ -59,6 +65,13 @@ def _interrupted_run(scenario, out, number, after_step=100):
         while _latest_step(out / "checkpoints") < after_step:
             assert child.poll() is None, child.communicate()[1]
             assert time.monotonic() < deadline, "no checkpoint after 120 s"
+            if while_writing is not None and _latest_step(out / "checkpoints") >= 0:
+                child.send_signal(signal.SIGSTOP)
+                try:
+                    while_writing(child.pid)
+                finally:
+                    child.send_signal(signal.SIGCONT)
+                while_writing = None
             time.sleep(0.01)
         child.send_signal(number)
         _, stderr = child.communicate(timeout=60)
@@ -78,7 +91,8 @@ def _interrupted_run(scenario, out, number, after_step=100):
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     """(scenario copy, uninterrupted out, {"stopped": SIGTERM out, "killed": SIGKILL out,
-    "stopped at 0.35 s": a SIGTERM out later in the run})."""
+    "stopped at 0.35 s": a SIGTERM out later in the run}, refusals: {command: (exit code,
+    stderr, stdout, pid of the writer)} of other writers tried while that last run wrote)."""
     base = tmp_path_factory.mktemp("resume")
     scenario = base / "paper.toml"
     shutil.copyfile(PAPER_SCENARIO, scenario)
@@ -87,18 +101,40 @@ def runs(tmp_path_factory):
     assert done.returncode == 0, done.stderr
     _interrupted_run(scenario, stopped, signal.SIGTERM)
     _interrupted_run(scenario, base / "killed", signal.SIGKILL)
-    later = {}
-    for step in (700,):
-        later[f"stopped at {step * 5e-4:g} s"] = base / f"stopped{step}"
-        _interrupted_run(scenario, base / f"stopped{step}", signal.SIGTERM, after_step=step)
-    return scenario, full, {"stopped": stopped, "killed": base / "killed", **later}
+    late, refusals = base / "stopped700", {}
+    _interrupted_run(scenario, late, signal.SIGTERM, after_step=700,
+                     while_writing=lambda pid: refusals.update(_other_writers(scenario, late,
+                                                                              pid)))
+    return scenario, full, {"stopped": stopped, "killed": base / "killed",
+                            "stopped at 0.35 s": late}, refusals
+
+
+def _other_writers(scenario, busy, pid) -> dict:
+    """Try a resume (a child process), a run, a compare and a sweep (this process) into
+    ``busy``: {command: (exit code, stderr, stdout, pid)}."""
+    resume = subprocess.Popen(ehst_command("run", "--resume", str(busy)), cwd=REPO,
+                              env=child_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True)
+    short = ["--set", "simulation.stop_time=0.01"]
+    tried = {}
+    for argv in (["run", str(scenario), "--out", str(busy), *STOP],
+                 ["compare", str(scenario), "--controllers", "smc", "--out", str(busy), *short],
+                 ["sweep", str(scenario), "--param", "plant.mass=2000,3000", "--workers", "0",
+                  "--out", str(busy), *short]):
+        err, out = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+            code = main(argv)
+        tried[argv[0]] = (code, err.getvalue(), out.getvalue(), pid)
+    out, err = resume.communicate(timeout=120)
+    tried["run --resume"] = (resume.returncode, err, out, pid)
+    return tried
 
 
 @pytest.mark.parametrize("how", ["stopped", "killed", "stopped at 0.35 s"])
 @pytest.mark.subprocess
 @pytest.mark.slow
 def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
-    _scenario, full, interrupted = runs
+    _scenario, full, interrupted, _refusals = runs
     resumed = tmp_path / "resumed"
     shutil.copytree(interrupted[how], resumed)  # the other tests use the stopped folder too
     done = run_ehst("run", "--resume", str(resumed))
@@ -121,57 +157,19 @@ def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
 
 @pytest.mark.subprocess
 @pytest.mark.slow
-def test_a_folder_being_written_is_refused_to_every_other_writer(runs, tmp_path):
-    # While a checkpointed run writes DIR (held still by SIGSTOP after its first checkpoint,
-    # so that no timing decides the test; it keeps its lock), an 'ehst run --resume DIR'
-    # child and, in this process, a second run, a compare and a sweep into DIR are each
-    # refused: exit 2, one line naming DIR and the pid of the writer. The writer's files are
-    # then byte for byte those of the same run made alone (run.json but for the wall time).
-    scenario, full, _interrupted = runs
-    busy = tmp_path / "busy"
-    first = subprocess.Popen(ehst_command("run", str(scenario), "--out", str(busy), *STOP,
-                                          *EVERY), cwd=REPO, env=child_env(),
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 120
-        while _latest_step(busy / "checkpoints") < 100:
-            assert first.poll() is None, first.communicate()[1]
-            assert time.monotonic() < deadline, "no checkpoint after 120 s"
-            time.sleep(0.01)
-        first.send_signal(signal.SIGSTOP)
-        holder = f"{busy}: process {first.pid} is writing this folder"
-        resume = subprocess.Popen(ehst_command("run", "--resume", str(busy)), cwd=REPO,
-                                  env=child_env(), stdout=subprocess.PIPE,
-                                  stderr=subprocess.PIPE, text=True)
-        short = ["--set", "simulation.stop_time=0.01"]
-        for argv in (["run", str(scenario), "--out", str(busy), *STOP],
-                     ["compare", str(scenario), "--controllers", "smc", "--out", str(busy),
-                      *short],
-                     ["sweep", str(scenario), "--param", "plant.mass=2000,3000", "--workers",
-                      "0", "--out", str(busy), *short]):
-            code, message = _refused(*argv)
-            assert code == 2 and holder in message, message
-        out, err = resume.communicate(timeout=120)
-        assert resume.returncode == 2 and out == "", err
-        assert len(err.splitlines()) == 1 and err.startswith("ehst: error: "), err
-        assert holder in err, err
-        first.send_signal(signal.SIGCONT)
-        _, err = first.communicate(timeout=300)
-        assert first.returncode == 0, err
-    finally:
-        if first.poll() is None:
-            first.send_signal(signal.SIGCONT)
-            first.kill()
-            first.communicate()
-    assert sorted(_files(busy)) == sorted(_files(full)) == ["metrics.json", "results.csv",
-                                                            "run.json"]
-    for name in ("results.csv", "metrics.json"):
-        assert (busy / name).read_bytes() == (full / name).read_bytes(), name
-    timing = ("wall_time_s", "real_time_factor")
-    assert ({k: v for k, v in json.loads((busy / "run.json").read_text()).items()
-             if k not in timing} ==
-            {k: v for k, v in json.loads((full / "run.json").read_text()).items()
-             if k not in timing})
+def test_a_folder_being_written_is_refused_to_every_other_writer(runs):
+    # While the "stopped at 0.35 s" run wrote its folder (held still by SIGSTOP after its
+    # first checkpoint, so that no timing decides the test), a resume child and a run, a
+    # compare and a sweep in this process were each refused: exit 2, one line naming the
+    # folder and the writer's pid, nothing on stdout. That the writer's files were left to it
+    # is shown by its resume, byte-identical to the uninterrupted run (the test above).
+    _scenario, _full, interrupted, refusals = runs
+    assert sorted(refusals) == ["compare", "run", "run --resume", "sweep"]
+    for command, (code, err, out, pid) in refusals.items():
+        assert code == 2 and out == "", (command, err)
+        assert len(err.splitlines()) == 1 and err.startswith("ehst: error: "), (command, err)
+        busy = interrupted["stopped at 0.35 s"]
+        assert f"{busy}: process {pid} is writing this folder" in err, (command, err)
 
 
 def _refused(*argv) -> tuple[int, str]:
@@ -187,7 +185,7 @@ def _refused(*argv) -> tuple[int, str]:
 @pytest.mark.subprocess
 @pytest.mark.slow
 def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
-    scenario, _full, interrupted = runs
+    scenario, _full, interrupted, _refusals = runs
     stopped = interrupted["stopped"]
     before = _files(stopped)
     text = scenario.read_text()
@@ -204,7 +202,7 @@ def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
 @pytest.mark.subprocess
 @pytest.mark.slow
 def test_resume_refuses_a_folder_without_checkpoints(runs, tmp_path):
-    _scenario, _full, interrupted = runs
+    _scenario, _full, interrupted, _refusals = runs
     stopped = interrupted["stopped"]
     empty = tmp_path / "empty"
     shutil.copytree(stopped, empty)
