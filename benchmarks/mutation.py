@@ -169,7 +169,8 @@ def _pytest(folder: Path, tests, timeout: float, cache: Path) -> tuple[str, floa
     return ("survived" if done.returncode == 0 else "killed"), time.perf_counter() - started
 
 
-def check_module(name: str, max_mutants: int | None, factor: float, cache: Path) -> dict:
+def check_module(name: str, max_mutants: int | None, factor: float, cache: Path,
+                 only=None) -> dict:
     path, tests = MODULES[name]
     folder = _scratch()
     try:
@@ -179,7 +180,7 @@ def check_module(name: str, max_mutants: int | None, factor: float, cache: Path)
         if outcome != "survived":
             raise SystemExit(f"{name}: the tests fail without a mutant ({' '.join(tests)})")
         n = count_sites(original)
-        chosen = (range(n) if max_mutants is None or max_mutants >= n else
+        chosen = sorted(only) if only else (range(n) if max_mutants is None or max_mutants >= n else
                   sorted({round(i * (n - 1) / max(1, max_mutants - 1))
                           for i in range(max_mutants)}))
         timeout = max(factor * baseline, baseline + 30.0)
@@ -213,6 +214,9 @@ def main(argv=None) -> int:
                         help="check at most N mutants per module, spread evenly")
     parser.add_argument("--timeout-factor", type=float, default=3.0,
                         help="per-mutant timeout as a multiple of the unmutated tests' time")
+    parser.add_argument("--index", type=int, action="append", default=None,
+                        help="check only the mutant with this index (repeatable; e.g. the "
+                             "survivors of an earlier run, to see a new test kill them)")
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     args = parser.parse_args(argv)
     cache = Path(os.environ.get("EHST_MUTATION_CACHE", tempfile.gettempdir())) / \
@@ -220,7 +224,7 @@ def main(argv=None) -> int:
     report = {}
     for name in args.module or list(MODULES):
         report[name] = result = check_module(name, args.max_mutants, args.timeout_factor,
-                                             cache)
+                                             cache, args.index)
         score = "-" if result["score"] is None else f"{100 * result['score']:.0f} %"
         print(f"{name}: {result['killed']}/{result['checked']} killed "
               f"({result['timeouts']} by timeout) of {result['sites']} sites: {score}")

@@ -53,8 +53,9 @@ def test_default_gain_by_hand():
 
 
 @pytest.mark.parametrize("gain,match", [(0.0, r"gain\[1\]"), (np.ones(3), "8 values"),
-                                        (np.ones((2, 8)), "8 values")],
-                         ids=["zero", "three", "matrix"])
+                                        (np.ones((2, 8)), "8 values"),
+                                        (np.ones((1, 8)), "8 values")],
+                         ids=["zero", "three", "matrix", "row"])
 def test_bad_gain(gain, match):
     with pytest.raises(ControlParameterError, match=match):
         PressureStabilizer(gain=gain)
@@ -93,9 +94,9 @@ def test_stabilizer_closes_the_internal_force_loop_at_its_bandwidth():
     # to -0.3 %, and (b) the 120 Hz valve, whose phase lag at 5 Hz (about 0.06 rad) costs
     # 0.2 % of loop gain. Measured: 16.09 and 47.57 1/s, a difference of 31.48 1/s (+0.2 %).
     # A flipped sign of the offsets (+P/K) subtracts the 31 1/s and the twist grows.
-    bandwidth = 5.0
+    bandwidth = 5.0  # the documented default
     without = _twist_decay_rate(None)
-    with_stabilizer = _twist_decay_rate(PressureStabilizer(bandwidth=bandwidth))
+    with_stabilizer = _twist_decay_rate(PressureStabilizer())
     assert 10.0 < without < 25.0  # leakage and pressure-flow slope alone: slow
     assert_allclose(with_stabilizer - without, 2 * math.pi * bandwidth, rtol=0.02)
 
@@ -106,3 +107,17 @@ def test_the_static_law_has_an_empty_state_and_refuses_any_other():
     stab.set_state(np.zeros(0))  # the empty state is accepted
     with pytest.raises(ControlParameterError, match="has no state"):
         stab.set_state(np.zeros(1))
+
+
+def test_one_gain_per_actuator():
+    gains = 1e8 * np.arange(1.0, 9.0)  # N/A
+    stab = PressureStabilizer(gain=gains)
+    f = 1e3 * np.array([0, 0, 0, 0, 1, -1, 1, -1])  # the twist: all internal force
+    assert_allclose(stab.offsets(f), -f / gains, rtol=1e-12)
+
+
+def test_bandwidth_must_be_positive():
+    with pytest.raises(ControlParameterError, match="bandwidth"):
+        PressureStabilizer(bandwidth=0.0)
+    slow = PressureStabilizer(bandwidth=0.5)  # a slow loop is allowed: K ten times that of 5 Hz
+    assert_allclose(slow.gain, 10 * PressureStabilizer().gain, rtol=1e-12)
