@@ -52,6 +52,7 @@ MODULES = {
     "ssp_export": ("src/ehst/ssp/export.py", ["tests/interop/test_interop_ssp_export.py"]),
     "ssp_importer": ("src/ehst/ssp/importer.py", ["tests/interop/test_interop_ssp_import.py"]),
     "interlocks": ("src/ehst/cosim/interlocks.py", ["tests/cosim/test_cosim_interlocks.py"]),
+    "predictor": ("src/ehst/control/predictor.py", ["tests/control/test_control_predictor.py"]),
 }
 
 _BINOP_SWAP = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult,
