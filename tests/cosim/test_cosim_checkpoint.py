@@ -99,3 +99,16 @@ def test_a_resume_goes_on_from_the_checkpointed_states(scenario_file, tmp_path):
     assert_array_equal(rows[after], whole[after])  # then the checkpointed states ran on
     g = 1 + resumed.columns.index("g.y")
     assert np.all(whole[after, g] != half[after, g])  # which a restart at t_0 cannot give
+
+
+def test_a_checkpoint_of_another_system_is_refused(scenario_file):
+    from ehst.cosim.checkpoint import Checkpoint
+    from ehst.cosim.plan import Plan
+
+    system = resolve_system(load_scenario(scenario_file("delay_gain_integrator")))
+    shape = Plan(system).values.shape
+    fits = Checkpoint(0, 0, 0, np.zeros(shape), (b"",) * len(system.components), {})
+    for wrong in (dataclasses.replace(fits, states=fits.states[1:]),  # a component fewer
+                  dataclasses.replace(fits, values=np.zeros(shape[0] + 1))):  # other buffer
+        with pytest.raises(ValueError, match="the checkpoint does not fit this system"):
+            simulate(system, resume=wrong)
