@@ -68,6 +68,13 @@ def test_limit_on_an_output_trips_at_the_first_point_beyond_it(run_scenario, tmp
         result.raise_for_failure()
 
 
+def test_a_value_exactly_on_its_bound_is_within_it(run_scenario):
+    # g.y = 2 k: 8.0 at k = 4 is on the bound max_abs = 8 (within, inclusive), 10 at k = 5 not
+    result = run(run_scenario, ['interlocks.limit=[{variable = "g.y", max_abs = 8.0}]'])
+    assert_stopped_at(result, 5)
+    assert result.interlock.value == 10.0
+
+
 @pytest.mark.parametrize("limit,step,variable,value", [
     # a vector element, one-sided: src.y6[3] = 3 k > 10 first at k = 4
     ('{variable = "src.y6[3]", max = 10.0}', 4, "src.y6[3]", 12.0),
