@@ -71,7 +71,8 @@ def test_dependencies_are_exactly_the_nonzero_pattern(built_fmus):
             expected[f"{output}[{i + 1}]"] = sorted(f"{source}[{j + 1}]"
                                                     for j in np.flatnonzero(row))
     for i, row in enumerate(DECOMPOSITION):
-        expected[f"u_act[{i + 1}]"] = sorted(f"u_dof[{j + 1}]" for j in np.flatnonzero(row))
+        expected[f"u_act[{i + 1}]"] = sorted([f"u_dof[{j + 1}]" for j in np.flatnonzero(row)]
+                                             + [f"u_internal[{i + 1}]"])
     assert len(expected) == 26 and deps == expected
 
 
@@ -135,3 +136,13 @@ def test_state_save_step_restore_step_is_identical(harness):
     assert_allclose(fmu.get("pose"), first, rtol=0, atol=0)
     assert fmu.errors() == []
     fmu.fmu.freeFMUstate(state)
+
+
+def test_internal_currents_are_added_to_the_decomposition(harness):
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    fmu.set("u_dof", [1.0, 2.0, 3.0, 0.5, 0.25, 0.125])
+    twist = np.array([0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 1.0, -1.0]) * 1e-5
+    fmu.set("u_internal", twist)
+    expected = np.array([1.125, 0.875, 2.125, 1.875, 3.25, 2.25, 2.75, 3.75]) + twist
+    assert_allclose(fmu.get("u_act"), expected, rtol=1e-12)  # feedthrough, before a step

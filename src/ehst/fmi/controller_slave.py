@@ -77,6 +77,10 @@ class ControllerSlave(EhstSlave):
                            "X Y Z Rx Ry Rz")
         self.add_output("u_dof", 6, "A", "Control current per DOF (decomposed by J into the "
                         "valve currents)", depends_on=REFERENCE_INPUTS + MEASURED_INPUTS)
+        self.add_output("u_internal", 8, "A", "Valve current along the internal-force "
+                        "patterns that u_dof cannot carry: the per-valve dead-zone inverse's "
+                        "part (wire to mapping.u_internal; zeros without that inverse)",
+                        depends_on=REFERENCE_INPUTS + MEASURED_INPUTS)
         self.loop_delay_estimate = 0
         self.register_variable(Integer(
             "loop_delay_estimate", causality=Fmi2Causality.output,
@@ -271,11 +275,12 @@ class SlidingModeSlave(ControllerSlave):
                                      adaptive=self.adaptive, integral=self.integral,
                                      delay=self.delay_settings())
 
-    diagnostic_size = 12
+    diagnostic_size = 20
 
     def diagnostics(self):
-        return self.controller.s, self.controller.k_hat
+        return self.controller.s, self.controller.k_hat, self.controller.internal_current
 
     def present_diagnostics(self, values):
         self.s[:] = values[:6]
         self.k_hat[:] = values[6:12]
+        self.u_internal[:] = values[12:20]

@@ -6,11 +6,16 @@ What the archive holds (``ehst export-ssp SCENARIO -o system.ssp``):
   build cache, files as they are);
 * ``SystemStructure.ssd``: one ``Component`` per scenario component with a ``Connector`` for
   every input, output and parameter of its FMU (kind, type, unit), the scenario's parameter
-  values as *one* inline ``ParameterBinding`` per component, one ``Connection`` per scalar
+  values as *one* inline ``ParameterBinding`` per component, in a set named ``default``
+  for every component (Ecos applies sets by name), one ``Connection`` per scalar
   (vectors element by element: SSP has no vectors), ``Units`` for every unit used, and a
   ``DefaultExperiment`` with start and stop time.
 
-Designed to run as intended in libcosim too, which reads less of SSP than the standard says:
+Where the scenario leaves a controller's ``loop_delay_steps`` unset, the value ehst computes
+for the scenario's algorithm (:mod:`ehst.cosim.loop_delay`) is among the written values.
+
+Designed to run as intended in libcosim and Ecos too, which read less of SSP than the
+standard says:
 
 * libcosim applies only the *first* parameter set of a component (``ssp_loader.cpp``): the
   export writes exactly one, holding every scenario value;
@@ -43,6 +48,9 @@ from ..fmi.units import UnitDefinition, fmu_unit_definitions, unit_definition
 from .unpack import SSD_NAME
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, fmt, q
 
+#: the name of every component's parameter set: one name for the whole system, so that a
+#: host applying sets by name (Ecos: ``init(parameter_set="default")``) applies them all
+PARAMETER_SET = "default"
 _KINDS = {"input": "input", "output": "output", "parameter": "parameter",
           "calculatedParameter": "calculatedParameter"}
 _TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "String": "String",
@@ -156,13 +164,14 @@ def _component(comp, source: str, units: dict[str, UnitDefinition]) -> Element:
 
 
 def _parameter_binding(comp) -> Element:
-    """One inline ParameterBinding holding every value the scenario sets (libcosim applies
-    only a component's first parameter set, so there is exactly one)."""
+    """One inline ParameterBinding holding every value the scenario sets, in a set named
+    :data:`PARAMETER_SET` (libcosim applies only a component's first parameter set, so there
+    is exactly one; Ecos applies the sets of the name given to its ``init``)."""
     bindings = Element(q("ssd", "ParameterBindings"))
     binding = SubElement(bindings, q("ssd", "ParameterBinding"))
     values = SubElement(binding, q("ssd", "ParameterValues"))
     parameter_set = SubElement(values, q("ssv", "ParameterSet"),
-                               {"version": "1.0", "name": f"{comp.name}_parameters"})
+                               {"version": "1.0", "name": PARAMETER_SET})
     parameters = SubElement(parameter_set, q("ssv", "Parameters"))
     for assignment in comp.parameters:
         port = comp.interface.port(assignment.name)
