@@ -2,13 +2,17 @@
 
 The paper scenario (a copy in tmp_path, so that one test can change it) runs for 0.5 s with a
 checkpoint every 0.05 s (100 steps). One run goes through uninterrupted; another gets SIGTERM (a
-third SIGKILL) as soon as its first checkpoint file exists (then 0.45 s of simulated time, about
+third SIGKILL) as soon as its first checkpoint file exists, a fourth SIGTERM once the
+checkpoint at 0.35 s exists (then 0.45 s of simulated time, about
 a second of CPU, are still ahead, so the signal lands mid-run: asserted through its exit code
 143 and run.json's "interrupted"; the killed one leaves rows past the checkpoint and a run.json
 saying "running"), and each is resumed. The resumed ``results.csv`` and ``metrics.json`` must
 equal the uninterrupted ones byte for byte: the FMU states restored are complete (see
 test_reliability_rollback), the master goes on at the checkpoint's step with its values, and the
-CSV and the row spool are cut back to the checkpoint's row.
+CSV and the row spool are cut back to the checkpoint's row. While the last of those runs writes
+its folder, every other writer (a resume, a run, a compare, a sweep) is refused: one writer
+per folder. run.json's ``steps_run`` (the steps
+the resuming process stepped) tells a resume from a restart, which writes the same bytes.
 
 Bad input (no checkpoint, a scenario changed since, an FMU that cannot serialize its state,
 --checkpoint-every <= 0 or not a whole number of steps) gives one ``ehst: error:`` line, exit
@@ -42,15 +46,32 @@ def _files(folder):
             if p.is_file()}
 
 
-def _interrupted_run(scenario, out, number):
+def _latest_step(folder) -> int:
+    """The step of the newest checkpoint file in ``folder`` (-1: none yet)."""
+    return max((int(p.stem.split("-")[1]) for p in folder.glob("checkpoint-*.npz")), default=-1)
+
+
+def _interrupted_run(scenario, out, number, after_step=100, while_writing=None):
+    """Signal ``number`` once the checkpoint at ``after_step`` (or a later one) exists.
+
+    ``while_writing(pid)``, if given, is called once the first checkpoint exists, with the run
+    held still by SIGSTOP (it keeps its lock and its files), and the run then goes on.
+    """
     child = subprocess.Popen(ehst_command("run", str(scenario), "--out", str(out), *STOP, *EVERY),
                              cwd=REPO, env=child_env(), stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
-        while not list((out / "checkpoints").glob("checkpoint-*.npz")):
+        while _latest_step(out / "checkpoints") < after_step:
             assert child.poll() is None, child.communicate()[1]
             assert time.monotonic() < deadline, "no checkpoint after 120 s"
+            if while_writing is not None and _latest_step(out / "checkpoints") >= 0:
+                child.send_signal(signal.SIGSTOP)
+                try:
+                    while_writing(child.pid)
+                finally:
+                    child.send_signal(signal.SIGCONT)
+                while_writing = None
             time.sleep(0.01)
         child.send_signal(number)
         _, stderr = child.communicate(timeout=60)
@@ -69,7 +90,9 @@ def _interrupted_run(scenario, out, number):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """(scenario copy, uninterrupted out, {"stopped": SIGTERM out, "killed": SIGKILL out})."""
+    """(scenario copy, uninterrupted out, {"stopped": SIGTERM out, "killed": SIGKILL out,
+    "stopped at 0.35 s": a SIGTERM out later in the run}, refusals: {command: (exit code,
+    stderr, stdout, pid of the writer)} of other writers tried while that last run wrote)."""
     base = tmp_path_factory.mktemp("resume")
     scenario = base / "paper.toml"
     shutil.copyfile(PAPER_SCENARIO, scenario)
@@ -78,14 +101,40 @@ def runs(tmp_path_factory):
     assert done.returncode == 0, done.stderr
     _interrupted_run(scenario, stopped, signal.SIGTERM)
     _interrupted_run(scenario, base / "killed", signal.SIGKILL)
-    return scenario, full, {"stopped": stopped, "killed": base / "killed"}
+    late, refusals = base / "stopped700", {}
+    _interrupted_run(scenario, late, signal.SIGTERM, after_step=700,
+                     while_writing=lambda pid: refusals.update(_other_writers(scenario, late,
+                                                                              pid)))
+    return scenario, full, {"stopped": stopped, "killed": base / "killed",
+                            "stopped at 0.35 s": late}, refusals
 
 
-@pytest.mark.parametrize("how", ["stopped", "killed"])
+def _other_writers(scenario, busy, pid) -> dict:
+    """Try a resume (a child process), a run, a compare and a sweep (this process) into
+    ``busy``: {command: (exit code, stderr, stdout, pid)}."""
+    resume = subprocess.Popen(ehst_command("run", "--resume", str(busy)), cwd=REPO,
+                              env=child_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True)
+    short = ["--set", "simulation.stop_time=0.01"]
+    tried = {}
+    for argv in (["run", str(scenario), "--out", str(busy), *STOP],
+                 ["compare", str(scenario), "--controllers", "smc", "--out", str(busy), *short],
+                 ["sweep", str(scenario), "--param", "plant.mass=2000,3000", "--workers", "0",
+                  "--out", str(busy), *short]):
+        err, out = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+            code = main(argv)
+        tried[argv[0]] = (code, err.getvalue(), out.getvalue(), pid)
+    out, err = resume.communicate(timeout=120)
+    tried["run --resume"] = (resume.returncode, err, out, pid)
+    return tried
+
+
+@pytest.mark.parametrize("how", ["stopped", "killed", "stopped at 0.35 s"])
 @pytest.mark.subprocess
 @pytest.mark.slow
 def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
-    _scenario, full, interrupted = runs
+    _scenario, full, interrupted, _refusals = runs
     resumed = tmp_path / "resumed"
     shutil.copytree(interrupted[how], resumed)  # the other tests use the stopped folder too
     done = run_ehst("run", "--resume", str(resumed))
@@ -94,11 +143,33 @@ def test_a_resumed_run_gives_the_uninterrupted_bytes(runs, tmp_path, how):
     assert (resumed / "metrics.json").read_bytes() == (full / "metrics.json").read_bytes()
     run = json.loads((resumed / "run.json").read_text())
     assert run["status"] == "completed" and run["steps_done"] == run["steps"] == 1000
-    assert run["resumed_at"] >= 0.05
+    signalled_after = 0.35 if how == "stopped at 0.35 s" else 0.05
+    assert run["resumed_at"] >= signalled_after - 1e-9
+    # only the steps after the checkpoint ran: a restart at t = 0 writes the same bytes but
+    # steps all 1000 (and says nothing of a checkpoint)
+    assert run["steps_run"] == 1000 - round(run["resumed_at"] / 5e-4) < 1000
+    assert json.loads((full / "run.json").read_text())["steps_run"] == 1000
     # a completed run keeps no checkpoints (the row spool inside them neither)
     assert not (resumed / "checkpoints").exists() and not (full / "checkpoints").exists()
     code, message = _refused("run", "--resume", str(resumed))
     assert code == 2 and "the run completed: nothing to resume" in message
+
+
+@pytest.mark.subprocess
+@pytest.mark.slow
+def test_a_folder_being_written_is_refused_to_every_other_writer(runs):
+    # While the "stopped at 0.35 s" run wrote its folder (held still by SIGSTOP after its
+    # first checkpoint, so that no timing decides the test), a resume child and a run, a
+    # compare and a sweep in this process were each refused: exit 2, one line naming the
+    # folder and the writer's pid, nothing on stdout. That the writer's files were left to it
+    # is shown by its resume, byte-identical to the uninterrupted run (the test above).
+    _scenario, _full, interrupted, refusals = runs
+    assert sorted(refusals) == ["compare", "run", "run --resume", "sweep"]
+    for command, (code, err, out, pid) in refusals.items():
+        assert code == 2 and out == "", (command, err)
+        assert len(err.splitlines()) == 1 and err.startswith("ehst: error: "), (command, err)
+        busy = interrupted["stopped at 0.35 s"]
+        assert f"{busy}: process {pid} is writing this folder" in err, (command, err)
 
 
 def _refused(*argv) -> tuple[int, str]:
@@ -114,7 +185,7 @@ def _refused(*argv) -> tuple[int, str]:
 @pytest.mark.subprocess
 @pytest.mark.slow
 def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
-    scenario, _full, interrupted = runs
+    scenario, _full, interrupted, _refusals = runs
     stopped = interrupted["stopped"]
     before = _files(stopped)
     text = scenario.read_text()
@@ -131,7 +202,7 @@ def test_resume_refuses_a_changed_scenario_and_keeps_every_file(runs, tmp_path):
 @pytest.mark.subprocess
 @pytest.mark.slow
 def test_resume_refuses_a_folder_without_checkpoints(runs, tmp_path):
-    _scenario, _full, interrupted = runs
+    _scenario, _full, interrupted, _refusals = runs
     stopped = interrupted["stopped"]
     empty = tmp_path / "empty"
     shutil.copytree(stopped, empty)
