@@ -79,7 +79,7 @@ def test_what_the_blocks_show(doc_runs):
     shown = output_of(runs, "ehst info").stdout  # ehst info, then ehst validate
     assert shown.startswith("Aismc: ") and "sample_time" in shown
     models = sorted(["Aismc", "Asmc", "DofMapping", "EhstPlant", "Ismc", "PressureStabilizer",
-                     "Reference", "Sensor", "Smc", "ThreeState"])
+                     "Reference", "Sensor", "Smc", "ThreeState", "VelocityEstimator"])
     verdicts = shown.splitlines()[-len(models):]
     assert [line.split(": ")[0] for line in verdicts] == [f"build/fmus/{m}.fmu" for m in models]
     assert all(line.endswith(": OK") for line in verdicts)
@@ -98,7 +98,7 @@ def test_the_ecos_blocks(doc_runs):
     work, runs = doc_runs
     snippet = output_of(runs, "from ecospy import EcosSimulation").stdout.strip().splitlines()
     assert snippet[-1].startswith("pose X at 0.05 s:") and snippet[-1].endswith(" m")
-    from ehst.ssp.libcosim import read_csv
+    from ehst.ssp.host_process import read_csv
 
     columns, rows = read_csv(work / "out" / "ecos.csv")
     assert "plant.pose_true[1]" in columns and rows.shape[0] == 101  # t0 and 100 steps

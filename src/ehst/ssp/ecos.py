@@ -34,26 +34,20 @@ This module needs ``ecospy`` and ``tbb`` (both in ehst's ``test`` extra).
 
 from __future__ import annotations
 
-import argparse
-import csv
 import ctypes
-import subprocess
 import sys
-import time as _time
-import zipfile
 from pathlib import Path
 
 import numpy as np
 
-from ..archive import ArchiveError
+from ..errors import EhstError
 from .export import PARAMETER_SET
-from .libcosim import LibcosimResult as HostResult
-from .libcosim import default_experiment, read_csv
+from .host_process import HostResult, default_experiment, host_main, host_parser, run_host_child
 
 TBB_SONAME = "libtbb.so.12"
 
 
-class EcosError(RuntimeError):
+class EcosError(RuntimeError, EhstError):
     """Ecos could not load or run the system (the message is Ecos's)."""
 
 
@@ -116,24 +110,9 @@ def run_ecos(ssp, variables, out_csv, stop_time: float | None = None,
     EcosError
         If Ecos fails (its message) or the child dies.
     """
-    command = [sys.executable, "-m", "ehst.ssp.ecos", str(ssp), "--out", str(out_csv),
-               "--variables", ",".join(variables)]
-    if stop_time is not None:
-        command += ["--stop-time", repr(float(stop_time))]
-    if step_size is not None:
-        command += ["--step-size", repr(float(step_size))]
-    command += ["--parameter-set", parameter_set or ""]
-    started = _time.perf_counter()
-    try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired as error:
-        raise EcosError(f"Ecos did not finish within {timeout} s") from error
-    wall = _time.perf_counter() - started
-    if done.returncode != 0:
-        lines = [line for line in done.stderr.splitlines() if line.strip()]
-        raise EcosError(lines[-1] if lines else f"exit code {done.returncode}")
-    columns, rows = read_csv(out_csv)
-    return HostResult(columns, rows, wall)
+    extra = ("--parameter-set", parameter_set or "")
+    return run_host_child("ehst.ssp.ecos", "Ecos", EcosError, ssp, variables, out_csv,
+                          stop_time, step_size, timeout, extra)
 
 
 def _simulate(ssp: Path, variables: list[str], stop_time: float, step_size: float | None,
@@ -208,33 +187,13 @@ def _scalar_names(ssp, variables: list[str]) -> list[str]:
 
 def main(argv=None) -> int:
     """``python -m ehst.ssp.ecos SSP --out CSV --variables a.x,b.y [--stop-time T]``."""
-    parser = argparse.ArgumentParser(prog="python -m ehst.ssp.ecos",
-                                     description="run an SSP archive in Ecos")
-    parser.add_argument("ssp", type=Path)
-    parser.add_argument("--out", type=Path, required=True, help="CSV file to write")
-    parser.add_argument("--variables", required=True, help="comma-separated component.var")
-    parser.add_argument("--stop-time", type=float, default=None, help="s")
-    parser.add_argument("--step-size", type=float, default=None, help="s")
+    parser = host_parser("ehst.ssp.ecos", "Ecos")
     parser.add_argument("--parameter-set", default=PARAMETER_SET,
                         help=f"the parameter set Ecos applies (default '{PARAMETER_SET}'; "
                         "'' for none)")
     args = parser.parse_args(argv)
-    try:
-        stop = args.stop_time if args.stop_time is not None else default_experiment(args.ssp)[0]
-        if stop is None:
-            raise EcosError("no stop time: give --stop-time or a DefaultExperiment stopTime")
-        variables = [v.strip() for v in args.variables.split(",") if v.strip()]
-        columns, rows = _simulate(args.ssp, variables, stop, args.step_size,
-                                  args.parameter_set)
-    except (EcosError, OSError, ArchiveError, zipfile.BadZipFile) as error:
-        print(f"ecos: error: {error}", file=sys.stderr)
-        return 1
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    with open(args.out, "w", newline="", encoding="utf-8") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["time", *columns])
-        writer.writerows([[repr(float(v)) for v in row] for row in rows])
-    return 0
+    return host_main(args, "ecos", EcosError, lambda ssp, variables, stop, step: _simulate(
+        ssp, variables, stop, step, args.parameter_set))
 
 
 if __name__ == "__main__":  # pragma: no cover

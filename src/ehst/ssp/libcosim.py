@@ -24,21 +24,12 @@ This module needs ``libcosimpy`` (``pip install libcosimpy``, part of ehst's ``t
 
 from __future__ import annotations
 
-import argparse
-import csv
-import subprocess
-import sys
-import time as _time
-import zipfile
-from dataclasses import dataclass
 from pathlib import Path
-from xml.etree import ElementTree
 
 import numpy as np
 
-from ..archive import ArchiveError, read_member
 from ..errors import EhstError
-from .xmlns import q
+from .host_process import HostResult, default_experiment, host_main, host_parser, run_host_child
 
 NANOSECONDS = 1_000_000_000
 
@@ -47,30 +38,8 @@ class LibcosimError(RuntimeError, EhstError):
     """libcosim could not load or run the system (the message is libcosim's)."""
 
 
-@dataclass
-class LibcosimResult:
-    """What libcosim recorded: ``time`` and one column per scalar, plus the wall time."""
-
-    columns: tuple[str, ...]
-    rows: np.ndarray  # column 0: time (s)
-    wall_time: float  # s, the whole child process
-
-    def column(self, name: str) -> np.ndarray:
-        return self.rows[:, 1 + self.columns.index(name)]
-
-    def vector(self, ref: str) -> np.ndarray:
-        """``'component.port'`` as (rows, n) from the columns ``component.port[k]``."""
-        index, k = [], 1
-        while f"{ref}[{k}]" in self.columns:
-            index.append(1 + self.columns.index(f"{ref}[{k}]"))
-            k += 1
-        if not index:
-            return self.rows[:, [1 + self.columns.index(ref)]]
-        return self.rows[:, index]
-
-
 def run_libcosim(ssp, variables, out_csv, stop_time: float | None = None,
-                 step_size: float | None = None, timeout: float | None = None) -> LibcosimResult:
+                 step_size: float | None = None, timeout: float | None = None) -> HostResult:
     """Run ``ssp`` in libcosim in a child process; return the recorded ``variables``.
 
     Parameters
@@ -94,51 +63,8 @@ def run_libcosim(ssp, variables, out_csv, stop_time: float | None = None,
     LibcosimError
         If libcosim fails (its message) or the child dies.
     """
-    command = [sys.executable, "-m", "ehst.ssp.libcosim", str(ssp), "--out", str(out_csv),
-               "--variables", ",".join(variables)]
-    if stop_time is not None:
-        command += ["--stop-time", repr(float(stop_time))]
-    if step_size is not None:
-        command += ["--step-size", repr(float(step_size))]
-    started = _time.perf_counter()
-    try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired as error:
-        raise LibcosimError(f"libcosim did not finish within {timeout} s") from error
-    wall = _time.perf_counter() - started
-    if done.returncode != 0:
-        lines = [line for line in done.stderr.splitlines() if line.strip()]
-        # libcosim logs the FMUs' own messages on stdout: '[FMI status=...] <message>'
-        said = [line.split("] ")[-1] for line in done.stdout.splitlines()
-                if "[FMI status=" in line]
-        last = lines[-1] if lines else f"exit code {done.returncode}"
-        raise LibcosimError("; ".join([last, *said[-2:]]))
-    columns, rows = read_csv(out_csv)
-    return LibcosimResult(columns, rows, wall)
-
-
-def read_csv(path) -> tuple[tuple[str, ...], np.ndarray]:
-    """(column names without 'time', rows) of a CSV written by :func:`main`."""
-    with open(path, newline="", encoding="utf-8") as handle:
-        reader = csv.reader(handle)
-        header = next(reader)
-        rows = np.array([[float(v) for v in row] for row in reader], dtype=float)
-    return tuple(header[1:]), rows.reshape(-1, len(header))
-
-
-def default_experiment(ssp) -> tuple[float | None, float | None]:
-    """(stopTime, osp baseStepSize) of an archive's or folder's SystemStructure.ssd."""
-    ssp = Path(ssp)
-    if ssp.is_dir():
-        root = ElementTree.parse(ssp / "SystemStructure.ssd").getroot()
-    else:
-        root = ElementTree.fromstring(read_member(ssp, "SystemStructure.ssd"))
-    experiment = root.find(q("ssd", "DefaultExperiment"))
-    stop = None if experiment is None or experiment.get("stopTime") is None else float(
-        experiment.get("stopTime"))
-    step = next((float(s.get("baseStepSize")) for s in root.iter(q("osp", "FixedStepAlgorithm"))),
-                None)
-    return stop, step
+    return run_host_child("ehst.ssp.libcosim", "libcosim", LibcosimError, ssp, variables,
+                          out_csv, stop_time, step_size, timeout)
 
 
 def _simulate(ssp: Path, variables: list[str], stop_time: float, step_size: float | None):
@@ -194,29 +120,8 @@ def _simulate(ssp: Path, variables: list[str], stop_time: float, step_size: floa
 
 def main(argv=None) -> int:
     """``python -m ehst.ssp.libcosim SSP --out CSV --variables a.x,b.y [--stop-time T]``."""
-    parser = argparse.ArgumentParser(prog="python -m ehst.ssp.libcosim",
-                                     description="run an SSP archive in libcosim")
-    parser.add_argument("ssp", type=Path)
-    parser.add_argument("--out", type=Path, required=True, help="CSV file to write")
-    parser.add_argument("--variables", required=True, help="comma-separated component.var")
-    parser.add_argument("--stop-time", type=float, default=None, help="s")
-    parser.add_argument("--step-size", type=float, default=None, help="s")
-    args = parser.parse_args(argv)
-    try:
-        stop = args.stop_time if args.stop_time is not None else default_experiment(args.ssp)[0]
-        if stop is None:
-            raise LibcosimError("no stop time: give --stop-time or a DefaultExperiment stopTime")
-        variables = [v.strip() for v in args.variables.split(",") if v.strip()]
-        columns, rows = _simulate(args.ssp, variables, stop, args.step_size)
-    except (LibcosimError, OSError, ArchiveError, zipfile.BadZipFile) as error:
-        print(f"libcosim: error: {error}", file=sys.stderr)
-        return 1
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    with open(args.out, "w", newline="", encoding="utf-8") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["time", *columns])
-        writer.writerows([[repr(float(v)) for v in row] for row in rows])
-    return 0
+    args = host_parser("ehst.ssp.libcosim", "libcosim").parse_args(argv)
+    return host_main(args, "libcosim", LibcosimError, _simulate)
 
 
 if __name__ == "__main__":  # pragma: no cover
