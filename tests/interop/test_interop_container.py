@@ -107,6 +107,7 @@ def test_outputs_are_what_record_and_metrics_name(sequential_run):
                                             "mapping.pose", "mapping.acc", "controller.u_dof",
                                             "controller.s", "controller.k_hat")
                 for k in range(1, 7)}
+    expected |= {f"controller.u_internal[{k}]" for k in range(1, 9)}  # controller.* is recorded
     assert outputs == expected
     assert {v.causality for v in md.modelVariables} <= {"independent", "local", "output"}
     units = {v.name: v.unit for v in md.modelVariables if v.causality == "output"}
