@@ -30,9 +30,11 @@ def test_the_lab_scenario_runs_without_tripping_its_interlocks(lab):
     assert result.ok, result.failure and result.failure.describe()
     assert result.interlock is None
     assert result.time[-1] == pytest.approx(STOP)
-    # the interlocks are armed: the pose-error bound and the stroke limit of the paper loop
+    # the interlocks are armed: the pose-error bound and the stroke limit of the paper loop,
+    # and the redundancy check on the strokes the mapping receives
     assert scenario.interlocks.pose_error_max is not None
-    assert [str(limit.variable) for limit in scenario.interlocks.limits] == ["plant.x_act"]
+    assert [str(limit.variable) for limit in scenario.interlocks.limits] == [
+        "plant.x_act", "mapping.stroke_residual"]
 
 
 def test_the_metrics_score_the_true_motion_not_the_readings(lab):
