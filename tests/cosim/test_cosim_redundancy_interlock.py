@@ -103,8 +103,8 @@ def test_hold_brings_the_table_to_rest_at_its_pose_at_the_trip():
 
 
 def test_hold_under_jacobi_holds_the_reference_and_the_pose_stays_near_it():
-    # the paper gains diverge under jacobi (docs/results.md, "Under Jacobi"): its tuned gains,
-    # which at rest chatter at ~3 mm/s (measured), so only the pose is checked, 10x looser
+    # the jacobi-tolerant gains of docs/results.md, "Under Jacobi" (tuned for an uncompensated
+    # delay), which at rest chatter at ~3 mm/s (measured), so only the pose is checked, 10x looser
     ramp, settle, h = 0.2, 0.3, 5e-4
     overrides = [("simulation.algorithm", "jacobi"), ("controller.c1", 150.0),
                  ("controller.c2", 7500.0), ("controller.c3", 3e5), ("controller.gamma", 200.0),
