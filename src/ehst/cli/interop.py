@@ -27,6 +27,14 @@ def register_build(subparsers) -> None:
     build.set_defaults(handler=build_command)
 
 
+def add_export_overrides(parser) -> None:
+    """--set and --swap of the export commands, applied to the scenario before it is written."""
+    parser.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
+                        dest="overrides", help="override a value before export")
+    parser.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
+                        help="replace a component's FMU before export")
+
+
 def register(subparsers) -> None:
     """Add ``export-ssp``, ``export-fmu``, ``info`` and ``validate`` to an argparse
     subparsers object."""
@@ -34,10 +42,7 @@ def register(subparsers) -> None:
     export.add_argument("scenario", type=Path, help="scenario TOML file (or .ssp/.ssd)")
     export.add_argument("-o", "--output", type=Path, default=None,
                         help="archive to write (default <scenario name>.ssp)")
-    export.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
-                        dest="overrides", help="override a value before export")
-    export.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
-                        help="replace a component's FMU before export")
+    add_export_overrides(export)
     export.set_defaults(handler=export_ssp_command)
     container = subparsers.add_parser("export-fmu", help="write a scenario as one FMU "
                                       "(an FMU container of its FMUs)")
@@ -48,10 +53,7 @@ def register(subparsers) -> None:
                            help="parameters made settable from the host")
     container.add_argument("--parallel", action="store_true",
                            help="parallel mode (ehst's jacobi) instead of sequential")
-    container.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",
-                           dest="overrides", help="override a value before export")
-    container.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
-                           help="replace a component's FMU before export")
+    add_export_overrides(container)
     container.set_defaults(handler=export_fmu_command)
     info = subparsers.add_parser("info", help="list an FMU's ports, parameters and units")
     info.add_argument("fmu", type=Path, help=".fmu file")
