@@ -43,6 +43,8 @@ MODULES = {
                 "tests/reliability/test_reliability_stop.py"]),
     "sliding_mode": ("src/ehst/control/sliding_mode.py",
                      ["tests/control/test_control_sliding_mode.py"]),
+    "sliding_mode_kernel": ("src/ehst/control/sliding_mode_kernel.py",
+                            ["tests/control/test_control_sliding_mode.py"]),
     "kinematics": ("src/ehst/physics/kinematics.py",
                    ["tests/physics/test_physics_geometry.py",
                     "tests/control/test_control_pressure_stabilizer.py",
@@ -184,7 +186,9 @@ def check_module(name: str, max_mutants: int | None, factor: float, cache: Path,
         chosen = sorted(only) if only else (range(n) if max_mutants is None or max_mutants >= n else
                   sorted({round(i * (n - 1) / max(1, max_mutants - 1))
                           for i in range(max_mutants)}))
-        timeout = max(factor * baseline, baseline + 30.0)
+        # the floor leaves room for what the unmutated run had cached: a mutant of a numba
+        # module recompiles its kernels (measured 20-35 s under load for the predictor's)
+        timeout = max(factor * baseline, baseline + 90.0)
         print(f"{name}: {n} mutants, checking {len(chosen)}; tests {baseline:.1f} s, "
               f"timeout {timeout:.0f} s", flush=True)
         results = []

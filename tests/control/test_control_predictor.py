@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -9,7 +11,10 @@ from scipy.integrate import solve_ivp
 
 from ehst.control.nominal import nominal_model
 from ehst.control.predictor import (
+    DWELL_TIME,
+    IDENTIFY_TIME,
     MAX_DELAY,
+    WARM_UP,
     DelayCompensator,
     DelaySettings,
     continuous_model,
@@ -153,3 +158,38 @@ def test_compensator_state_restores_exactly():
 def test_delay_settings_refuse_bad_steps(bad):
     with pytest.raises(ControlParameterError, match="loop_delay_steps.*expected an integer"):
         DelaySettings(loop_delay_steps=bad)
+
+
+def test_the_largest_compensated_delay_is_eight_steps():
+    # the controllers' loop_delay_steps and measurement_delay_steps range: [0, 8]
+    assert DelaySettings(loop_delay_steps=8, measurement_delay_steps=8).loop_delay_steps == 8
+    for name in ("loop_delay_steps", "measurement_delay_steps"):
+        with pytest.raises(ControlParameterError,
+                           match=rf"'{name}' = 9 is out of range: expected an integer in "
+                                 r"\[0, 8\] steps"):
+            DelaySettings(**{name: 9})
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_identification_switches_only_after_its_warm_up_and_dwell(d):
+    # On the exact model the true delay's candidate predicts without error from the first
+    # step, every other one misses by far more than SCORE_FLOOR: the switch test is met at
+    # every step it is made. It is made once WARM_UP forgetting times of measurements are
+    # recorded (2 x 2.5 ms = 10 steps of 0.5 ms: prepare() number 10, counting from 0) and
+    # must hold for DWELL_TIME (2.5 ms = 5 steps, that one included): the delay in use
+    # changes at prepare() number 14, and to d.
+    warm_up, dwell = math.ceil(WARM_UP * IDENTIFY_TIME / H), math.ceil(DWELL_TIME / H)
+    assert (warm_up, dwell) == (10, 5)
+    rng = np.random.default_rng(3)
+    loop = _DelayedNominalLoop(d, rng)
+    loop.z[:] = 0.0  # the compensator's spool states start at rest too
+    comp = DelayCompensator(MODEL, OMEGA, XI, DelaySettings(identify=True))
+    zero = np.zeros(6)
+    used = []
+    for _ in range(30):
+        comp.prepare(H, zero, zero, zero, zero, *loop.measured())
+        used.append(comp.delay_in_use)
+        u = 1e-3 * rng.standard_normal(6)
+        comp.record(u)
+        loop.step(u, zero)
+    assert used == [0] * (warm_up + dwell - 1) + [d] * (30 - warm_up - dwell + 1)

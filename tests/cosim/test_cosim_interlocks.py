@@ -75,6 +75,17 @@ def test_a_value_exactly_on_its_bound_is_within_it(run_scenario):
     assert result.interlock.value == 10.0
 
 
+@pytest.mark.parametrize("gain,bound", [(2.0, "max = 6.0"), (-2.0, "min = -6.0")])
+def test_a_value_on_its_bound_while_another_is_beyond_is_within_it(run_scenario, gain,
+                                                                    bound):
+    # at k = 3, src.y = 3 is beyond 2.5 and g.y = 2 k (or -2 k) is exactly on its bound 6 (or
+    # -6), listed first: the trip names src.y, the only quantity beyond
+    result = run(run_scenario, [f'interlocks.limit=[{{variable = "g.y", {bound}}}, '
+                                '{variable = "src.y", max_abs = 2.5}]'], gain=gain)
+    assert_stopped_at(result, 3)
+    assert (result.interlock.variable, result.interlock.value) == ("src.y", 3.0)
+
+
 @pytest.mark.parametrize("limit,step,variable,value", [
     # a vector element, one-sided: src.y6[3] = 3 k > 10 first at k = 4
     ('{variable = "src.y6[3]", max = 10.0}', 4, "src.y6[3]", 12.0),
