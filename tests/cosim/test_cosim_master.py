@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import gc
 import tempfile
+import time
 
 import numpy as np
 import pytest
@@ -134,6 +135,37 @@ def test_time_grid_is_t0_plus_k_h_and_interval_subsamples(run_scenario):
     assert_array_equal(result.column("src.y"), k)
 
 
+def test_an_interval_of_one_step_records_every_point(run_scenario):
+    result = run_scenario("counter", ["record.interval=0.001"])
+    assert_array_equal(result.time, np.arange(4) * 0.001)
+    assert_array_equal(result.column("src.y"), np.arange(4))
+
+
+def test_the_wall_time_is_the_calls_own(run_scenario):
+    started = time.perf_counter()
+    result = run_scenario("counter")
+    assert 0.0 < result.wall_time <= time.perf_counter() - started
+
+
+def test_an_exception_out_of_a_run_leaves_no_folder_behind(run_scenario, tmp_path,
+                                                           monkeypatch):
+    # the progress callback raises at the first step: the extracted FMUs and the row spool
+    # the run owns are removed before the exception leaves simulate (its frame, kept alive
+    # by the traceback, still references the spool's owner)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+
+    def progress(done, total):
+        raise RuntimeError("stopped by the callback")
+
+    left = message = None
+    try:
+        run_scenario("counter", progress=progress)
+    except RuntimeError as error:  # looked at while the traceback lives
+        left, message = list((tmp_path / "tmp").iterdir()), str(error)
+    assert (left, message) == ([], "stopped by the callback")
+
+
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
 def test_discard_at_half_a_second_stops_cleanly_and_keeps_the_rows(
         run_scenario, tmp_path, monkeypatch, algorithm):
@@ -187,6 +219,7 @@ def test_refusal_at_initialization_is_reported_and_the_process_survives(run_scen
         assert (failure.component, failure.status) == ("bad", "fmi2Error")
         assert failure.function == "fmi2ExitInitializationMode"
         assert failure.time == 0.0 and len(result.rows) == 0
+        assert result.steps == 0 and result.steps_run == 0  # nothing stepped
         # the slave's own reason, not pythonfmu's generic wrapper, on one line
         assert "parameter 'margin' = -1.0 is out of range" in failure.describe()
         assert "\n" not in failure.describe()
