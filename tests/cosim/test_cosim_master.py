@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 import pytest
+from fmpy.fmi2 import FMU2Slave
 from numpy.testing import assert_allclose, assert_array_equal
 
 from ehst.cosim.errors import AlgebraicLoopError, ScenarioError, SimulationError
@@ -192,6 +193,24 @@ def test_discard_at_half_a_second_stops_cleanly_and_keeps_the_rows(
     assert [p.name.startswith("ehst_rows_") for p in (tmp_path / "tmp").iterdir()] == [True]
     result.close()
     assert list((tmp_path / "tmp").iterdir()) == []
+
+
+def test_the_failed_fmu_is_freed_without_terminate_the_others_terminated(run_scenario,
+                                                                        monkeypatch):
+    # fmi2Terminate is not called on an FMU whose step failed (FMI 2.0: after fmi2Error only
+    # fmi2Reset or fmi2FreeInstance; the master treats a discard the same), every other
+    # initialized FMU gets it before it is freed
+    terminated = []
+    original = FMU2Slave.terminate
+
+    def terminate(self):
+        terminated.append(self.instanceName)
+        return original(self)
+
+    monkeypatch.setattr(FMU2Slave, "terminate", terminate)
+    result = run_scenario("failing")
+    assert result.failure is not None and result.failure.component == "bad"
+    assert terminated == ["src"]
 
 
 def test_log_messages_are_captured_per_component(run_scenario):
