@@ -33,13 +33,14 @@ def _g0_xx(p: PlantParameters) -> float:
     return 4 * 700e6 * 0.0019 * k_q / 3.8e-4 * 2 / 3000
 
 
-def test_smc_current_by_hand_outside_the_boundary_layer():
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_smc_current_by_hand_outside_the_boundary_layer(sign):
     g = SlidingModeGains(**PLAIN)
     ctl = Smc(DECOUPLED, g)
-    pose_ref = np.array([1e-4, 0, 0, 0, 0, 0])  # 0.1 mm error on X, the rest at rest
+    pose_ref = np.array([sign * 1e-4, 0, 0, 0, 0, 0])  # 0.1 mm error on X, the rest at rest
     u = ctl.update(H, pose_ref, Z6, Z6, Z6, Z6, Z6, Z6)
-    s = g.c2 * 1e-4  # = 9.72 m/s^2 > eps: sat = 1
-    expected = (g.gamma * s + g.k0 * 1.0) / _g0_xx(DECOUPLED)
+    s = sign * g.c2 * 1e-4  # = +-9.72 m/s^2, |s| > eps: sat = +-1
+    expected = (g.gamma * s + g.k0 * sign) / _g0_xx(DECOUPLED)
     assert_allclose(ctl.s, [s, 0, 0, 0, 0, 0], rtol=1e-12)
     assert_allclose(u[0], expected, rtol=1e-9)
     assert_allclose(u[1:], 0.0, atol=1e-15)
@@ -127,6 +128,25 @@ def test_anti_windup_freezes_the_integral_while_saturated():
     assert abs(u[0]) > 0.01  # still saturated
     assert ctl.integral_of_error[0] == first  # integrated once, then frozen
     assert ctl.k_hat[0] <= k_first  # no rise while saturated (leakage may act)
+
+
+@pytest.mark.parametrize("adapt_rate", [1000.0, 0.01])
+def test_while_saturated_the_adaptive_gain_only_leaks(adapt_rate):
+    # |s| = c2 * 0.01 = 972 m/s^2: a rise of kbar sqrt(|s|) = 31000 (capped at k_max) or 0.31
+    # (m/s^3)/s; once the first step has saturated, k follows the leakage alone:
+    # k_n = beta + (k_1 - beta) (1 - sigma h)^(n - 1)
+    g = SlidingModeGains(**PLAIN, adapt_rate=adapt_rate)
+    ctl = Asmc(DECOUPLED, g)
+    huge = [0.01, 0, 0, 0, 0, 0]
+    ctl.update(H, huge, Z6, Z6, Z6, Z6, Z6, Z6)
+    k_first = ctl.k_hat[0]  # the first step rises (nothing saturated before it)
+    rise = adapt_rate * (g.c2 * 0.01) ** g.adapt_exponent
+    assert_allclose(k_first, min(g.k_max, g.k0 + H * (rise - g.leakage * (g.k0 - g.k_floor))),
+                    rtol=1e-12)
+    for _ in range(20):
+        ctl.update(H, huge, Z6, Z6, Z6, Z6, Z6, Z6)
+    expected = g.k_floor + (k_first - g.k_floor) * (1.0 - g.leakage * H) ** 20
+    assert_allclose(ctl.k_hat[0], expected, rtol=1e-12)
 
 
 class _NominalPlant:
@@ -307,18 +327,24 @@ def test_friction_lead_is_the_residual_spool_lag():
     assert_allclose(bare.friction_lead(), 2 * p.valve_damping / p.valve_omega, rtol=1e-12)
 
 
-def test_j_u_plus_internal_current_is_the_per_valve_dead_zone_inverse():
+@pytest.mark.parametrize("bias_in_d", [None, [0.0, 0.5, 1.5, -3.0, 2.0, -0.5, 0.8, -1.2]])
+def test_j_u_plus_internal_current_is_the_per_valve_dead_zone_inverse(bias_in_d):
     # the same controller with and without its dead-zone inverse: J u_dof + internal_current
     # of the first must equal the per-valve inverse of the second's valve currents, including
-    # steps where the vertical valves want currents of mixed sign (here Rx and Ry dominate Z)
+    # steps where the vertical valves want currents of mixed sign (here Rx and Ry dominate Z).
+    # With a bias current b (in units of the dead band d, some inside it) the band acts on
+    # b + J u: the inverse is taken about the part of b it lets through,
+    # b_e = sign(b) max(|b| - d, 0), and b is then taken off again.
     from ehst.control.compensation import dead_zone_inverse
     from ehst.physics.kinematics import PAPER_DECOMPOSITION as J
 
     params = PlantParameters()
-    with_dz = Aismc(params, SlidingModeGains(dead_zone_smoothing=0.01))
-    without = Aismc(params, SlidingModeGains(dead_zone_compensation=False,
-                                             dead_zone_smoothing=0.01))
     d = params.dead_zone * params.rated_current
+    bias = np.zeros(8) if bias_in_d is None else d * np.array(bias_in_d)
+    passed = np.sign(bias) * np.maximum(np.abs(bias) - d, 0.0)
+    with_dz = Aismc(params, SlidingModeGains(dead_zone_smoothing=0.01), bias_current=bias)
+    without = Aismc(params, SlidingModeGains(dead_zone_compensation=False,
+                                             dead_zone_smoothing=0.01), bias_current=bias)
     rng = np.random.default_rng(5)
     mixed = 0
     for _ in range(50):
@@ -328,6 +354,33 @@ def test_j_u_plus_internal_current_is_the_per_valve_dead_zone_inverse():
         wanted = J @ u_off
         mixed += int(len(set(np.sign(wanted[4:]))) > 1)
         assert_allclose(J @ u_on + with_dz.internal_current,
-                        dead_zone_inverse(wanted, d, 0.01 * d), rtol=1e-9, atol=1e-12)
+                        dead_zone_inverse(passed + wanted, d, 0.01 * d) - bias, rtol=1e-9,
+                        atol=1e-12)
     assert mixed > 5  # the case the internal current exists for was exercised
     assert np.abs(without.internal_current).max() == 0.0
+
+
+def test_the_valve_lag_inverse_filters_the_law_over_the_steps():
+    # with and without the valve-lag inverse (the bare law otherwise; Smc: no state that the
+    # filtered current feeds back): the first's commands are the second's through the biquad
+    # of valve_inverse_biquad, started at rest on the first command and carried from step to
+    # step (prewarped at the valve frequency, below the Nyquist limit pi / (2 h) here)
+    from ehst.control.compensation import biquad_rest_state, biquad_step, valve_inverse_biquad
+
+    p = DECOUPLED
+    g = SlidingModeGains(**(PLAIN | {"valve_compensation": True}))
+    on, off = Smc(p, g), Smc(p, SlidingModeGains(**PLAIN))
+    assert p.valve_omega < 0.5 * math.pi / H
+    b, a = valve_inverse_biquad(p.valve_omega, p.valve_damping, 2 * math.pi * g.lead_frequency,
+                                g.lead_damping, H, p.valve_omega)
+    rng = np.random.default_rng(7)
+    z1 = z2 = None
+    for _ in range(40):
+        ref = rng.normal(0.0, 1e-7, 6)  # |s| within the layer: the law is linear here
+        args = (H, ref, 100 * ref, Z6, Z6, Z6, Z6, Z6)
+        u_on, u_off = on.update(*args), off.update(*args)
+        if z1 is None:
+            z1, z2 = biquad_rest_state(b, a, u_off)
+        expected, z1, z2 = biquad_step(b, a, u_off, z1, z2)
+        assert_allclose(u_on, expected, rtol=1e-10, atol=1e-15)
+    assert np.abs(expected - u_off).max() > 1e-3 * np.abs(u_off).max()  # it does filter
