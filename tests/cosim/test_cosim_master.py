@@ -19,6 +19,7 @@ from ehst.cosim.errors import AlgebraicLoopError, ScenarioError, SimulationError
 from ehst.cosim.loader import load_scenario
 from ehst.cosim.master import plan_order, simulate
 from ehst.cosim.recorder import read_results_csv
+from ehst.cosim.stepping import StepFailed, run_calls
 from ehst.cosim.system import resolve_system
 
 H = 0.001  # s
@@ -211,6 +212,20 @@ def test_the_failed_fmu_is_freed_without_terminate_the_others_terminated(run_sce
     result = run_scenario("failing")
     assert result.failure is not None and result.failure.component == "bad"
     assert terminated == ["src"]
+
+
+@pytest.mark.parametrize("status,stops", [(0, False), (1, False), (2, True), (3, True),
+                                          (4, True)])
+def test_an_fmi_call_stops_the_run_from_discard_on_not_at_a_warning(status, stops):
+    # fmi2OK 0, fmi2Warning 1, fmi2Discard 2, fmi2Error 3, fmi2Fatal 4
+    calls = [(lambda: 0, 0, "fmi2GetReal"), (lambda: status, 1, "fmi2SetReal")]
+    if not stops:
+        run_calls(calls)
+        return
+    with pytest.raises(StepFailed) as failed:
+        run_calls(calls)
+    assert (failed.value.instance, failed.value.function, failed.value.status) == (
+        1, "fmi2SetReal", status)
 
 
 def test_log_messages_are_captured_per_component(run_scenario):
