@@ -228,6 +228,17 @@ def test_an_fmi_call_stops_the_run_from_discard_on_not_at_a_warning(status, stop
         1, "fmi2SetReal", status)
 
 
+def test_an_fmu_failure_during_a_hold_is_the_runs_end(run_scenario):
+    # the pose interlock trips at t = 0.26 s and the hold begins; the failer's step at 0.3 s
+    # is discarded inside the hold: the run ends there with that failure and no trip
+    result = run_scenario("hold_failing")
+    failure = result.failure
+    assert (failure.component, failure.function, failure.status) == (
+        "bad", "fmi2DoStep", "fmi2Discard")
+    assert failure.time == pytest.approx(0.3, abs=1e-12)
+    assert result.interlock is None and result.stopped_by is None and result.steps == 30
+
+
 def test_log_messages_are_captured_per_component(run_scenario):
     result = run_scenario("failing")
     errors = [m for m in result.messages if m.status >= 2]
