@@ -18,8 +18,12 @@ from ehst.physics.geometry import (
     stroke_jacobian,
 )
 from ehst.physics.kinematics import (
+    ACTUATORS,
+    AXES,
+    PAPER_DECOMPOSITION,
     PAPER_SYNTHESIS,
     decomposition_matrix,
+    internal_force_projector,
     synthesis_matrix,
 )
 from ehst.physics.parameters import PlantParameters
@@ -40,6 +44,36 @@ def numerical_jacobian(pose, step=1e-7):
 
 def test_lever_arm_is_half_the_hinge_spacing():
     assert R == pytest.approx(0.32)
+
+
+def test_the_mapping_matrices_are_eqs_5_to_7_written_out():
+    # Eq. 7 by hand: x1 = X + Rz, x2 = X - Rz, y1 = Y + Rz, y2 = Y - Rz, z1 = Z + Rx - Ry,
+    # z2 = Z - Rx - Ry, z3 = Z - Rx + Ry, z4 = Z + Rx + Ry (rotations as stroke, m)
+    j = np.array([[1, 0, 0, 0, 0, 1], [1, 0, 0, 0, 0, -1], [0, 1, 0, 0, 0, 1],
+                  [0, 1, 0, 0, 0, -1], [0, 0, 1, 1, -1, 0], [0, 0, 1, -1, -1, 0],
+                  [0, 0, 1, -1, 1, 0], [0, 0, 1, 1, 1, 0]], dtype=float)
+    # Eq. 5/6 by hand: X = (x1 + x2) / 2, Y = (y1 + y2) / 2, Z = (z1 + z2 + z3 + z4) / 4,
+    # Rx = (z1 - z2 - z3 + z4) / 4, Ry = (-z1 - z2 + z3 + z4) / 4, Rz = (x1 - x2 + y1 - y2) / 4
+    q = 0.25
+    j_t = np.array([[0.5, 0.5, 0, 0, 0, 0, 0, 0], [0, 0, 0.5, 0.5, 0, 0, 0, 0],
+                    [0, 0, 0, 0, q, q, q, q], [0, 0, 0, 0, q, -q, -q, q],
+                    [0, 0, 0, 0, -q, -q, q, q], [q, -q, q, -q, 0, 0, 0, 0]])
+    assert ACTUATORS == ("x1", "x2", "y1", "y2", "z1", "z2", "z3", "z4")
+    assert AXES == ("X", "Y", "Z", "Rx", "Ry", "Rz")
+    assert np.array_equal(PAPER_DECOMPOSITION, j) and np.array_equal(PAPER_SYNTHESIS, j_t)
+    # in SI, rotations in rad with the lever arm r = 0.32 m (the default argument)
+    rad = np.array([1, 1, 1, R, R, R])
+    for synthesis, decomposition in ((synthesis_matrix(), decomposition_matrix()),
+                                     (synthesis_matrix(R), decomposition_matrix(R))):
+        assert_allclose(synthesis, j_t / rad[:, None], rtol=1e-15, atol=0)
+        assert_allclose(decomposition, j * rad, rtol=1e-15, atol=0)
+    # what no DOF moves: the scissor x1 - x2 - y1 + y2 and the twist z1 - z2 + z3 - z4
+    projector = internal_force_projector()
+    assert_allclose(projector, np.eye(8) - j @ j_t, rtol=0, atol=1e-15)
+    scissor = np.array([1, -1, -1, 1, 0, 0, 0, 0]) / 2
+    twist = np.array([0, 0, 0, 0, 1, -1, 1, -1]) / 2
+    assert_allclose(projector, np.outer(scissor, scissor) + np.outer(twist, twist),
+                    rtol=0, atol=1e-15)
 
 
 def test_synthesis_times_decomposition_is_identity():
