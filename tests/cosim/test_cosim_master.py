@@ -180,7 +180,10 @@ def test_discard_at_half_a_second_stops_cleanly_and_keeps_the_rows(
     assert (failure.component, failure.model) == ("bad", "CosimFailer")
     assert (failure.function, failure.status) == ("fmi2DoStep", "fmi2Discard")
     assert failure.time == pytest.approx(0.5, abs=1e-12)  # t_50 = 50 * 0.01
-    assert any("pressure relief valve opened" in m for m in failure.messages)
+    # the failing FMU's warnings come with its error
+    assert failure.messages[-2:] == ("bad: relief pressure reached", "bad: step at t = 0.5 s "
+                                     "failed: pressure relief valve opened (test failure at "
+                                     "0.5 s)")
     assert "t = 0.5 s" in failure.describe() and "'bad'" in failure.describe()
     # rows t_0 .. t_50 are kept, in memory and in the CSV
     assert_allclose(result.time, np.arange(51) * 0.01, rtol=0, atol=1e-15)

@@ -1,11 +1,13 @@
 """Test FMU that rejects its step at t >= fail_time (doStep returns fmi2Discard)."""
 
+from pythonfmu.enums import Fmi2Status
+
 from ehst.fmi.slave import EhstSlave
 
 
 class CosimFailer(EhstSlave):
-    """Counts steps in y; its step from t >= fail_time raises, which the base turns into
-    fmi2Discard with a log message."""
+    """Counts steps in y; its step from t >= fail_time logs a warning and raises, which the
+    base turns into fmi2Discard with a log message."""
 
     description = "Test FMU failing at a given time"
 
@@ -18,5 +20,6 @@ class CosimFailer(EhstSlave):
 
     def advance(self, t, h):
         if t >= self.fail_time - 1e-12:
+            self.log(f"{self.instance_name}: relief pressure reached", Fmi2Status.warning)
             raise ValueError(f"pressure relief valve opened (test failure at {t:.6g} s)")
         self.y[0] += 1.0
