@@ -143,6 +143,18 @@ def test_an_interval_of_one_step_records_every_point(run_scenario):
     assert_array_equal(result.column("src.y"), np.arange(4))
 
 
+@pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("steps,every", [(3, 1), (250, 2)])
+def test_progress_is_reported_every_hundredth_of_the_run_and_at_its_end(run_scenario, algorithm,
+                                                                        steps, every):
+    # about every 1 %: every max(1, n // 100) steps from step 0, then (n, n)
+    calls = []
+    run_scenario("counter", [f"simulation.algorithm={algorithm}",
+                             f"simulation.stop_time={steps * 0.001}"],
+                 progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(k, steps) for k in range(0, steps, every)] + [(steps, steps)]
+
+
 def test_the_wall_time_is_the_calls_own(run_scenario):
     started = time.perf_counter()
     result = run_scenario("counter")
