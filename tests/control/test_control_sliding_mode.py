@@ -1,5 +1,6 @@
 """Sliding-mode family: hand-computed laws, nominal-loop behaviour, state, validation."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -298,6 +299,33 @@ def test_gain_validation_names_parameter_and_range(kwargs, match):
         SlidingModeGains(**kwargs)
 
 
+def test_a_zero_dead_zone_is_allowed_and_the_gains_are_frozen():
+    g = SlidingModeGains(dead_zone=0.0, adapt_rate=0.0, leakage=0.0)  # the closed bounds
+    assert (g.dead_zone, g.adapt_rate, g.leakage) == (0.0, 0.0, 0.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        g.c1 = 1.0  # shared by the controllers built from them
+
+
+def test_the_default_gains_are_the_documented_design():
+    # docs/control.md: C1 540 1/s, C2 97 200 1/s^2 (surface poles at 312 rad/s, zeta 0.87),
+    # C3 3e6 1/s^3, Gamma 500 1/s, eps 0.05 m/s^2, K0 5 m/s^3 (K0/eps = 100), kbar 1000,
+    # gamma 0.5, sigma 1 1/s, beta 0.5 m/s^3, K_max 20 m/s^3 (Gamma + K_max/eps = 900 1/s),
+    # valve inverse 1000 Hz / 0.5, dead-zone inverse on with w = 0.1 d, friction feedforward
+    # off, boundary-layer switching
+    g = SlidingModeGains()
+    assert (g.c1, g.c2, g.c3, g.gamma, g.eps, g.k0) == (540.0, 97200.0, 3.0e6, 500.0, 0.05, 5.0)
+    assert (g.adapt_rate, g.adapt_exponent, g.leakage, g.k_floor, g.k_max) == (
+        1000.0, 0.5, 1.0, 0.5, 20.0)
+    assert (g.valve_compensation, g.lead_frequency, g.lead_damping) == (True, 1000.0, 0.5)
+    assert (g.dead_zone_compensation, g.dead_zone, g.dead_zone_smoothing) == (True, None, 0.1)
+    assert (g.friction_compensation, g.current_limit, g.switching, g.k_initial) == (
+        False, None, "boundary", 0.0)
+    omega = math.sqrt(g.c2)
+    assert omega == pytest.approx(312.0, abs=0.5) and g.c1 / (2 * omega) == pytest.approx(
+        0.87, abs=0.005)
+    assert g.k0 / g.eps == pytest.approx(100.0) and g.gamma + g.k_max / g.eps == 900.0
+
+
 def test_bias_current_shape_is_checked():
     with pytest.raises(ControlParameterError, match="'bias_current'"):
         SlidingModeController(bias_current=np.zeros(6))
@@ -316,6 +344,34 @@ def test_friction_feedforward_adds_the_leakage_current_of_coulomb_friction_by_ha
     delta = on.update(*args) - off.update(*args)
     expected = p.leakage_coefficient * p.coulomb_friction / (p.area * p.no_load_flow_gain)
     assert_allclose(delta, [expected, 0, 0, 0, 0, 0], rtol=1e-12, atol=1e-18)
+
+
+def test_friction_feedforward_builds_a_changing_friction_through_the_chamber_compliance():
+    # X accelerating out of rest at a = 0.25 m/s^2: over the step, x1 and x2 move at
+    # v(t) = a (lead + t), 0.40-0.52 mm/s (lead 1.6 ms), where their friction
+    # F_n = (F_c + F_s e^(-v^2/v_s^2)) tanh(v/v_f) rises steeply (v_f = 1 mm/s); building it
+    # takes the flow V_t/(4 beta) dF/dt into the chambers plus the leakage C_tl F: a current
+    # (V_t/(4 beta) (F(end) - F(start))/h + C_tl F(mid)) / (A K_q), which J's pseudo-inverse
+    # averages back into X
+    p = DECOUPLED
+    acc = np.array([0.25, 0, 0, 0, 0, 0])
+    on = Smc(p, SlidingModeGains(**(PLAIN | {"friction_compensation": True})))
+    off = Smc(p, SlidingModeGains(**PLAIN))
+    args = (H, Z6, Z6, acc, Z6, Z6, Z6, acc)
+    delta = on.update(*args) - off.update(*args)
+    lead = on.friction_lead()
+
+    def friction(t):
+        v = 0.25 * (lead + t)
+        return (p.coulomb_friction + p.stribeck_friction * math.exp(
+            -(v / p.stribeck_velocity) ** 2)) * math.tanh(v / p.friction_velocity)
+
+    compliance = p.total_volume / (4.0 * p.bulk_modulus)  # m^3/Pa
+    current = (compliance * (friction(H) - friction(0.0)) / H
+               + p.leakage_coefficient * friction(H / 2)) / (p.area * p.no_load_flow_gain)
+    assert_allclose(delta, [current, 0, 0, 0, 0, 0], rtol=1e-9, atol=1e-18)
+    assert compliance * (friction(H) - friction(0.0)) / H > 10 * (
+        p.leakage_coefficient * friction(H / 2))  # the compliance term dominates here
 
 
 def test_friction_lead_is_the_residual_spool_lag():
