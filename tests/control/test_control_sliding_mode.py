@@ -347,22 +347,24 @@ def test_friction_feedforward_adds_the_leakage_current_of_coulomb_friction_by_ha
 
 
 def test_friction_feedforward_builds_a_changing_friction_through_the_chamber_compliance():
-    # X accelerating out of rest at a = 0.25 m/s^2: over the step, x1 and x2 move at
-    # v(t) = a (lead + t), 0.40-0.52 mm/s (lead 1.6 ms), where their friction
+    # X accelerating out of rest at a = 0.25 m/s^2 with a jerk j = 100 m/s^3: over the step,
+    # x1 and x2 move at v(t) = a tau + j tau^2 / 2, tau = lead + t: 0.52-0.74 mm/s
+    # (lead 1.6 ms), where their friction
     # F_n = (F_c + F_s e^(-v^2/v_s^2)) tanh(v/v_f) rises steeply (v_f = 1 mm/s); building it
     # takes the flow V_t/(4 beta) dF/dt into the chambers plus the leakage C_tl F: a current
     # (V_t/(4 beta) (F(end) - F(start))/h + C_tl F(mid)) / (A K_q), which J's pseudo-inverse
     # averages back into X
     p = DECOUPLED
-    acc = np.array([0.25, 0, 0, 0, 0, 0])
+    acc, jerk = np.array([0.25, 0, 0, 0, 0, 0]), np.array([100.0, 0, 0, 0, 0, 0])
     on = Smc(p, SlidingModeGains(**(PLAIN | {"friction_compensation": True})))
     off = Smc(p, SlidingModeGains(**PLAIN))
-    args = (H, Z6, Z6, acc, Z6, Z6, Z6, acc)
+    args = (H, Z6, Z6, acc, jerk, Z6, Z6, acc)
     delta = on.update(*args) - off.update(*args)
     lead = on.friction_lead()
 
     def friction(t):
-        v = 0.25 * (lead + t)
+        tau = lead + t
+        v = 0.25 * tau + 0.5 * 100.0 * tau**2
         return (p.coulomb_friction + p.stribeck_friction * math.exp(
             -(v / p.stribeck_velocity) ** 2)) * math.tanh(v / p.friction_velocity)
 
