@@ -44,6 +44,13 @@ def test_the_same_folder_zipped_is_an_ssp_archive(tmp_path, test_fmus):
     assert dict(scenario.component("src").parameters)["scale"] == 3.0
 
 
+def test_the_default_experiment_gives_the_start_and_stop_times(tmp_path, test_fmus):
+    text = ssd_text().replace('startTime="0" stopTime="0.005"',
+                              'startTime="0.25" stopTime="0.3"')
+    sim = load_system(make_folder(tmp_path / "sys", test_fmus, text)).simulation
+    assert (sim.start_time, sim.stop_time, sim.step_size) == (0.25, 0.3, 0.001)
+
+
 def test_overrides_apply_to_an_ssp_as_to_a_toml_file(tmp_path, test_fmus):
     ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
     scenario = load_system(ssd, overrides=["g.k=4", "simulation.stop_time=0.002"])
@@ -54,6 +61,12 @@ def test_overrides_apply_to_an_ssp_as_to_a_toml_file(tmp_path, test_fmus):
 BAD = [
     ("missing-fmu", dict(gain_source="resources/Missing.fmu"),
      r"Component 'g': source 'resources/Missing.fmu': no FMU there"),
+    ("other-scheme", dict(gain_source="zip:resources/CosimGain.fmu"),
+     r"Component 'g': source 'zip:resources/CosimGain.fmu': only relative paths and file: "
+     "URIs are supported"),
+    ("other-host", dict(gain_source="file://elsewhere/resources/CosimGain.fmu"),
+     r"Component 'g': source 'file://elsewhere/resources/CosimGain.fmu': only relative "
+     "paths and file: URIs are supported"),
     ("unknown-connector", dict(end="nope"),
      r"Connection 1 \(src.y -> g.nope\): unknown connector 'nope': Component 'g' declares "
      "no such connector"),
