@@ -51,6 +51,37 @@ def test_the_default_experiment_gives_the_start_and_stop_times(tmp_path, test_fm
     assert (sim.start_time, sim.stop_time, sim.step_size) == (0.25, 0.3, 0.001)
 
 
+def _gain_of(ssd):
+    result = simulate(resolve_system(load_system(ssd)))
+    assert result.ok
+    k = np.round(result.time / 0.001)
+    assert_array_equal(result.column("g.y"), 10.0 * 3.0 * (k + 1))  # connected src.y -> g.u
+
+
+def test_equal_units_under_other_names_connect(tmp_path, test_fmus):
+    # g.u declared in "meter", defined in the SSD as the metre: the same unit as src.y's "m"
+    text = ssd_text(u_unit='unit="meter"').replace(
+        '<ssc:Unit name="mm">', '<ssc:Unit name="meter"><ssc:BaseUnit m="1"/></ssc:Unit>\n'
+        '    <ssc:Unit name="mm">')
+    _gain_of(make_folder(tmp_path / "sys", test_fmus, text))
+
+
+def test_an_fmu_without_unit_definitions_has_the_standard_units(tmp_path, test_fmus):
+    # a third-party FMU may name its units without defining them: "m" is then the metre
+    ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text(u_unit='unit="m"'))
+    fmu = ssd.parent / "resources" / "CosimGain.fmu"
+    with zipfile.ZipFile(fmu) as z:
+        members = {name: z.read(name) for name in z.namelist()}
+    description = members["modelDescription.xml"].decode("utf-8")
+    start, end = description.index("<UnitDefinitions>"), description.index(
+        "</UnitDefinitions>") + len("</UnitDefinitions>")
+    members["modelDescription.xml"] = (description[:start] + description[end:]).encode("utf-8")
+    with zipfile.ZipFile(fmu, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+    _gain_of(ssd)
+
+
 def test_overrides_apply_to_an_ssp_as_to_a_toml_file(tmp_path, test_fmus):
     ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
     scenario = load_system(ssd, overrides=["g.k=4", "simulation.stop_time=0.002"])
