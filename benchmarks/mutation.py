@@ -52,7 +52,8 @@ MODULES = {
     "stabilizer": ("src/ehst/control/pressure_stabilizer.py",
                    ["tests/control/test_control_pressure_stabilizer.py"]),
     "ssp_export": ("src/ehst/ssp/export.py", ["tests/interop/test_interop_ssp_export.py"]),
-    "ssp_importer": ("src/ehst/ssp/importer.py", ["tests/interop/test_interop_ssp_import.py"]),
+    "ssp_importer": ("src/ehst/ssp/importer.py", ["tests/interop/test_interop_ssp_import.py",
+                                                  "tests/interop/test_interop_ssp_export.py"]),
     "interlocks": ("src/ehst/cosim/interlocks.py", ["tests/cosim/test_cosim_interlocks.py"]),
     "predictor": ("src/ehst/control/predictor.py", ["tests/control/test_control_predictor.py"]),
 }

@@ -184,7 +184,7 @@ def test_check_units_false_becomes_suppress_unit_conversion(tmp_path, test_fmus)
     text = SMALL.replace('from = "src.y"\nto = "g.u"',
                          'from = "src.speed"\nto = "g.u"\ncheck_units = false')
     scenario = load_scenario(write(tmp_path, text, test_fmus))
-    archive = export_ssp(scenario, tmp_path / "speed.ssp")
+    archive = export_ssp(scenario, tmp_path / "a" / "b" / "speed.ssp")  # folders made
     with zipfile.ZipFile(archive) as z:
         ssd = etree.fromstring(z.read("SystemStructure.ssd"))
     first = ssd.find(".//ssd:Connection", NS)

@@ -66,20 +66,69 @@ def test_equal_units_under_other_names_connect(tmp_path, test_fmus):
     _gain_of(make_folder(tmp_path / "sys", test_fmus, text))
 
 
-def test_an_fmu_without_unit_definitions_has_the_standard_units(tmp_path, test_fmus):
-    # a third-party FMU may name its units without defining them: "m" is then the metre
-    ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text(u_unit='unit="m"'))
-    fmu = ssd.parent / "resources" / "CosimGain.fmu"
+def _edit_description(fmu, edit) -> None:
+    """Rewrite the modelDescription.xml of the FMU file ``fmu`` with ``edit(text)``."""
     with zipfile.ZipFile(fmu) as z:
         members = {name: z.read(name) for name in z.namelist()}
-    description = members["modelDescription.xml"].decode("utf-8")
-    start, end = description.index("<UnitDefinitions>"), description.index(
-        "</UnitDefinitions>") + len("</UnitDefinitions>")
-    members["modelDescription.xml"] = (description[:start] + description[end:]).encode("utf-8")
+    text = edit(members["modelDescription.xml"].decode("utf-8"))
+    members["modelDescription.xml"] = text.encode("utf-8")
     with zipfile.ZipFile(fmu, "w") as z:
         for name, data in members.items():
             z.writestr(name, data)
+
+
+def test_an_fmu_without_unit_definitions_has_the_standard_units(tmp_path, test_fmus):
+    # a third-party FMU may name its units without defining them: "m" is then the metre
+    ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text(u_unit='unit="m"'))
+
+    def without_definitions(text):
+        start, end = text.index("<UnitDefinitions>"), text.index("</UnitDefinitions>")
+        return text[:start] + text[end + len("</UnitDefinitions>"):]
+
+    _edit_description(ssd.parent / "resources" / "CosimGain.fmu", without_definitions)
     _gain_of(ssd)
+
+
+def _gain_input_in_mm(ssd) -> None:
+    def in_mm(text):
+        text = text.replace("<UnitDefinitions>", '<UnitDefinitions><Unit name="mm"><BaseUnit '
+                            'm="1" factor="0.001"/></Unit>', 1)
+        head, rest = text.split('name="u" valueReference="1"', 1)
+        return head + 'name="u" valueReference="1"' + rest.replace('unit="m"', 'unit="mm"', 1)
+
+    _edit_description(ssd.parent / "resources" / "CosimGain.fmu", in_mm)
+
+
+def test_fmu_units_that_need_a_conversion_are_refused_unless_suppressed(tmp_path, test_fmus):
+    # src.y in m into the gain's u in mm (both FMU units): compatible, but not converted
+    ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
+    _gain_input_in_mm(ssd)
+    with pytest.raises(ScenarioError, match=r"Connection 1 \(src.y -> g.u\): 'src.y' is in m, "
+                       r"'g.u' in mm: this needs a unit conversion, which ehst does not do "
+                       r"\(or set suppressUnitConversion=\"true\"\)"):
+        load_system(ssd)
+    suppressed = make_folder(tmp_path / "suppressed", test_fmus, ssd_text().replace(
+        'endConnector="u"/>', 'endConnector="u" suppressUnitConversion="true"/>'))
+    _gain_input_in_mm(suppressed)
+    scenario = load_system(suppressed)
+    assert [c.check_units for c in scenario.connections] == [False]
+    assert simulate(resolve_system(scenario)).ok
+
+
+def test_a_partly_connected_vector_stays_element_by_element(tmp_path, test_fmus):
+    # src.y6[1] -> g.u6[1] alone: one element, not the whole vector
+    text = ssd_text().replace(
+        '<ssd:Connector name="speed" kind="output"><ssc:Real/></ssd:Connector>',
+        '<ssd:Connector name="speed" kind="output"><ssc:Real/></ssd:Connector>\n'
+        '          <ssd:Connector name="y6[1]" kind="output"><ssc:Real/></ssd:Connector>').replace(
+        '<ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>',
+        '<ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector>\n'
+        '          <ssd:Connector name="u6[1]" kind="input"><ssc:Real/></ssd:Connector>').replace(
+        "\n    </ssd:Connections>", '\n      <ssd:Connection startElement="src" '
+        'startConnector="y6[1]" endElement="g" endConnector="u6[1]"/>\n    </ssd:Connections>')
+    scenario = load_system(make_folder(tmp_path / "sys", test_fmus, text))
+    assert [(str(c.source), str(c.target), c.check_units) for c in scenario.connections] == [
+        ("src.y", "g.u", True), ("src.y6[1]", "g.u6[1]", True)]
 
 
 def test_overrides_apply_to_an_ssp_as_to_a_toml_file(tmp_path, test_fmus):
