@@ -193,6 +193,21 @@ def test_check_units_false_becomes_suppress_unit_conversion(tmp_path, test_fmus)
     assert load_system(archive).connections[0].check_units is False
 
 
+def test_two_fmu_files_of_one_model_get_two_resource_names(tmp_path, test_fmus):
+    # the same model from two files: resources/CosimGain.fmu, then resources/CosimGain_2.fmu
+    other = tmp_path / "other" / "CosimGain.fmu"
+    other.parent.mkdir()
+    other.write_bytes(test_fmus["CosimGain"].read_bytes())
+    text = SMALL.replace('[[connections]]', f'[components.g2]\nfmu = "{other}"\n\n'
+                         '[[connections]]', 1)
+    archive = export_ssp(load_scenario(write(tmp_path, text, test_fmus)), tmp_path / "two.ssp")
+    with zipfile.ZipFile(archive) as z:
+        ssd = etree.fromstring(z.read("SystemStructure.ssd"))
+    sources = {c.get("name"): c.get("source") for c in ssd.iterfind(".//ssd:Component", NS)}
+    assert sources == {"src": "resources/CosimCounter.fmu", "g": "resources/CosimGain.fmu",
+                       "g2": "resources/CosimGain_2.fmu"}
+
+
 def test_paper_scenario_round_trip_is_exact(tmp_path):
     overrides = [("simulation.stop_time", 0.02)]
     scenario = load_scenario(PAPER, overrides)

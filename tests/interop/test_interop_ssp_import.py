@@ -131,6 +131,22 @@ def test_a_partly_connected_vector_stays_element_by_element(tmp_path, test_fmus)
         ("src.y", "g.u", True), ("src.y6[1]", "g.u6[1]", True)]
 
 
+def test_without_a_step_size_the_fmus_shared_default_is_taken(tmp_path, test_fmus):
+    # no OSP step in the SSD: the FMUs' DefaultExperiment stepSize if they all agree (the test
+    # FMUs: 0.5 ms); if they differ, none: the scenario is refused for the missing step
+    text = ssd_text()
+    start = text.index("    <ssd:Annotations>")
+    end = text.index("</ssd:Annotations>") + len("</ssd:Annotations>\n")
+    text = text[:start] + text[end:]
+    assert load_system(make_folder(tmp_path / "same", test_fmus, text)).simulation.step_size \
+        == 0.0005
+    differ = make_folder(tmp_path / "differ", test_fmus, text)
+    _edit_description(differ.parent / "resources" / "CosimGain.fmu",
+                      lambda md: md.replace('stepSize="0.0005"', 'stepSize="0.001"'))
+    with pytest.raises(ScenarioError, match="simulation.step_size"):
+        load_system(differ)
+
+
 def test_overrides_apply_to_an_ssp_as_to_a_toml_file(tmp_path, test_fmus):
     ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
     scenario = load_system(ssd, overrides=["g.k=4", "simulation.stop_time=0.002"])
