@@ -119,3 +119,21 @@ def zip_folder(folder: Path, archive: Path) -> Path:
     return archive
 
 
+
+
+def edit_model_description(fmu: Path, edit) -> None:
+    """Rewrite the modelDescription.xml of the FMU file ``fmu`` with ``edit(text)`` (as a
+    third-party FMU might have it)."""
+    with zipfile.ZipFile(fmu) as z:
+        members = {name: z.read(name) for name in z.namelist()}
+    text = edit(members["modelDescription.xml"].decode("utf-8"))
+    members["modelDescription.xml"] = text.encode("utf-8")
+    with zipfile.ZipFile(fmu, "w") as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+
+
+def without_unit_definitions(text: str) -> str:
+    """A model description without its UnitDefinitions (units named, not defined)."""
+    start, end = text.index("<UnitDefinitions>"), text.index("</UnitDefinitions>")
+    return text[:start] + text[end + len("</UnitDefinitions>"):]

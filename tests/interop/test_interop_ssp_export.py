@@ -11,7 +11,7 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from interop_helpers import PAPER, write_text
+from interop_helpers import PAPER, edit_model_description, without_unit_definitions, write_text
 from lxml import etree
 from numpy.testing import assert_array_equal
 
@@ -206,6 +206,25 @@ def test_two_fmu_files_of_one_model_get_two_resource_names(tmp_path, test_fmus):
     sources = {c.get("name"): c.get("source") for c in ssd.iterfind(".//ssd:Component", NS)}
     assert sources == {"src": "resources/CosimCounter.fmu", "g": "resources/CosimGain.fmu",
                        "g2": "resources/CosimGain_2.fmu"}
+
+
+def test_units_an_fmu_names_without_defining_are_the_standard_ones(tmp_path, test_fmus):
+    # the gain's model description without UnitDefinitions: its u, y in "m" still get the
+    # unit, defined as the metre
+    gain = tmp_path / "plain" / "CosimGain.fmu"
+    gain.parent.mkdir()
+    gain.write_bytes(test_fmus["CosimGain"].read_bytes())
+    edit_model_description(gain, without_unit_definitions)
+    fmus = dict(test_fmus, CosimGain=gain)
+    archive = export_ssp(load_scenario(write(tmp_path, SMALL, fmus)), tmp_path / "plain.ssp")
+    with zipfile.ZipFile(archive) as z:
+        ssd = etree.fromstring(z.read("SystemStructure.ssd"))
+    g = connectors(ssd, "g")
+    assert (g["u"], g["y"], g["k"]) == (("input", "Real", "m"), ("output", "Real", "m"),
+                                        ("parameter", "Real", "1"))
+    units = {u.get("name"): dict(u.find("ssc:BaseUnit", NS).attrib)
+             for u in ssd.iterfind("ssd:Units/ssc:Unit", NS)}
+    assert units["m"] == {"m": "1"}
 
 
 def test_paper_scenario_round_trip_is_exact(tmp_path):

@@ -9,7 +9,13 @@ import zipfile
 
 import numpy as np
 import pytest
-from interop_helpers import make_folder, ssd_text, zip_folder
+from interop_helpers import (
+    edit_model_description,
+    make_folder,
+    ssd_text,
+    without_unit_definitions,
+    zip_folder,
+)
 from numpy.testing import assert_array_equal
 
 from ehst.cosim import ScenarioError, resolve_system, simulate
@@ -66,26 +72,11 @@ def test_equal_units_under_other_names_connect(tmp_path, test_fmus):
     _gain_of(make_folder(tmp_path / "sys", test_fmus, text))
 
 
-def _edit_description(fmu, edit) -> None:
-    """Rewrite the modelDescription.xml of the FMU file ``fmu`` with ``edit(text)``."""
-    with zipfile.ZipFile(fmu) as z:
-        members = {name: z.read(name) for name in z.namelist()}
-    text = edit(members["modelDescription.xml"].decode("utf-8"))
-    members["modelDescription.xml"] = text.encode("utf-8")
-    with zipfile.ZipFile(fmu, "w") as z:
-        for name, data in members.items():
-            z.writestr(name, data)
-
-
 def test_an_fmu_without_unit_definitions_has_the_standard_units(tmp_path, test_fmus):
     # a third-party FMU may name its units without defining them: "m" is then the metre
     ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text(u_unit='unit="m"'))
-
-    def without_definitions(text):
-        start, end = text.index("<UnitDefinitions>"), text.index("</UnitDefinitions>")
-        return text[:start] + text[end + len("</UnitDefinitions>"):]
-
-    _edit_description(ssd.parent / "resources" / "CosimGain.fmu", without_definitions)
+    edit_model_description(ssd.parent / "resources" / "CosimGain.fmu",
+                           without_unit_definitions)
     _gain_of(ssd)
 
 
@@ -96,7 +87,7 @@ def _gain_input_in_mm(ssd) -> None:
         head, rest = text.split('name="u" valueReference="1"', 1)
         return head + 'name="u" valueReference="1"' + rest.replace('unit="m"', 'unit="mm"', 1)
 
-    _edit_description(ssd.parent / "resources" / "CosimGain.fmu", in_mm)
+    edit_model_description(ssd.parent / "resources" / "CosimGain.fmu", in_mm)
 
 
 def test_fmu_units_that_need_a_conversion_are_refused_unless_suppressed(tmp_path, test_fmus):
@@ -141,7 +132,7 @@ def test_without_a_step_size_the_fmus_shared_default_is_taken(tmp_path, test_fmu
     assert load_system(make_folder(tmp_path / "same", test_fmus, text)).simulation.step_size \
         == 0.0005
     differ = make_folder(tmp_path / "differ", test_fmus, text)
-    _edit_description(differ.parent / "resources" / "CosimGain.fmu",
+    edit_model_description(differ.parent / "resources" / "CosimGain.fmu",
                       lambda md: md.replace('stepSize="0.0005"', 'stepSize="0.001"'))
     with pytest.raises(ScenarioError, match="simulation.step_size"):
         load_system(differ)
