@@ -79,6 +79,12 @@ def test_the_system_structure_is_valid_ssp_1_0(small):
         assert values.validate(etree.ElementTree(parameter_set)), values.error_log
 
 
+def test_the_system_is_named_after_the_scenario_file(small):
+    _, _, ssd = small  # from small.toml
+    assert ssd.get("name") == "small"
+    assert ssd.find("ssd:System", NS).get("name") == "small"
+
+
 def test_the_archive_holds_each_fmu_byte_for_byte(small, test_fmus):
     _, archive, ssd = small
     with zipfile.ZipFile(archive) as z:
