@@ -201,6 +201,49 @@ def test_declared_kind_must_match_the_fmu(tmp_path, test_fmus):
         load_system(ssd)
 
 
+def test_declared_type_must_match_the_fmu(tmp_path, test_fmus):
+    text = ssd_text().replace('<ssd:Connector name="u" kind="input"><ssc:Real />',
+                              '<ssd:Connector name="u" kind="input"><ssc:Integer />')
+    assert "<ssc:Integer />" in text
+    ssd = make_folder(tmp_path / "sys", test_fmus, text)
+    with pytest.raises(ScenarioError, match=r"Component 'g': Connector 'u': declared Integer, "
+                       r"but the FMU's 'u' is Real"):
+        load_system(ssd)
+
+
+def test_a_connection_to_an_unknown_component_names_the_known_ones(tmp_path, test_fmus):
+    text = ssd_text().replace('endElement="g"', 'endElement="h"')
+    ssd = make_folder(tmp_path / "sys", test_fmus, text)
+    with pytest.raises(ScenarioError, match=r"Connection 1 \(src.y -> h.u\): no component 'h' "
+                       r"\(components: src, g\)"):
+        load_system(ssd)
+
+
+def test_a_parameter_value_in_another_unit_is_refused(tmp_path, test_fmus):
+    # the gain's k is in "1"; a value given in mm would need a conversion
+    ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
+    (ssd.parent / "gain.ssv").write_text(
+        (ssd.parent / "gain.ssv").read_text(encoding="utf-8").replace(
+            '<ssv:Real value="10"/>', '<ssv:Real value="10" unit="mm"/>'), encoding="utf-8")
+    with pytest.raises(ScenarioError, match=r"Component 'g': Parameter 'k': a value in 'mm' "
+                       "needs a unit conversion"):
+        load_system(ssd)
+
+
+def test_only_an_archive_refuses_a_source_outside_it(tmp_path, test_fmus):
+    # a folder may take its FMUs from anywhere; an .ssp runs only the FMUs it holds
+    outside = tmp_path / "elsewhere" / "CosimGain.fmu"
+    outside.parent.mkdir()
+    outside.write_bytes(test_fmus["CosimGain"].read_bytes())
+    folder = tmp_path / "sys"
+    ssd = make_folder(folder, test_fmus, ssd_text(gain_source="../elsewhere/CosimGain.fmu"))
+    assert load_system(ssd).component("g").path == outside.resolve()
+    archive = zip_folder(folder, tmp_path / "sys.ssp")  # extracted beside the elsewhere folder
+    with pytest.raises(ScenarioError, match=r"Component 'g': source '../elsewhere/CosimGain"
+                       r".fmu': outside the archive: refused"):
+        load_system(archive, extract_dir=tmp_path / "x")
+
+
 def test_not_a_zip_and_no_system_structure(tmp_path):
     fake = tmp_path / "fake.ssp"
     fake.write_text("not a zip", encoding="utf-8")
