@@ -174,6 +174,7 @@ def test_a_non_finite_value_on_a_connection_trips_naming_the_fmu(scenario_file, 
     assert (trip.interlock, trip.key, trip.component, trip.model, trip.variable) == (
         "non_finite", "non_finite", "spike", "CosimSpike", "spike.y")
     assert str(trip.value) == str(float(kind)) and trip.detail == "spike.y -> d.u"
+    assert (trip.low, trip.high, trip.hold_time, trip.held) == (-math.inf, math.inf, 0.0, 0.0)
     assert trip.describe() == (f"interlock non_finite tripped at t = 0.004 s: component 'spike' "
                                f"(CosimSpike) reported spike.y = {float(kind)} on connection "
                                "spike.y -> d.u: expected a finite value")
@@ -233,6 +234,26 @@ def test_hold_counter_restarts_when_the_quantity_comes_back_within_its_limit(sce
     # 2 steps of hold: due on the third point beyond in a row (k = 5), not at k = 2 or k = 4
     assert answers == [None] * 5 + ["interlock"]
     assert checker.trip.time == 5 * H and checker.trip.held == pytest.approx(2 * H, rel=1e-12)
+
+
+def test_the_hold_counters_restore_from_their_state_and_refuse_another_shape(scenario_file):
+    # two points beyond, saved; a fresh checker restored from it trips at the next one, as the
+    # first would (what a resumed run relies on); a state of another size is refused
+    system = system_of(scenario_file, "counter_gain_pair", [
+        'interlocks.limit=[{variable = "src.y", max_abs = 1.0, hold_time = 0.002}]'])
+    plan = Plan(system)
+    first = Interlocks(system, plan)
+    slot = plan.slot[(system.index("src"), system.watched[0].vrs[0])]
+    plan.values[slot] = 2.0
+    assert [first.check(0), first.check(1)] == [None, None]
+    counts, onset = first.state()
+    assert counts.tolist() == [2] and onset.shape == (1, 8)
+    again = Interlocks(system, plan)
+    again.set_state(counts, onset)
+    assert again.check(2) == "interlock" and again.trip.time == 2 * H
+    for bad in ((np.zeros(2, dtype=np.int64), onset), (counts, np.zeros((1, 9)))):
+        with pytest.raises(ValueError, match="interlock state of .* counters: expected 1"):
+            Interlocks(system, plan).set_state(*bad)
 
 
 # ---------------------------------------------------------------------------- scenario errors
