@@ -244,6 +244,19 @@ def test_only_an_archive_refuses_a_source_outside_it(tmp_path, test_fmus):
         load_system(archive, extract_dir=tmp_path / "x")
 
 
+def test_only_an_archive_refuses_a_parameter_file_outside_it(tmp_path, test_fmus):
+    folder = tmp_path / "sys"
+    ssd = make_folder(folder, test_fmus, ssd_text().replace(
+        '<ssd:ParameterBinding source="gain.ssv"/>',
+        '<ssd:ParameterBinding source="../gain.ssv"/>'))
+    (folder / "gain.ssv").replace(tmp_path / "gain.ssv")
+    assert dict(load_system(ssd).component("g").parameters) == {"k": 10.0}
+    archive = zip_folder(folder, tmp_path / "sys.ssp")  # extracted beside that gain.ssv
+    with pytest.raises(ScenarioError, match=r"source '../gain.ssv': outside the archive: "
+                       "refused"):
+        load_system(archive, extract_dir=tmp_path / "x")
+
+
 def test_not_a_zip_and_no_system_structure(tmp_path):
     fake = tmp_path / "fake.ssp"
     fake.write_text("not a zip", encoding="utf-8")
