@@ -219,15 +219,31 @@ def test_a_connection_to_an_unknown_component_names_the_known_ones(tmp_path, tes
         load_system(ssd)
 
 
-def test_a_parameter_value_in_another_unit_is_refused(tmp_path, test_fmus):
-    # the gain's k is in "1"; a value given in mm would need a conversion
-    ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
+def _gain_value_in(tmp_path, test_fmus, unit):
+    ssd = make_folder(tmp_path / unit, test_fmus, ssd_text())
     (ssd.parent / "gain.ssv").write_text(
         (ssd.parent / "gain.ssv").read_text(encoding="utf-8").replace(
-            '<ssv:Real value="10"/>', '<ssv:Real value="10" unit="mm"/>'), encoding="utf-8")
+            '<ssv:Real value="10"/>', f'<ssv:Real value="10" unit="{unit}"/>'), encoding="utf-8")
+    return ssd
+
+
+def test_a_parameter_value_in_another_unit_is_refused(tmp_path, test_fmus):
+    # the gain's k is in "1": a value given in "1" is taken, one in mm would need a conversion
+    same = load_system(_gain_value_in(tmp_path, test_fmus, "1"))
+    assert dict(same.component("g").parameters) == {"k": 10.0}
     with pytest.raises(ScenarioError, match=r"Component 'g': Parameter 'k': a value in 'mm' "
                        "needs a unit conversion"):
-        load_system(ssd)
+        load_system(_gain_value_in(tmp_path, test_fmus, "mm"))
+
+
+def test_a_vector_element_into_a_scalar_is_one_connection(tmp_path, test_fmus):
+    text = ssd_text(start="y6[1]").replace(
+        '<ssd:Connector name="speed" kind="output"><ssc:Real/></ssd:Connector>',
+        '<ssd:Connector name="speed" kind="output"><ssc:Real/></ssd:Connector>\n'
+        '          <ssd:Connector name="y6[1]" kind="output"><ssc:Real/></ssd:Connector>')
+    scenario = load_system(make_folder(tmp_path / "sys", test_fmus, text))
+    assert [(str(c.source), str(c.target)) for c in scenario.connections] == [
+        ("src.y6[1]", "g.u")]
 
 
 def test_only_an_archive_refuses_a_source_outside_it(tmp_path, test_fmus):
