@@ -243,6 +243,7 @@ def test_paper_scenario_round_trip_is_exact(tmp_path):
     # 8 forces, 8 offsets (scenarios/paper_random.toml)
     assert len(ssd.findall(".//ssd:Connection", NS)) == 24 + 18 + 6 + 8 + 24 + 8 + 8
     again = load_system(archive)
+    assert again.metrics == scenario.metrics and again.record == scenario.record
     first = simulate(resolve_system(scenario))
     second = simulate(resolve_system(again))
     assert first.ok and second.ok

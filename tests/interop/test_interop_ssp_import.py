@@ -90,6 +90,24 @@ def _gain_input_in_mm(ssd) -> None:
     edit_model_description(ssd.parent / "resources" / "CosimGain.fmu", in_mm)
 
 
+def test_fmu_units_equal_under_other_names_connect_unchecked_by_name(tmp_path, test_fmus):
+    # the gain's u in "meter", defined as the metre: src.y's "m" connects, and the scenario
+    # does not compare the two names again (check_units off for that connection)
+    ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
+
+    def in_meter(text):
+        text = text.replace("<UnitDefinitions>", '<UnitDefinitions><Unit name="meter"><BaseUnit '
+                            'm="1"/></Unit>', 1)
+        head, rest = text.split('name="u" valueReference="1"', 1)
+        return head + 'name="u" valueReference="1"' + rest.replace('unit="m"', 'unit="meter"',
+                                                                   1)
+
+    edit_model_description(ssd.parent / "resources" / "CosimGain.fmu", in_meter)
+    scenario = load_system(ssd)
+    assert [c.check_units for c in scenario.connections] == [False]
+    _gain_of(ssd)
+
+
 def test_fmu_units_that_need_a_conversion_are_refused_unless_suppressed(tmp_path, test_fmus):
     # src.y in m into the gain's u in mm (both FMU units): compatible, but not converted
     ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
