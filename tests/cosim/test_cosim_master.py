@@ -144,7 +144,7 @@ def test_an_interval_of_one_step_records_every_point(run_scenario):
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
-@pytest.mark.parametrize("steps,every", [(3, 1), (250, 2)])
+@pytest.mark.parametrize("steps,every", [(3, 1), (300, 3)])
 def test_progress_is_reported_every_hundredth_of_the_run_and_at_its_end(run_scenario, algorithm,
                                                                         steps, every):
     # about every 1 %: every max(1, n // 100) steps from step 0, then (n, n)

@@ -186,6 +186,22 @@ def test_round_trip_gives_the_same_scenario_and_the_same_rows(small):
     assert_array_equal(first.column("g.y"), 3.0 * -0.5 * (k + 2))
 
 
+def test_metrics_of_other_signals_make_the_round_trip(tmp_path, test_fmus):
+    text = SMALL + """
+[metrics]
+reference_pose = "src.y6"
+pose = "g.y6"
+reference_acc = "src.y6"
+acc = "g.y6"
+band_hz = [0.5, 5.0]
+start_time = 0.002
+"""
+    scenario = load_scenario(write(tmp_path, text, test_fmus))
+    assert scenario.metrics.enabled and str(scenario.metrics.pose) == "g.y6"
+    again = load_system(export_ssp(scenario, tmp_path / "metrics.ssp"))
+    assert again.metrics == scenario.metrics
+
+
 def test_check_units_false_becomes_suppress_unit_conversion(tmp_path, test_fmus):
     text = SMALL.replace('from = "src.y"\nto = "g.u"',
                          'from = "src.speed"\nto = "g.u"\ncheck_units = false')
