@@ -6,11 +6,12 @@ accelerations, zero for a rigid table (up to finite-rotation terms) and +-e for 
 on one channel.
 
 Direct feedthrough: every output is computed from the current inputs when it is read, so the
-block adds no communication-step delay.
+block adds no communication-step delay; a read computes only the product it needs.
 """
 
 import numpy as np
 
+from ehst.fmi.ports import any_nonzero
 from ehst.fmi.slave import EhstSlave
 from ehst.fmi.units import pose_units
 from ehst.physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS, synthesis_matrix
@@ -25,6 +26,13 @@ class DofMapping(EhstSlave):
     """6-DOF synthesis of actuator stroke/velocity/acceleration and decomposition of u_dof."""
 
     description = "DOF synthesis J_t (paper Eq. 6) and decomposition J (Eq. 7) of a 6-DOF table"
+
+    # three independent products: a loop reads the pose before it writes u_dof, so each read
+    # computes only what it asks for (the residuals only when something reads them)
+    feedthrough_groups = {"compute_synthesis": ("pose", "vel", "acc"),
+                          "compute_decomposition": ("u_act",),
+                          "compute_residuals": ("stroke_residual", "velocity_residual",
+                                                "acceleration_residual")}
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -55,14 +63,18 @@ class DofMapping(EhstSlave):
     def initialize(self):
         self.synthesis = synthesis_matrix(0.5 * self.hinge_spacing)
 
-    def compute_outputs(self):
+    def compute_synthesis(self):
         # np.dot into the port arrays: the matrix products without temporaries
         np.dot(self.synthesis, self.x_act, out=self.pose)
         np.dot(self.synthesis, self.v_act, out=self.vel)
         np.dot(self.synthesis, self.a_act, out=self.acc)
+
+    def compute_decomposition(self):
         np.dot(PAPER_DECOMPOSITION, self.u_dof, out=self.u_act)
-        if self.u_internal.any():  # unconnected: J u_dof exactly as before
+        if any_nonzero(self.u_internal):  # unconnected: J u_dof exactly as before
             self.u_act += self.u_internal
+
+    def compute_residuals(self):
         np.dot(PATTERNS, self.x_act, out=self.stroke_residual)
         np.dot(PATTERNS, self.v_act, out=self.velocity_residual)
         np.dot(PATTERNS, self.a_act, out=self.acceleration_residual)

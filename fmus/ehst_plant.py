@@ -15,7 +15,7 @@ from pythonfmu.enums import Fmi2Status
 from ehst.fmi.ports import all_finite
 from ehst.fmi.slave import EhstSlave
 from ehst.fmi.units import pose_units
-from ehst.physics.actuator import beyond_stroke
+from ehst.physics.actuator import update_end_stop_flags
 from ehst.physics.faults import FAULT_SPECS, FaultSettings
 from ehst.physics.kinematics import ACTUATORS
 from ehst.physics.plant import PlantModel
@@ -95,15 +95,15 @@ class EhstPlant(EhstSlave):
         self.model.outputs_into(state, self.x_act, self.v_act, self.a_act, self.f_act)
         self.p_load[:] = state[16:24]
         self.pose_true[:] = state[24:30]
-        hit = beyond_stroke(self.x_act, stroke)
-        if t is not None and hit.any() and (hit & (self.end_stop == 0.0)).any():
-            names = ", ".join(a for a, new in zip(ACTUATORS, hit & (self.end_stop == 0.0),
-                                                  strict=True) if new)
+        new = update_end_stop_flags(self.x_act, stroke, self.end_stop)
+        if t is not None and new:
+            names = ", ".join(a for i, a in enumerate(ACTUATORS) if new >> i & 1)
             self.log(f"{self.instance_name}: end stop hit by {names} at t = {t:.6g} s "
                      f"(stroke beyond +-{stroke:g} m)", Fmi2Status.warning)
-        self.end_stop[:] = hit
-        self.p_supply[:] = self.faults.supply_pressure(self.time,
-                                                       self.model.params.supply_pressure)
+        nominal = self.model.params.supply_pressure
+        # without the sag fault the supply is the nominal one (the sag formula gives it too)
+        self.p_supply[:] = (self.faults.supply_pressure(self.time, nominal)
+                            if self.faults.supply_sag else nominal)
 
     def advance(self, t, h):
         self._apply_faults(t, h)

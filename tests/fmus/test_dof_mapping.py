@@ -172,3 +172,29 @@ def test_internal_currents_are_added_to_the_decomposition(harness):
     fmu.set("u_internal", twist)
     expected = np.array([1.125, 0.875, 2.125, 1.875, 3.25, 2.25, 2.75, 3.75]) + twist
     assert_allclose(fmu.get("u_act"), expected, rtol=1e-12)  # feedthrough, before a step
+
+
+def test_each_read_computes_its_own_product_from_the_inputs_written_last(harness):
+    """The synthesis, the decomposition and the residuals are computed separately (each read
+    computes only its group), so a write must make stale exactly the groups that read it:
+    the writes and reads interleave as in a loop step, and every value read is the hand
+    matrices' product of the inputs written last (a write that left its group fresh would
+    give the previous step's value)."""
+    fmu = harness("DofMapping")
+    fmu.initialize()
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        x, v, a = (rng.uniform(-1e-3, 1e-3, 8) for _ in range(3))
+        for name, value in (("x_act", x), ("v_act", v), ("a_act", a)):
+            fmu.set(name, value)
+        for name, reading in (("pose", x), ("vel", v), ("acc", a)):
+            assert_allclose(fmu.get(name), SYNTHESIS @ reading, rtol=1e-12, atol=1e-18)
+        u = rng.uniform(-1.0, 1.0, 6)
+        fmu.set("u_dof", u)
+        assert_allclose(fmu.get("u_act"), DECOMPOSITION @ u, rtol=1e-12, atol=1e-15)
+        for name, reading in RESIDUALS:  # read last: after the other groups' writes
+            assert_allclose(fmu.get(name), RESIDUAL @ {"x_act": x, "v_act": v,
+                                                       "a_act": a}[reading],
+                            rtol=1e-12, atol=1e-18)
+        fmu.step(0.0, 5e-4)
+    assert fmu.errors() == []

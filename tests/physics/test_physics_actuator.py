@@ -9,6 +9,7 @@ from numpy.testing import assert_allclose
 from ehst.physics.actuator import (
     END_STOP_DAMPING_DEPTH,
     beyond_stroke,
+    update_end_stop_flags,
     end_stop_force,
     friction_force,
 )
@@ -75,3 +76,14 @@ def test_end_stop_force(stroke, velocity, expected):
 def test_beyond_stroke():
     assert beyond_stroke(np.array([0.0, 0.05, 0.0500001, -0.06]), 0.05).tolist() == [
         False, False, True, True]
+
+
+def test_end_stop_flags_follow_beyond_stroke_and_report_new_hits_as_bits():
+    """The flags are beyond_stroke's as 1.0/0.0, and only actuators that were not flagged
+    before count as new (bit i for actuator i)."""
+    flags = np.array([0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+    stroke = np.array([0.0, 0.06, 0.0500001, -0.05, -0.07, 0.0, 0.0, 0.051])
+    new = update_end_stop_flags(stroke, 0.05, flags)
+    assert flags.tolist() == beyond_stroke(stroke, 0.05).astype(float).tolist()
+    assert new == (1 << 2) | (1 << 4) | (1 << 7)  # actuator 1 (index 1) was flagged already
+    assert update_end_stop_flags(stroke, 0.05, flags) == 0  # nothing new the second time

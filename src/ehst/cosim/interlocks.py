@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..physics.jit import kernel
 from ..physics.kinematics import AXES
 from ..physics.redundancy import likely_channel
 from .plan import Plan
@@ -87,6 +88,31 @@ class InterlockTrip:
         notes = "".join(f"; {note}" for note in (self.diagnosis, self.action) if note)
         return (head + f"{what} = {self.value:.6g}{unit}, {_bound_text(self, unit)}{held}"
                 + notes)
+
+
+NON_FINITE, BEYOND = 1, 2  # what gather_and_check found (0: nothing)
+
+
+@kernel
+def gather_and_check(values, index, buf, n_connections, n_differences, low, high) -> int:
+    """Fill ``buf`` = [connection values | quantities | poses] from ``values[index]``;
+    return NON_FINITE if a connection value is not finite (buf as gathered), else turn the
+    first ``n_differences`` quantities into reference minus pose in place and return BEYOND
+    if a quantity lies outside [low, high] or is NaN, else 0. One compiled loop instead of
+    seven numpy calls per step; the differences are the same IEEE subtractions."""
+    for j in range(index.size):
+        buf[j] = values[index[j]]
+    for j in range(n_connections):
+        if not math.isfinite(buf[j]):
+            return NON_FINITE
+    n = low.size
+    for j in range(n_differences):
+        buf[n_connections + j] -= buf[n_connections + n + j]
+    for j in range(n):
+        q = buf[n_connections + j]
+        if not (low[j] <= q <= high[j]):
+            return BEYOND
+    return 0
 
 
 def _bound_text(trip: InterlockTrip, unit: str) -> str:
@@ -146,7 +172,6 @@ class Interlocks:
         self._bounds = [row[-1] for row in rows]
         self._low = np.array([row[2] for row in rows], dtype=float)
         self._high = np.array([row[3] for row in rows], dtype=float)
-        self._symmetric = bool(np.all(self._low == -self._high))
         # an open side as the largest float: no inf - inf (a NaN and a warning) in the check
         self._low_check = np.maximum(self._low, -np.finfo(float).max)
         self._high_check = np.minimum(self._high, np.finfo(float).max)
@@ -161,7 +186,6 @@ class Interlocks:
         self._q_diff = self._buf[nc:nc + nd]  # reference_pose, minus pose in place
         self._q_pose = self._buf[nc + n:]
         self._finite = np.zeros(nc, dtype=bool)
-        self._excess = np.zeros(n)
         self._counts = np.zeros(n, dtype=np.int64)
         self._counting = False
         # readings of a residual bound when it first went beyond (for the channel naming)
@@ -191,25 +215,13 @@ class Interlocks:
         """Check the values at ``t_k``; ``'interlock'`` (and :attr:`trip` set) if one trips."""
         if self.trip is not None:
             return "interlock"
-        np.take(self._values, self._index, out=self._buf)
-        if self._nc:
+        found = gather_and_check(self._values, self._index, self._buf, self._nc, self._nd,
+                                 self._low_check, self._high_check)
+        if found == NON_FINITE:
             np.isfinite(self._conn, out=self._finite)
-            if not self._finite.all():
-                return self._non_finite(k)
+            return self._non_finite(k)
         if self._n:
-            if self._nd:
-                np.subtract(self._q_diff, self._q_pose, out=self._q_diff)
-            excess = self._excess  # > 0: beyond the limit; NaN: a NaN quantity
-            if self._symmetric:
-                np.abs(self._q, out=excess)
-                np.subtract(excess, self._high, out=excess)
-                beyond = not excess.max() <= 0.0
-            else:
-                np.subtract(self._low_check, self._q, out=excess)
-                beyond = not excess.max() <= 0.0
-                np.subtract(self._q, self._high_check, out=excess)
-                beyond = beyond or not excess.max() <= 0.0
-            if beyond:
+            if found == BEYOND:
                 return self._beyond(k)
             if self._counting:
                 self._counts.fill(0)

@@ -57,7 +57,6 @@ import time as _time
 from collections.abc import Callable
 from pathlib import Path
 
-from ..archive import safe_extract
 from .checkpoint import Checkpoint, Checkpointing
 from .checkpoint_taker import CheckpointTaker, restore
 from .instance import FmuInstance, LogMessage
@@ -70,6 +69,7 @@ from .stepping import StepFailed, failure_of, initialize, run_gauss_seidel, run_
 from .stopping import SignalStop
 from .system import System
 from .trip_hold import TripHold
+from .unpacked import unpacked_fmu
 
 __all__ = ["InterlockTrip", "LogMessage", "RunFailure", "RunResult", "SignalStop", "plan_order",
            "simulate"]
@@ -143,7 +143,7 @@ def simulate(system: System, csv_path: Path | None = None,
         for index, comp in enumerate(system.components):
             path = comp.interface.path
             if path not in unzipped:
-                unzipped[path] = str(safe_extract(path, f"{workdir}/{index}"))
+                unzipped[path] = unpacked_fmu(path, f"{workdir}/{index}")
             instances.append(FmuInstance(index, comp.name, comp.interface, unzipped[path],
                                        messages))
         plan.bind(instances)

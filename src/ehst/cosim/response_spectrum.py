@@ -22,8 +22,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from eqsig.sdof import compute_a_and_b
-from scipy.signal import lfilter
+
+# eqsig and scipy.signal are imported where a spectrum is computed: together they cost about
+# 1 s of every run's start (measured), and only record scenarios ask for spectra.
 
 DEFAULT_DAMPING = 0.05
 DEFAULT_BAND_HZ = (1.0, 33.0)
@@ -53,6 +54,8 @@ def oscillator_filter(frequency: float, damping: float, dt: float) -> tuple[np.n
     ``U(z)/A(z) = [(z - A11) (B1u z + B0u) + A01 (B1v z + B0v)] / det(z I - A)``. The sign of
     the forcing is dropped (the spectrum takes |u|).
     """
+    from eqsig.sdof import compute_a_and_b
+
     (a00, a01), (a10, a11) = compute_a_and_b(damping, 2.0 * math.pi * frequency, dt)[0]
     (b0u, b1u), (b0v, b1v) = compute_a_and_b(damping, 2.0 * math.pi * frequency, dt)[1]
     b = np.array([b1u, b0u - a11 * b1u + a01 * b1v, -a11 * b0u + a01 * b0v])
@@ -75,6 +78,8 @@ def pseudo_acceleration_spectrum(acc: np.ndarray, dt: float, frequencies: np.nda
     if frequencies.size and not (frequencies.min() > 0 and frequencies.max() < 0.5 / dt):
         raise ValueError(f"response spectrum frequencies must lie in (0, {0.5 / dt:g}) Hz "
                          "(below the Nyquist frequency of the samples)")
+    from scipy.signal import lfilter
+
     out = np.empty(frequencies.size)
     for j, f in enumerate(frequencies):
         b, a = oscillator_filter(float(f), damping, dt)

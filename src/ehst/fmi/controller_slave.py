@@ -114,7 +114,7 @@ class ControllerSlave(EhstSlave):
         return [getattr(self, name) for name in REFERENCE_INPUTS + MEASURED_INPUTS]
 
     def _estimate_now(self):
-        if self._feedthrough_dirty and not self.latency_steps:
+        if not self.latency_steps:
             self._refresh_feedthrough()
         return int(self.loop_delay_estimate)
 
@@ -162,7 +162,7 @@ class ControllerSlave(EhstSlave):
         if self.latency_steps:
             self.present(self.latency.push(self._update()))
             return
-        if self._feedthrough_dirty or self._state_now is None:
+        if self._stale[0] or self._state_now is None:
             self.compute_outputs()
         self._state_now = None  # the controller object's state_{k+1} is the state now
 
@@ -177,19 +177,19 @@ class ControllerSlave(EhstSlave):
     def do_step(self, current_time, step_size):
         ok = super().do_step(current_time, step_size)
         if ok and self.holds_step_output():
-            self._feedthrough_dirty = False
+            self._stale[0] = False
         return ok
 
     def _set_fmu_state(self, state):
         super()._set_fmu_state(state)
         if state.get("internal", {}).get("held") and not self._refusal:
-            self._feedthrough_dirty = False  # the restored ports hold the step's output
+            self._stale[0] = False  # the restored ports hold the step's output
 
     def get_internal_state(self):
         state = self.controller.get_state() if self._state_now is None else self._state_now
         return {"controller": np.asarray(state, dtype=float).tolist(),
                 "latency": self.latency.get_state().tolist(),
-                "held": bool(self.holds_step_output() and not self._feedthrough_dirty)}
+                "held": bool(self.holds_step_output() and not self._stale[0])}
 
     def set_internal_state(self, state):
         self.controller.set_state(np.array(state["controller"], dtype=float))

@@ -3,7 +3,7 @@
 A slave script subclasses :class:`EhstSlave`, declares its ports in ``__init__`` with
 :meth:`add_parameter`, :meth:`add_input` and :meth:`add_output`, and implements the hooks
 ``initialize`` (parameters are set), ``compute_outputs`` (direct-feedthrough outputs from the
-current inputs), ``advance(t, h)`` (one communication step) and ``get_internal_state`` /
+current inputs; or one method per group of them, :attr:`EhstSlave.feedthrough_groups`), ``advance(t, h)`` (one communication step) and ``get_internal_state`` /
 ``set_internal_state`` (everything that is not a registered variable).
 
 What this adds to pythonfmu 0.7 (measured facts in docs/architecture.md):
@@ -46,12 +46,23 @@ class EhstSlave(Fmi2Slave):
     default_step_size = 5e-4
     default_stop_time = 10.0
 
+    #: Method name -> the feedthrough outputs it computes from the inputs they depend on, for
+    #: a slave whose feedthrough outputs fall into independent groups: reading an output then
+    #: computes only its group, and writing an input makes stale only the groups that depend
+    #: on it. None: one group, :meth:`compute_outputs`, for every feedthrough output.
+    feedthrough_groups: dict[str, tuple[str, ...]] | None = None
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.ports: dict[str, Port] = {}
         self._inputs: list[Port] = []
         self._outputs: list[Port] = []
-        self._feedthrough_dirty = True
+        # one flag per feedthrough group: its outputs are not those of the current inputs
+        self._stale: list[bool] = [True]
+        self._all_stale = (True,)
+        self._group_methods: list = []  # per group: the bound method computing it
+        self._groups_fed: dict[str, tuple[int, ...]] = {}  # input name -> groups it feeds
+        self._group_of: dict[str, int] = {}  # feedthrough output name -> its group
         self._configured = False
         self._params_dirty = True
         self._refusal = None  # why this instance refuses to step, if it does
@@ -144,17 +155,16 @@ class EhstSlave(Fmi2Slave):
             text = description if size is None else f"{description} [{k + 1}]"
             if causality == "input":
                 getter = self._input_getter(values, k)
-                setter = self._input_setter(values, k)
+                setter = self._input_setter(values, k, name)
             else:
-                getter = self._output_getter(values, k, bool(depends_on))
+                getter = self._output_getter(values, k, name if depends_on else None)
                 setter = None
             variable = Real(scalar, causality=fmi_causality,
                             variability=Fmi2Variability.continuous, description=text,
                             getter=getter, setter=setter)
             self.register_variable(variable)
-            self._real_slots[variable.value_reference] = (
-                store, offset + k, causality == "input",
-                causality == "output" and bool(depends_on))
+            self._real_slots[variable.value_reference] = (store, offset + k, name,
+                                                          causality == "input")
         self._get_plans.clear()
         self._set_plans.clear()
         return port
@@ -167,30 +177,77 @@ class EhstSlave(Fmi2Slave):
     def _input_getter(values, k):
         return lambda: values[k]
 
-    def _input_setter(self, values, k):
+    def _input_setter(self, values, k, name):
         def setter(value):
             values[k] = value
-            self._feedthrough_dirty = True
+            self.mark_stale(self._feeding(name))
 
         return setter
 
-    def _output_getter(self, values, k, feedthrough):
-        if not feedthrough:
+    def _output_getter(self, values, k, feedthrough_name):
+        if feedthrough_name is None:
             return lambda: values[k]
 
         def getter():
-            if self._feedthrough_dirty:
-                self._refresh_feedthrough()
+            self._refresh_feedthrough(self._groups_computing((feedthrough_name,)))
             return values[k]
 
         return getter
+
+    # ------------------------------------------------------------------ feedthrough groups
+    def _resolve_groups(self) -> None:
+        """Number the feedthrough groups and map inputs and outputs to them (once)."""
+        if self._group_methods:
+            return
+        through = [port for port in self._outputs if port.depends_on]
+        declared = self.feedthrough_groups or {"compute_outputs": tuple(p.name for p in through)}
+        for group, (method, names) in enumerate(declared.items()):
+            self._group_methods.append(getattr(self, method))
+            for name in names:
+                self._group_of[name] = group
+        missing = [port.name for port in through if port.name not in self._group_of]
+        if missing:
+            raise ValueError(f"feedthrough outputs {missing} are in no feedthrough group")
+        fed: dict[str, set] = {}
+        for port in through:
+            for dep in port.depends_on:
+                fed.setdefault(dep, set()).add(self._group_of[port.name])
+        self._groups_fed = {name: tuple(sorted(groups)) for name, groups in fed.items()}
+        self._stale = [True] * len(self._group_methods)
+        self._all_stale = tuple(self._stale)
+
+    def _feeding(self, input_names) -> tuple[int, ...]:
+        """The groups fed by any of ``input_names`` (one name or several)."""
+        self._resolve_groups()
+        names = (input_names,) if isinstance(input_names, str) else input_names
+        return tuple(sorted({g for name in names for g in self._groups_fed.get(name, ())}))
+
+    def _groups_computing(self, output_names) -> tuple[int, ...]:
+        """The groups that compute any of the feedthrough ``output_names``."""
+        self._resolve_groups()
+        return tuple(sorted({self._group_of[name] for name in output_names
+                             if name in self._group_of}))
+
+    def mark_stale(self, groups=None) -> None:
+        """Mark feedthrough groups (all when None) as to be computed again before a read."""
+        stale = self._stale
+        if groups is None:
+            stale[:] = self._all_stale
+            return
+        for group in groups:
+            stale[group] = True
+
+    def outputs_stale(self) -> bool:
+        """True if any feedthrough group is to be computed again."""
+        return any(self._stale)
 
     # ------------------------------------------------------------------ hooks
     def initialize(self) -> None:
         """Build models from the parameters (called at initialization, parameters set)."""
 
     def compute_outputs(self) -> None:
-        """Compute the direct-feedthrough outputs from the current inputs."""
+        """Compute the direct-feedthrough outputs from the current inputs (the one group
+        when :attr:`feedthrough_groups` is None)."""
 
     def advance(self, t: float, h: float) -> None:
         """Advance the internal state from t to t + h (s)."""
@@ -206,7 +263,8 @@ class EhstSlave(Fmi2Slave):
     # ------------------------------------------------------------------ fmi2Get/SetReal
     # pythonfmu 0.7 calls one Python getter/setter per scalar. For requests that touch only
     # declared ports, a plan made once per distinct list of value references copies whole
-    # slices of the pool arrays instead (same values, same feedthrough refresh).
+    # slices of the pool arrays instead (same values, same feedthrough refresh): a read's
+    # plan holds the feedthrough groups it needs fresh, a write's the groups it makes stale.
 
     def _plan(self, vrs, plans, inputs_only):
         key = tuple(vrs)
@@ -214,28 +272,32 @@ class EhstSlave(Fmi2Slave):
             return plans[key]
         except KeyError:
             pass
-        segments, feedthrough = [], False
+        segments, names = [], set()
         for vr in key:
             slot = self._real_slots.get(vr)
-            if slot is None or (inputs_only and not slot[2]):
+            if slot is None or (inputs_only and not slot[3]):
                 plans[key] = None  # not all ports (or a write to a non-input): pythonfmu's
                 return None
-            values, k, _, through = slot
-            feedthrough = feedthrough or through
+            values, k, name, _ = slot
+            names.add(name)
             if segments and segments[-1][0] is values and segments[-1][2] == k:
                 segments[-1][2] = k + 1
             else:
                 segments.append([values, k, k + 1])
-        plans[key] = plan = (feedthrough, tuple(v[a:b] for v, a, b in segments))
+        groups = self._feeding(names) if inputs_only else self._groups_computing(names)
+        plans[key] = plan = (groups, tuple(v[a:b] for v, a, b in segments))
         return plan
 
     def get_real(self, vrs):
         plan = self._plan(vrs, self._get_plans, False)
         if plan is None:
             return super().get_real(vrs)
-        feedthrough, segments = plan
-        if feedthrough and self._feedthrough_dirty:
-            self._refresh_feedthrough()
+        groups, segments = plan
+        stale = self._stale
+        for group in groups:
+            if stale[group]:
+                self._refresh_feedthrough(groups)
+                break
         if len(segments) == 1:
             return segments[0].tolist()
         out = []
@@ -247,7 +309,7 @@ class EhstSlave(Fmi2Slave):
         plan = self._plan(vrs, self._set_plans, True)
         if plan is None:
             return super().set_real(vrs, values)
-        segments = plan[1]
+        groups, segments = plan
         if len(segments) == 1:
             segments[0][:] = values
         else:
@@ -255,7 +317,9 @@ class EhstSlave(Fmi2Slave):
             for target in segments:
                 target[:] = values[offset:offset + len(target)]
                 offset += len(target)
-        self._feedthrough_dirty = True
+        stale = self._stale
+        for group in groups:
+            stale[group] = True
         return None
 
     # ------------------------------------------------------------------ FMI callbacks
@@ -273,6 +337,7 @@ class EhstSlave(Fmi2Slave):
         """Validate parameters and build the models once; False (and logged) if refused."""
         if self._configured and not self._params_dirty:
             return True
+        self._resolve_groups()
         try:
             self._check_parameter_ranges()
             self.initialize()
@@ -283,7 +348,7 @@ class EhstSlave(Fmi2Slave):
         self._refusal = None
         self._configured = True
         self._params_dirty = False
-        self._feedthrough_dirty = True
+        self.mark_stale()
         return True
 
     def _check_parameter_ranges(self) -> None:
@@ -299,15 +364,20 @@ class EhstSlave(Fmi2Slave):
                     f"value in [{low:g}, {high:g}] {port.units[0]}"
                 )
 
-    def _refresh_feedthrough(self) -> None:
+    def _refresh_feedthrough(self, groups=None) -> None:
+        """Compute the stale ones of ``groups`` (all when None) from the current inputs."""
         if not self._ensure_configured():
             return
-        try:
-            self.compute_outputs()
-        except Exception as error:  # must not reach pythonfmu
-            self._refuse(f"computing outputs failed: {error}")
-            return
-        self._feedthrough_dirty = False
+        stale, methods = self._stale, self._group_methods
+        for group in range(len(stale)) if groups is None else groups:
+            if not stale[group]:
+                continue
+            try:
+                methods[group]()
+            except Exception as error:  # must not reach pythonfmu
+                self._refuse(f"computing outputs failed: {error}")
+                return
+            stale[group] = False
 
     def enter_initialization_mode(self):
         self._ensure_configured()
@@ -334,7 +404,7 @@ class EhstSlave(Fmi2Slave):
             self.log(f"{self.instance_name}: step at t = {current_time:.6g} s failed: {error}",
                      Fmi2Status.error)
             return False
-        self._feedthrough_dirty = True
+        self.mark_stale()
         if self._pools["output"].all_finite():
             return True
         for port in self._outputs:
@@ -364,7 +434,7 @@ class EhstSlave(Fmi2Slave):
                 self.set_internal_state(state["internal"])
         except Exception as error:  # must not reach pythonfmu
             self._refuse(f"restoring the FMU state failed: {error}")
-        self._feedthrough_dirty = True
+        self.mark_stale()
 
     def _restore_ports(self, ports: dict) -> None:
         for name, value in ports.items():

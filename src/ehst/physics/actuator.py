@@ -9,8 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from ._plant_kernel import END_STOP_DAMPING_DEPTH, FRICTION_EXP_FLOOR, end_stop, friction
+from .jit import kernel
 
-__all__ = ["END_STOP_DAMPING_DEPTH", "friction_force", "end_stop_force", "beyond_stroke"]
+__all__ = ["END_STOP_DAMPING_DEPTH", "friction_force", "end_stop_force", "beyond_stroke",
+           "update_end_stop_flags"]
 
 # elementwise over arrays: the plant kernel's scalar functions (one implementation)
 _friction = np.vectorize(friction, otypes=[float])
@@ -43,3 +45,17 @@ def end_stop_force(stroke, velocity, half_stroke: float, stiffness: float, dampi
 def beyond_stroke(stroke, half_stroke: float):
     """Bool per actuator: |x| > half_stroke."""
     return np.abs(np.asarray(stroke, dtype=float)) > half_stroke
+
+
+@kernel
+def update_end_stop_flags(stroke, half_stroke, flags) -> int:
+    """Set ``flags[i]`` to 1.0 where |stroke[i]| > half_stroke, else 0.0 (float arrays of one
+    size); return the actuators newly beyond their stroke (flag 0 before) as a bit mask,
+    bit i for actuator i. One compiled loop: the plant FMU does this after every step."""
+    new = 0
+    for i in range(stroke.size):
+        hit = abs(stroke[i]) > half_stroke
+        if hit and flags[i] == 0.0:
+            new |= 1 << i
+        flags[i] = 1.0 if hit else 0.0
+    return new
