@@ -27,7 +27,10 @@ measurement repeated ``--repeat`` times in turn (run, floor, run, floor, ...; me
 every sample kept): the whole-process wall and CPU time (user + system, from ``wait4``) of an
 ``ehst run`` subprocess of the paper scenario as a user starts it (the console script, fresh
 output folder), the floor's wall and CPU time (setup + loop, after a short warm-up run
-that loads its kernels), their ratios, and the floor's per-block split; ``--fixed`` adds the
+that loads its kernels, with no clock read in its loop), their ratios, and the floor's
+per-block split from a second floor run timed per block with perf_counter (less the cost of
+one clock read per block interval, measured; process_time, a system call, would add 2 us to
+every block); ``--fixed`` adds the
 same ``ehst run`` stopped at 0.01 s (the fixed cost), ``--compare`` an ``ehst compare`` of the
 four sliding-mode controllers with ``--jobs 2``. The load average is recorded with each sample.
 """
@@ -37,6 +40,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import json
+import math
 import os
 import platform
 import pstats
@@ -58,7 +62,22 @@ from ehst.cosim.metrics import run_metrics
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_random.toml"
 H = 5e-4  # s, the scenario's step
-CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter, "none": lambda: 0.0}
+#: block intervals of the floor's loop per block (each holds about one clock read)
+CLOCK_READS = {"reference": 1, "plant": 2, "mapping": 2, "controller": 1, "stabilizer": 1}
+
+
+def clock_read_cost(clock: str, n: int = 200_000) -> float:
+    """Seconds one read of ``clock`` takes (min of 5 x n reads): process_time is a system
+    call (about 2 us here), perf_counter is not (about 0.06 us)."""
+    read = CLOCKS[clock]
+    best = math.inf
+    for _ in range(5):
+        start = time.perf_counter()
+        for _ in range(n):
+            read()
+        best = min(best, (time.perf_counter() - start) / n)
+    return best
 
 
 class _TimedInstance(FmuInstance):
@@ -164,6 +183,8 @@ def benchmark_floor(seconds: float, clock: str = "cpu") -> dict:
     plant = PlantModel(params)
     synthesis = synthesis_matrix(0.32)
     state = plant.initial_state()
+    rows = np.zeros((4, 6))  # the reference's pose, vel, acc, jerk rows, as the FMU's ports
+    pose_ref, vel_ref, acc_ref, jerk_ref = rows
     setup = clock() - started
     n = round(seconds / H)
     spent = defaultdict(float)
@@ -172,7 +193,7 @@ def benchmark_floor(seconds: float, clock: str = "cpu") -> dict:
     for k in range(n + 1):
         t = k * H
         c0 = clock()
-        pose_ref, vel_ref, acc_ref, jerk_ref = reference.at(t)
+        reference.into(t, rows)  # as the Reference FMU writes its ports
         c1 = clock()
         out = plant.outputs(state)
         c2 = clock()
@@ -248,22 +269,30 @@ def _summary(samples: list[dict]) -> dict:
 def measure_json(seconds: float, repeat: int, fixed: bool, compare: bool) -> dict:
     """Everything of ``--json`` (see the module docstring), measured side by side."""
     benchmark_floor(0.05, "cpu")  # warm-up: the floor's kernels loaded from numba's cache
+    read_cost = clock_read_cost("wall")
     runs, floors, fixes, compares = [], [], [], []
     for _ in range(repeat):
         runs.append(ehst_run(None if seconds == 10.0 else seconds))
         load = _load()
-        floor = benchmark_floor(seconds, "cpu")
+        # the floor's time without clock reads in its loop (8 process_time reads per step
+        # cost 16 us, 11 % of the floor); its split from a second run timed per block with
+        # perf_counter, less one read per block interval
+        floor = benchmark_floor(seconds, "none")
+        split = benchmark_floor(seconds, "wall")
+        steps = round(seconds / H)
+        blocks = {name: spent - CLOCK_READS[name] * steps * read_cost
+                  for name, spent in split["inside"].items()}
         floors.append({"wall_s": floor["wall"], "cpu_s": floor["cpu"], "load": load,
-                       "blocks_cpu_s": floor["inside"], "loop_cpu_s": floor["loop"],
-                       "setup_cpu_s": floor["setup"]})
+                       "blocks_wall_s": blocks,
+                       "split_run_wall_s": split["wall"] - 8 * steps * read_cost})
         if fixed:
             fixes.append(ehst_run(0.01))
         if compare:
             compares.append(ehst_compare())
     run, floor = _summary(runs), _summary(floors)
-    blocks = {name: statistics.median(f["blocks_cpu_s"][name] for f in floors)
-              for name in floors[0]["blocks_cpu_s"]}
-    total_cpu = floor["cpu_s"]
+    blocks = {name: statistics.median(f["blocks_wall_s"][name] for f in floors)
+              for name in floors[0]["blocks_wall_s"]}
+    split_total = statistics.median(f["split_run_wall_s"] for f in floors)
     out = {"command": "python benchmarks/paper_loop.py " + " ".join(sys.argv[1:]),
            "machine": f"{platform.node()}, {os.cpu_count()} cpus, Python "
                       f"{platform.python_version()}",
@@ -271,8 +300,9 @@ def measure_json(seconds: float, repeat: int, fixed: bool, compare: bool) -> dic
            "ehst_run": run, "floor": floor,
            "ratio_wall": run["wall_s"] / floor["wall_s"],
            "ratio_cpu": run["cpu_s"] / floor["cpu_s"],
-           "floor_split_cpu": {name: {"s": v, "share": v / total_cpu}
-                               for name, v in sorted(blocks.items(), key=lambda kv: -kv[1])}}
+           "clock_read_s": read_cost,
+           "floor_split_wall": {name: {"s": v, "share": v / split_total}
+                                for name, v in sorted(blocks.items(), key=lambda kv: -kv[1])}}
     if fixed:
         out["fixed_cost"] = _summary(fixes)
         out["fixed_over_floor_wall"] = out["fixed_cost"]["wall_s"] / floor["wall_s"]

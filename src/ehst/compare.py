@@ -119,7 +119,7 @@ def _run_in_processes(scenario_path, overrides, controllers, out: Path, jobs: in
             if relay() is not None:  # no new run after a signal
                 for waiting in futures.values():
                     waiting.cancel()
-            if run.status == "completed":
+            if run.status == "completed" and run.result is None:  # (the worker sends them)
                 columns, rows = read_results_csv(out / name / "results.csv")
                 run = run._replace(result=RunResult(columns, rows, 0, 0.0))
             runs[name] = run
@@ -136,7 +136,8 @@ def _run_in_processes(scenario_path, overrides, controllers, out: Path, jobs: in
 
 def _controller_worker(scenario_path: str, overrides: list, given: str,
                        out_dir: str) -> ControllerRun:
-    """One controller's run in a worker process (``result`` None: the parent reads the CSV)."""
+    """One controller's run in a worker process; a completed run's rows come back in memory
+    (pickled: 8 MB for the paper run, against 0.6 s for the parent to parse its CSV)."""
     from .cosim.stopping import relayed_signal
 
     system, _ = controller_system(Path(scenario_path), overrides, given)
@@ -146,7 +147,11 @@ def _controller_worker(scenario_path: str, overrides: list, given: str,
         return ControllerRun("interlock", trip.message, None)
     except RunInterrupted as stopped:
         return ControllerRun("interrupted", f"stopped by {stopped.name}{stopped.detail}", None)
-    return _score(system, result, Path(out_dir))
+    with result:
+        run = _score(system, result, Path(out_dir))
+        if run.status == "completed":
+            run = run._replace(result=RunResult(result.columns, result.rows, 0, 0.0))
+    return run
 
 
 def _score(system, result: RunResult, out: Path) -> ControllerRun:

@@ -106,6 +106,8 @@ def test_a_vendored_copy_in_a_fresh_folder_finds_the_compiled_code(tmp_path):
         results.append(json.loads(run.stdout))
     assert results[0]["misses"] == 1 and results[0]["hits"] == 0  # compiled and stored
     assert results[1]["misses"] == 0 and results[1]["hits"] == 1  # loaded from the cache
-    folders = [p.name for p in cache.iterdir()]
+    # one folder holds compiled code (numba makes the folder of every cached module it
+    # imports, empty until one of its kernels is compiled)
+    folders = [p.name for p in cache.iterdir() if any(p.iterdir())]
     assert len(folders) == 1 and folders[0].startswith("_plant_kernel-")
     assert results[0]["y"] == results[1]["y"]

@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from scipy import signal
 
 from ..physics.kinematics import AXES
 from .metrics import segment_length
+from .spectra import welch_spectra
 
 WINDOW = (0.0, 2.0)  # s, as Figs. 5-16
 ZOOM = (0.3, 0.4)  # s, the paper's insets
@@ -81,9 +81,9 @@ def _time_plot(path, title, ylabel, ref_time, ref, curves) -> Path:
         if target is None:
             continue
         if ref is not None:
-            target.plot(ref_time, ref, color="black", lw=1.2, label="Reference")
+            target.plot(*_shown(ref_time, ref, end), color="black", lw=1.2, label="Reference")
         for label, (time, values) in curves.items():
-            target.plot(time, values, lw=0.9, label=label)
+            target.plot(*_shown(time, values, end), lw=0.9, label=label)
     ax.set_xlim(WINDOW[0], end)
     _limit_y(ax, [ref] if ref is not None else [], ref_time, curves, (WINDOW[0], end))
     if inset is not None:
@@ -99,6 +99,13 @@ def _time_plot(path, title, ylabel, ref_time, ref, curves) -> Path:
     fig.tight_layout()
     fig.savefig(path)
     return path
+
+
+def _shown(time, values, end):
+    """The samples up to the first one after ``end`` (s): the figure shows [0, end], and
+    the line to that sample is cut at the edge as before (a 10-s run: 5x fewer points)."""
+    stop = int(np.searchsorted(time, end, side="right")) + 1
+    return time[:stop], values[:stop]
 
 
 def _limit_y(ax, refs, ref_time, curves, window):
@@ -121,13 +128,13 @@ def _psd_plot(path, axis, ref_time, ref, curves, band, unit) -> Path:
     ax = fig.add_subplot(1, 1, 1)
     fs = 1.0 / float(np.median(np.diff(ref_time)))
     nperseg = segment_length(len(ref))
-    f, p = signal.welch(ref, fs=fs, nperseg=nperseg)
+    f, p, _, _ = welch_spectra(ref, None, fs, nperseg)
     low, high = max(f[1], band[0] / 2), min(f[-1], band[1] * 10)
     ax.loglog(f[1:], p[1:], color="black", lw=1.2, label="Reference")
     shown = [p[(f >= low) & (f <= high)]]
     for label, (time, values) in curves.items():
-        fr, pr = signal.welch(values, fs=1.0 / float(np.median(np.diff(time))),
-                              nperseg=segment_length(len(values)))
+        fr, pr, _, _ = welch_spectra(values, None, 1.0 / float(np.median(np.diff(time))),
+                                     segment_length(len(values)))
         ax.loglog(fr[1:], pr[1:], lw=0.9, label=label)
         shown.append(pr[(fr >= low) & (fr <= high)])
     ax.axvspan(band[0], band[1], color="tab:green", alpha=0.08, label="Reference band")
