@@ -9,9 +9,9 @@ from numpy.testing import assert_allclose
 from ehst.physics.actuator import (
     END_STOP_DAMPING_DEPTH,
     beyond_stroke,
-    update_end_stop_flags,
     end_stop_force,
     friction_force,
+    update_end_stop_flags,
 )
 from ehst.physics.parameters import PlantParameters
 

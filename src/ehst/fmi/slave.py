@@ -3,7 +3,8 @@
 A slave script subclasses :class:`EhstSlave`, declares its ports in ``__init__`` with
 :meth:`add_parameter`, :meth:`add_input` and :meth:`add_output`, and implements the hooks
 ``initialize`` (parameters are set), ``compute_outputs`` (direct-feedthrough outputs from the
-current inputs; or one method per group of them, :attr:`EhstSlave.feedthrough_groups`), ``advance(t, h)`` (one communication step) and ``get_internal_state`` /
+current inputs; or one method per group of them, :attr:`EhstSlave.feedthrough_groups`),
+``advance(t, h)`` (one communication step) and ``get_internal_state`` /
 ``set_internal_state`` (everything that is not a registered variable).
 
 What this adds to pythonfmu 0.7 (measured facts in docs/architecture.md):
