@@ -90,15 +90,22 @@ def _time_plot(path, title, ylabel, ref_time, ref, curves) -> Path:
         inset.set_xlim(*ZOOM)
         _limit_y(inset, [ref] if ref is not None else [], ref_time, curves, ZOOM)
         inset.tick_params(labelsize=7)
+        inset.locator_params(axis="y", nbins=4)
         ax.indicate_inset_zoom(inset, edgecolor="gray")
     ax.set_xlabel("Time (s)")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower left", fontsize=8)
-    fig.tight_layout()
+    _fixed_margins(fig)
     fig.savefig(path)
     return path
+
+
+def _fixed_margins(fig) -> None:
+    """The margins of every figure: room for the labels of an 8 x 4.5 in figure, without
+    tight_layout's measuring draw (which cost as much as drawing the figure itself)."""
+    fig.subplots_adjust(left=0.135, right=0.97, bottom=0.11, top=0.925)
 
 
 def _shown(time, values, end):
@@ -148,7 +155,7 @@ def _psd_plot(path, axis, ref_time, ref, curves, band, unit) -> Path:
     ax.set_title(f"Acceleration PSD, {axis}: reference vs achieved")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
+    _fixed_margins(fig)
     fig.savefig(path)
     return path
 
@@ -189,7 +196,7 @@ def save_spectrum_plots(out_dir: Path, spectra: Mapping[str, Mapping], band_pct,
         ax.set_title(f"Response spectrum, {axis}, {100 * damping:g} % damping")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-        fig.tight_layout()
+        _fixed_margins(fig)
         path = out_dir / f"response_spectrum_{axis}.png"
         fig.savefig(path)
         paths.append(path)
