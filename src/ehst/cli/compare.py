@@ -77,7 +77,7 @@ def _compare_into(args, controllers: dict[str, Controller], out: Path) -> int:
         from ..cosim.plots import save_run_plots, save_spectrum_plots
 
         spec = next(iter(controllers.values())).system.scenario.metrics
-        paths = save_run_plots(out, results, spec)
+        paths = save_run_plots(out, results, spec, jobs=args.jobs)
         if spec.response_spectrum:
             paths += save_spectrum_plots(
                 out, {labels[k]: v.get("response_spectrum") for k, v in comparison.items()},

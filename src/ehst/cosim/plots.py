@@ -9,13 +9,16 @@ Several runs (``ehst compare``) are overlaid in one figure per quantity and axis
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from ..errors import EhstError
 from ..physics.kinematics import AXES
 from .metrics import segment_length
 from .spectra import welch_spectra
@@ -26,8 +29,10 @@ _TRANSLATION = {"pose": ("mm", 1e3), "acc": ("m/s$^2$", 1.0)}
 _ROTATION = {"pose": ("mrad", 1e3), "acc": ("rad/s$^2$", 1.0)}
 
 
-def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec) -> list[Path]:
-    """Write the figures of one or more runs (label -> RunResult) into ``out_dir``.
+def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec, jobs: int = 1
+                   ) -> list[Path]:
+    """Write the figures of one or more runs (label -> RunResult) into ``out_dir``, in
+    ``jobs`` processes (forked, where the platform can) when more than 1.
 
     The reference is taken from the first run; axes without reference motion are skipped.
     Returns the paths written.
@@ -39,7 +44,7 @@ def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec) -> list[Path
     ref_acc = first.vector(str(spec.reference_acc))
     rms = np.sqrt(np.mean(ref_pose ** 2, axis=0))
     active = [i for i in range(6) if rms[i] > 1e-9 * max(float(rms.max()), 1e-300)]
-    paths = []
+    figures = []  # (path, draw it): drawn after, so that several processes can share them
     for i in active:
         axis = AXES[i]
         units = _TRANSLATION if i < 3 else _ROTATION
@@ -48,19 +53,56 @@ def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec) -> list[Path
             responses = {label: r.vector(str(ref_ref))[:, i] for label, r in runs.items()}
             times = {label: r.time for label, r in runs.items()}
             name = "Pose" if quantity == "pose" else "Acceleration"
-            paths.append(_time_plot(
-                out_dir / f"{quantity}_{axis}.png", f"{name} tracking, {axis}",
+            figures.append(partial(
+                _time_plot, out_dir / f"{quantity}_{axis}.png", f"{name} tracking, {axis}",
                 f"{name} ({unit})", first.time, scale * ref[:, i],
                 {k: (times[k], scale * v) for k, v in responses.items()}))
             errors = {k: (times[k], scale * (_aligned(first.time, ref[:, i], times[k]) - v))
                       for k, v in responses.items()}
-            paths.append(_time_plot(
-                out_dir / f"{quantity}_error_{axis}.png", f"{name} error, {axis}",
+            figures.append(partial(
+                _time_plot, out_dir / f"{quantity}_error_{axis}.png", f"{name} error, {axis}",
                 f"Error ({unit})", None, None, errors))
-        paths.append(_psd_plot(out_dir / f"acc_psd_{axis}.png", axis, first.time, ref_acc[:, i],
-                               {k: (r.time, r.vector(str(spec.acc))[:, i])
-                                for k, r in runs.items()}, spec.band_hz, units["acc"][0]))
-    return paths
+        figures.append(partial(
+            _psd_plot, out_dir / f"acc_psd_{axis}.png", axis, first.time, ref_acc[:, i],
+            {k: (r.time, r.vector(str(spec.acc))[:, i]) for k, r in runs.items()},
+            spec.band_hz, units["acc"][0]))
+    draw_all(figures, jobs)
+    return [figure.args[0] for figure in figures]
+
+
+def draw_all(figures: list, jobs: int = 1) -> None:
+    """Call every ``figures[k]()`` (each writes one file): the k-th of every ``jobs`` in
+    forked child process k (the figures share the parent's data, nothing is sent), the rest
+    here. Serial where the platform cannot fork. Raises PlotError if a child failed."""
+    jobs = max(1, min(jobs, len(figures)))
+    if jobs == 1 or not hasattr(os, "fork"):
+        for draw in figures:
+            draw()
+        return
+    children = []
+    for part in range(1, jobs):
+        pid = os.fork()
+        if pid == 0:  # the child draws its share and leaves without the parent's clean-up
+            code = 1
+            try:
+                for draw in figures[part::jobs]:
+                    draw()
+                code = 0
+            finally:
+                os._exit(code)
+        children.append(pid)
+    try:
+        for draw in figures[0::jobs]:
+            draw()
+    finally:
+        failed = [pid for pid in children if os.waitpid(pid, 0)[1] != 0]
+    if failed:
+        raise PlotError(f"{len(failed)} of {jobs - 1} figure processes failed: some figures "
+                        f"in {Path(figures[0].args[0]).parent} are missing")
+
+
+class PlotError(RuntimeError, EhstError):
+    """A figure could not be written."""
 
 
 def _aligned(time, values, other_time):
