@@ -331,3 +331,19 @@ def test_j_u_plus_internal_current_is_the_per_valve_dead_zone_inverse():
                         dead_zone_inverse(wanted, d, 0.01 * d), rtol=1e-9, atol=1e-12)
     assert mixed > 5  # the case the internal current exists for was exercised
     assert np.abs(without.internal_current).max() == 0.0
+
+
+def test_diagnostics_into_writes_exactly_the_diagnostic_properties():
+    # what the controller FMUs publish after each update, without the properties' copies
+    params = PlantParameters()
+    ctl = Aismc(params, SlidingModeGains(dead_zone_smoothing=0.01))
+    rng = np.random.default_rng(11)
+    s, k_hat, internal = np.full(6, np.nan), np.full(6, np.nan), np.full(8, np.nan)
+    for _ in range(5):
+        ref = rng.normal(0.0, [1e-6, 1e-6, 2e-7, 2e-6, 2e-6, 1e-6])
+        ctl.update(H, ref, 100 * ref, Z6, Z6, Z6, Z6, Z6)
+        ctl.diagnostics_into(s, k_hat, internal)
+        assert_array_equal(s, ctl.s)
+        assert_array_equal(k_hat, ctl.k_hat)
+        assert_array_equal(internal, ctl.internal_current)
+    assert np.abs(internal).max() > 0 and not np.array_equal(s, k_hat)  # distinct, non-zero

@@ -195,6 +195,13 @@ class SlidingModeController:
         per-valve dead-zone inverse's part that J u_dof cannot make (zeros without it)."""
         return self._internal.copy()
 
+    def diagnostics_into(self, s: np.ndarray, k_hat: np.ndarray, internal: np.ndarray) -> None:
+        """Write :attr:`s`, :attr:`k_hat` and :attr:`internal_current` into the given (6,),
+        (6,) and (8,) arrays (no copies made)."""
+        s[:] = self._state[self._SLICES["s"]]
+        k_hat[:] = self._state[self._SLICES["k_hat"]]
+        internal[:] = self._internal
+
     @property
     def integral_of_error(self) -> np.ndarray:
         """int(e) dt (6,), m s (paper units); stays zero unless ``integral``."""

@@ -120,6 +120,11 @@ class ControllerSlave(EhstSlave):
 
     def _update(self):
         """Run the law on the inputs now; return its output vector: u_dof, diagnostics."""
+        return np.concatenate((self._run_law(), *self.diagnostics()))
+
+    def _run_law(self):
+        """Run the law on the inputs now; return u_dof (the diagnostics are the
+        controller's state right after)."""
         u = self.controller.update(self.sample_time, *self._inputs_now())
         used = self.controller.delay.delay_in_use
         self.loop_delay_estimate = used
@@ -129,7 +134,7 @@ class ControllerSlave(EhstSlave):
                 self.log(f"{self.instance_name}: the loop delay identified is {used} steps, "
                          f"loop_delay_steps = {self.loop_delay_steps}: compensating {used}",
                          Fmi2Status.warning)
-        return np.concatenate((u, *self.diagnostics()))
+        return u
 
     def compute_outputs(self):
         if self.latency_steps:  # no feedthrough: the outputs are the queue's
@@ -138,7 +143,8 @@ class ControllerSlave(EhstSlave):
             self._state_now = self.controller.get_state()
         else:  # inputs changed after an update: start again from state_k
             self.controller.set_state(self._state_now)
-        self.present(self._update())
+        self.u_dof[:] = self._run_law()  # straight to the ports: no output vector to split
+        self.write_diagnostics()
 
     #: number of diagnostic output values after u_dof (subclass)
     diagnostic_size = 0
@@ -149,6 +155,12 @@ class ControllerSlave(EhstSlave):
 
     def present_diagnostics(self, values: np.ndarray) -> None:
         """Write ``diagnostic_size`` values to the diagnostic ports (subclass hook)."""
+
+    def write_diagnostics(self) -> None:
+        """Write the controller's diagnostics right after an update to their ports (a
+        subclass may write them without the copies of :meth:`diagnostics`)."""
+        if self.diagnostic_size:
+            self.present_diagnostics(np.concatenate(self.diagnostics()))
 
     def present(self, values: np.ndarray) -> None:
         """Write an output vector (u_dof, then the diagnostics) to the ports."""
@@ -284,3 +296,6 @@ class SlidingModeSlave(ControllerSlave):
         self.s[:] = values[:6]
         self.k_hat[:] = values[6:12]
         self.u_internal[:] = values[12:20]
+
+    def write_diagnostics(self):
+        self.controller.diagnostics_into(self.s, self.k_hat, self.u_internal)
