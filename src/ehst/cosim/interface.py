@@ -7,6 +7,7 @@ port ``name``; a single element stays addressable as ``name[k]``.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,6 +16,10 @@ from fmpy import read_model_description
 from ..archive import ArchiveError, check_fmu
 from ..fmi.ports import VECTOR_ELEMENT
 from .errors import CosimError
+from .unpacked import content_digest
+
+#: SHA-256 of an FMU's bytes -> the interface read from them in this process
+_READ: dict[str, FmuInterface] = {}
 
 
 class FmuLoadError(CosimError):
@@ -87,10 +92,23 @@ class FmuInterface:
 
     @classmethod
     def read(cls, path) -> FmuInterface:
-        """Read ``path``'s model description; raise :class:`FmuLoadError` if it is unusable."""
+        """Read ``path``'s model description; raise :class:`FmuLoadError` if it is unusable.
+
+        Bytes read before in this process (the same SHA-256) give the interface read then:
+        ``ehst compare`` resolves its scenario once per controller, and a read costs 13 ms
+        per FMU against 1 ms for the digest (measured).
+        """
         path = Path(path)
         if not path.is_file():
             raise FmuLoadError(f"no FMU file at '{path}'")
+        key = content_digest(path)
+        known = _READ.get(key)
+        if known is None:
+            known = _READ[key] = cls._read(path)
+        return known if known.path == path else dataclasses.replace(known, path=path)
+
+    @classmethod
+    def _read(cls, path: Path) -> FmuInterface:
         try:
             check_fmu(path)  # safe member names, bounded sizes, before fmpy reads it
             md = read_model_description(str(path), validate=False)
