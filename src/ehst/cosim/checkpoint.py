@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-FORMAT = 1
+FORMAT = 2  # 2: the value buffer laid out by ehst.cosim.plan.contiguous_layout
 _NAME = re.compile(r"^checkpoint-(\d+)\.npz$")
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from ctypes import c_size_t, c_void_p
+from itertools import pairwise
 
 import numpy as np
 
@@ -39,8 +40,7 @@ class Plan:
         self.inputs = sorted(self.sources)
         self.jacobi = system.scenario.simulation.algorithm == "jacobi"
         self.order = self._order()
-        slots = self.outputs if self.jacobi else [node[:2] for node in self.order
-                                                  if node[2] == "out"]
+        slots = self.outputs if self.jacobi else contiguous_layout(self.order, self.sources)
         self.slot = {key: i for i, key in enumerate(slots)}
         self.extra = sorted({(r.component, vr) for r in system.recorded
                              if r.causality != "output" for vr in r.vrs})
@@ -138,6 +138,81 @@ def _make_call(fn, inst: FmuInstance, vrs: np.ndarray, values: np.ndarray, index
         return status
     get_and_scatter.keep = (vrs, buffer, values)
     return get_and_scatter
+
+
+def _runs(nodes: list) -> list[list]:
+    """``nodes`` split into runs of one FMU and kind (one FMI call each, as Plan._calls)."""
+    runs: list[list] = []
+    for node in nodes:
+        if runs and (runs[-1][-1][0], runs[-1][-1][2]) == (node[0], node[2]):
+            runs[-1].append(node)
+        else:
+            runs.append([node])
+    return runs
+
+
+def contiguous_layout(order: list, sources: dict) -> list[tuple[int, int]]:
+    """The value-buffer slots ``(comp, vr)`` of the outputs ``order`` reads: its runs of
+    reads (one fmi2GetReal each, kept whole and in their own order), arranged so that a run
+    of writes whose sources are the end of one read run followed by whole runs and the start
+    of another finds them side by side, and is written straight from the buffer instead of
+    being gathered (the paper loop: the controller's 42 inputs from the reference and the
+    mapping, the plant's currents from the mapping and the stabilizer). Read runs without
+    such a constraint keep the order of ``order``; a constraint that conflicts with one
+    already taken (or would close a cycle) is dropped.
+    """
+    reads = [[node[:2] for node in run] for run in _runs(order) if run[0][2] == "out"]
+    run_of = {key: (r, k) for r, run in enumerate(reads) for k, key in enumerate(run)}
+    after: dict[int, int] = {}  # read run -> the read run that must follow it
+    before: dict[int, int] = {}
+    for run in _runs(order):
+        if run[0][2] != "in":
+            continue
+        places = [run_of.get(sources.get(node[:2])) for node in run]
+        if None in places:
+            continue
+        pairs = _following_runs(places, reads)
+        if pairs is not None:
+            _take_if_consistent(pairs, after, before)
+    layout = []
+    for r in range(len(reads)):
+        if r in before:
+            continue  # placed behind its predecessor
+        while r is not None:
+            layout += reads[r]
+            r = after.get(r)
+    return layout
+
+
+def _take_if_consistent(pairs, after: dict, before: dict) -> None:
+    """Add every ``(a, b)`` (b right after a) of ``pairs`` to ``after``/``before``, or none
+    of them if one conflicts with what is there or closes a cycle."""
+    new_after, new_before = dict(after), dict(before)
+    for a, b in pairs:
+        if new_after.get(a, b) != b or new_before.get(b, a) != a:
+            return
+        head = a
+        while head in new_before:  # the chain that ends in a must not start at b
+            head = new_before[head]
+        if head == b:
+            return
+        new_after[a], new_before[b] = b, a
+    after.update(new_after)
+    before.update(new_before)
+
+
+def _following_runs(places: list, reads: list) -> list[tuple[int, int]] | None:
+    """The (read run, read run that must follow it) pairs that make the sources at
+    ``places`` ((run, index) each, in write order) one ascending block; None if no
+    arrangement can (a gap, or a run entered or left in its middle)."""
+    pairs = []
+    for (r0, k0), (r1, k1) in pairwise(places):
+        if r1 == r0 and k1 == k0 + 1:
+            continue
+        if r1 == r0 or k0 != len(reads[r0]) - 1 or k1 != 0:
+            return None
+        pairs.append((r0, r1))
+    return pairs
 
 
 def merge_runs(order: list, edges: dict) -> list:
