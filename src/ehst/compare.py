@@ -22,8 +22,8 @@ from .files import write_json
 from .runs import InterlockTripped, RunInterrupted, run_into
 from .scenarios import load_any
 
-__all__ = ["Controller", "ControllerRun", "check_comparable", "controller_system",
-           "run_controllers"]
+__all__ = ["Controller", "ControllerRun", "WorkerPool", "check_comparable",
+           "controller_system", "run_controllers"]
 
 
 class Controller(NamedTuple):
@@ -68,10 +68,13 @@ def controller_system(scenario_path: Path, overrides, given: str):
 
 
 def run_controllers(scenario_path: Path, overrides, controllers: dict[str, Controller],
-                    out: Path, jobs: int = 1, progress_for=None) -> dict[str, ControllerRun]:
+                    out: Path, jobs: int = 1, progress_for=None,
+                    pool: WorkerPool | None = None) -> dict[str, ControllerRun]:
     """name -> :class:`ControllerRun`, each run into ``out/<name>``; in ``jobs`` processes if
-    more than 1. ``progress_for(label, duration)``: a progress callable (or None) per run in
-    this process."""
+    more than 1 (those of ``pool`` if given, already started). ``progress_for(label,
+    duration)``: a progress callable (or None) per run in this process."""
+    if pool is not None:
+        return pool.run(scenario_path, overrides, controllers, out)
     jobs = min(jobs, len(controllers))
     if jobs == 1:
         runs = {}
@@ -87,28 +90,63 @@ def run_controllers(scenario_path: Path, overrides, controllers: dict[str, Contr
                 continue
             runs[name] = _score(system, result, out / name)._replace(result=result)
         return runs
-    return _run_in_processes(scenario_path, overrides, controllers, out, jobs)
+    with WorkerPool(jobs) as pool:
+        return pool.run(scenario_path, overrides, controllers, out)
 
 
-def _run_in_processes(scenario_path, overrides, controllers, out: Path, jobs: int) -> dict:
-    import multiprocessing
-    import sys
-    from concurrent.futures import CancelledError, ProcessPoolExecutor
-    from concurrent.futures.process import BrokenProcessPool
+class WorkerPool:
+    """``jobs`` spawned processes for controller runs (a context manager).
 
-    from .cosim.recorder import read_results_csv
-    from .cosim.stopping import SignalRelay, start_relayed_worker
+    Entering it starts the processes and warms each up (ehst imported, numba's CPU target
+    initialised: about 1 s, measured), so that they start while this process still checks
+    the controllers. Inside the block SIGINT and SIGTERM stop every run at its next
+    communication point (:class:`~ehst.cosim.stopping.SignalRelay`).
+    """
 
-    context = multiprocessing.get_context("spawn")
-    relay = SignalRelay(context)
-    runs = {}
-    with relay, ProcessPoolExecutor(max_workers=jobs, mp_context=context,
-                                    initializer=start_relayed_worker,
-                                    initargs=(relay.shared,)) as pool:
-        with relay.spawning():  # the workers start with SIGINT and SIGTERM ignored
-            futures = {name: pool.submit(_controller_worker, str(scenario_path),
-                                         list(overrides), given, str(out / name))
-                       for name, (given, _system, _label) in controllers.items()}
+    def __init__(self, jobs: int):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        from .cosim.stopping import SignalRelay, start_relayed_worker
+
+        self.jobs = jobs
+        context = multiprocessing.get_context("spawn")
+        self.relay = SignalRelay(context)
+        self.executor = ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                            initializer=start_relayed_worker,
+                                            initargs=(self.relay.shared,))
+
+    def __enter__(self) -> WorkerPool:
+        self.relay.__enter__()
+        try:
+            with self.relay.spawning():  # the workers start with SIGINT and SIGTERM ignored
+                for _ in range(self.jobs):  # one process per submission while none is idle
+                    self.executor.submit(_warm_up)
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        try:
+            self.executor.shutdown(wait=True)
+        finally:
+            self.relay.__exit__(*exc_info)
+
+    def run(self, scenario_path, overrides, controllers, out: Path) -> dict:
+        """Run every controller in the processes; name -> :class:`ControllerRun`."""
+        import sys
+        from concurrent.futures import CancelledError
+        from concurrent.futures.process import BrokenProcessPool
+
+        from .cosim.recorder import read_results_csv
+
+        relay, runs = self.relay, {}
+        if relay() is not None:  # a signal while the controllers were checked: no run
+            raise RunInterrupted(relay(), f": no run started; {out} holds nothing new")
+        futures = {name: self.executor.submit(_controller_worker, str(scenario_path),
+                                              list(overrides), given, str(out / name))
+                   for name, (given, _system, _label) in controllers.items()}
         for name, future in futures.items():
             try:
                 run = future.result()
@@ -126,12 +164,22 @@ def _run_in_processes(scenario_path, overrides, controllers, out: Path, jobs: in
             if relay() is None:
                 print(f"ehst: {controllers[name].label}: "
                       f"{'done' if run.status == 'completed' else run.status}", file=sys.stderr)
-    if relay() is not None:
-        stopped = sum(r.status == "interrupted" for r in runs.values())
-        raise RunInterrupted(relay(), f": {stopped} of {len(controllers)} runs stopped early, "
-                             "each keeping its results.csv, run.json and metrics.json (marked "
-                             f"incomplete) in {out}/<controller>")
-    return runs
+        if relay() is not None:
+            stopped = sum(r.status == "interrupted" for r in runs.values())
+            raise RunInterrupted(relay(), f": {stopped} of {len(controllers)} runs stopped "
+                                 "early, each keeping its results.csv, run.json and "
+                                 f"metrics.json (marked incomplete) in {out}/<controller>")
+        return runs
+
+
+def _warm_up() -> None:
+    """In a new worker: import what a run needs and initialise numba's CPU target."""
+    import numpy as np
+
+    from .cosim import master  # noqa: F401
+    from .fmi.ports import all_finite
+
+    all_finite(np.zeros(1))
 
 
 def _controller_worker(scenario_path: str, overrides: list, given: str,

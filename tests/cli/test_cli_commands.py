@@ -172,6 +172,21 @@ def test_progress_bar_on_a_terminal(scenario_file, tmp_path, ehst_cli, monkeypat
     assert "\r" in err and "100.0 %" in err and "t = 1.000 s" in err
 
 
+@pytest.mark.subprocess
+def test_a_bad_controller_with_worker_processes_started_exits_2_with_one_line(
+        scenario_file, tmp_path, test_fmus, ehst_cli):
+    # with --jobs 2 the worker processes start before the controllers are checked: a
+    # refused controller still ends the command with its one line, and nothing is written
+    out = tmp_path / "never"
+    done = ehst_cli("compare", scenario_file("reference_loop"), "--controllers",
+                    f"{test_fmus['CosimGain']},nosuch", "--jobs", "2", "--out", out,
+                    subprocess=True)
+    assert done.code == 2, done.err
+    assert len(done.lines) == 1 and "nosuch" in done.lines[0], done.err
+    assert "Traceback" not in done.err
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("jobs", ["1", pytest.param("2", marks=[pytest.mark.subprocess,
                                                                 pytest.mark.slow])],
                          ids=["sequential", "two-processes"])

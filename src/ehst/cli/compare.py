@@ -4,9 +4,16 @@
 from __future__ import annotations
 
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 
-from ..compare import Controller, check_comparable, controller_system, run_controllers
+from ..compare import (
+    Controller,
+    WorkerPool,
+    check_comparable,
+    controller_system,
+    run_controllers,
+)
 from ..cosim.loader import is_fmu_path
 from ..cosim.report import markdown_tables
 from ..files import write_json
@@ -41,6 +48,13 @@ def compare_command(args) -> int:
     if args.jobs < 1:
         raise UsageError(f"--jobs: expected a positive number of processes, got {args.jobs}")
     check_comparable(load_any(args.scenario, args.overrides))
+    jobs = min(args.jobs, len(names))
+    with WorkerPool(jobs) if jobs > 1 else nullcontext() as pool:  # they start meanwhile
+        return _check_and_compare(args, names, pool)
+
+
+def _check_and_compare(args, names: list[str], pool) -> int:
+    """Check every controller, then run and compare them (in ``pool`` if not None)."""
     controllers: dict[str, Controller] = {}
     for given in names:  # check every controller before the first run
         name = Path(given).stem if is_fmu_path(given) else given
@@ -55,13 +69,13 @@ def compare_command(args) -> int:
     out = out_dir(args)
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):  # one writer per folder: the runs, comparison.json, the figures
-        return _compare_into(args, controllers, out)
+        return _compare_into(args, controllers, out, pool)
 
 
-def _compare_into(args, controllers: dict[str, Controller], out: Path) -> int:
+def _compare_into(args, controllers: dict[str, Controller], out: Path, pool) -> int:
     """Run every controller into ``out`` and write the comparison; the exit code."""
     runs = run_controllers(args.scenario, args.overrides, controllers, out, args.jobs,
-                           progress_for=run_progress)
+                           progress_for=run_progress, pool=pool)
     comparison, results, labels, failed, tripped = {}, {}, {}, [], []
     for name, run in runs.items():
         label = controllers[name].label
