@@ -146,6 +146,12 @@ class SlidingModeController:
         self._bias = bias.copy()
         # the part of the bias the dead band lets through
         self._effective_bias = np.sign(bias) * np.maximum(np.abs(bias) - self._dead_zone, 0.0)
+        dead_zone = self._dead_zone if g.dead_zone_compensation else 0.0
+        # the law's scalar constants, as the kernel takes them (fixed: the gains are frozen)
+        self._law_constants = tuple(float(v) for v in (
+            g.c1, g.c2, self._c3, g.gamma, g.eps, g.adapt_rate, g.adapt_exponent, g.leakage,
+            g.k_floor, g.k_max, dead_zone, g.dead_zone_smoothing * dead_zone, self._limit))
+        self._sign_law = g.switching == "sign"
         self._filter_h = None
         self._b = self._a = None
         self._state = np.zeros(self.LAW_SIZE)
@@ -279,18 +285,13 @@ class SlidingModeController:
                     if g.friction_compensation else _NO_FRICTION)
         if valve:
             self._coefficients(h)
-        dead_zone = self._dead_zone if g.dead_zone_compensation else 0.0
         inputs = [np.ascontiguousarray(v, dtype=float)
                   for v in (ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)]
         u = update_law(self._state, float(h), *inputs, self._scale, m.a2, m.a3, self._g0_inv,
                        self._b if valve else _NO_FILTER, self._a if valve else _NO_FILTER,
                        self._bias, self._effective_bias, PAPER_DECOMPOSITION, PAPER_SYNTHESIS,
-                       tuple(float(v) for v in (
-                           g.c1, g.c2, self._c3, g.gamma, g.eps, g.adapt_rate, g.adapt_exponent,
-                           g.leakage, g.k_floor, g.k_max, dead_zone,
-                           g.dead_zone_smoothing * dead_zone, self._limit)),
-                       self.integral, self.adaptive, valve, friction, g.switching == "sign",
-                       self._internal)
+                       self._law_constants, self.integral, self.adaptive, valve, friction,
+                       self._sign_law, self._internal)
         self.delay.record(self._state[self._SLICES["u_linear"]])
         return u
 
