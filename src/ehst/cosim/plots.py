@@ -9,16 +9,19 @@ Several runs (``ehst compare``) are overlaid in one figure per quantity and axis
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from scipy import signal
 
+from ..errors import EhstError
 from ..physics.kinematics import AXES
 from .metrics import segment_length
+from .spectra import welch_spectra
 
 WINDOW = (0.0, 2.0)  # s, as Figs. 5-16
 ZOOM = (0.3, 0.4)  # s, the paper's insets
@@ -26,8 +29,10 @@ _TRANSLATION = {"pose": ("mm", 1e3), "acc": ("m/s$^2$", 1.0)}
 _ROTATION = {"pose": ("mrad", 1e3), "acc": ("rad/s$^2$", 1.0)}
 
 
-def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec) -> list[Path]:
-    """Write the figures of one or more runs (label -> RunResult) into ``out_dir``.
+def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec, jobs: int = 1
+                   ) -> list[Path]:
+    """Write the figures of one or more runs (label -> RunResult) into ``out_dir``, in
+    ``jobs`` processes (forked, where the platform can) when more than 1.
 
     The reference is taken from the first run; axes without reference motion are skipped.
     Returns the paths written.
@@ -39,7 +44,7 @@ def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec) -> list[Path
     ref_acc = first.vector(str(spec.reference_acc))
     rms = np.sqrt(np.mean(ref_pose ** 2, axis=0))
     active = [i for i in range(6) if rms[i] > 1e-9 * max(float(rms.max()), 1e-300)]
-    paths = []
+    figures = []  # (path, draw it): drawn after, so that several processes can share them
     for i in active:
         axis = AXES[i]
         units = _TRANSLATION if i < 3 else _ROTATION
@@ -48,19 +53,56 @@ def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec) -> list[Path
             responses = {label: r.vector(str(ref_ref))[:, i] for label, r in runs.items()}
             times = {label: r.time for label, r in runs.items()}
             name = "Pose" if quantity == "pose" else "Acceleration"
-            paths.append(_time_plot(
-                out_dir / f"{quantity}_{axis}.png", f"{name} tracking, {axis}",
+            figures.append(partial(
+                _time_plot, out_dir / f"{quantity}_{axis}.png", f"{name} tracking, {axis}",
                 f"{name} ({unit})", first.time, scale * ref[:, i],
                 {k: (times[k], scale * v) for k, v in responses.items()}))
             errors = {k: (times[k], scale * (_aligned(first.time, ref[:, i], times[k]) - v))
                       for k, v in responses.items()}
-            paths.append(_time_plot(
-                out_dir / f"{quantity}_error_{axis}.png", f"{name} error, {axis}",
+            figures.append(partial(
+                _time_plot, out_dir / f"{quantity}_error_{axis}.png", f"{name} error, {axis}",
                 f"Error ({unit})", None, None, errors))
-        paths.append(_psd_plot(out_dir / f"acc_psd_{axis}.png", axis, first.time, ref_acc[:, i],
-                               {k: (r.time, r.vector(str(spec.acc))[:, i])
-                                for k, r in runs.items()}, spec.band_hz, units["acc"][0]))
-    return paths
+        figures.append(partial(
+            _psd_plot, out_dir / f"acc_psd_{axis}.png", axis, first.time, ref_acc[:, i],
+            {k: (r.time, r.vector(str(spec.acc))[:, i]) for k, r in runs.items()},
+            spec.band_hz, units["acc"][0]))
+    draw_all(figures, jobs)
+    return [figure.args[0] for figure in figures]
+
+
+def draw_all(figures: list, jobs: int = 1) -> None:
+    """Call every ``figures[k]()`` (each writes one file): the k-th of every ``jobs`` in
+    forked child process k (the figures share the parent's data, nothing is sent), the rest
+    here. Serial where the platform cannot fork. Raises PlotError if a child failed."""
+    jobs = max(1, min(jobs, len(figures)))
+    if jobs == 1 or not hasattr(os, "fork"):
+        for draw in figures:
+            draw()
+        return
+    children = []
+    for part in range(1, jobs):
+        pid = os.fork()
+        if pid == 0:  # the child draws its share and leaves without the parent's clean-up
+            code = 1
+            try:
+                for draw in figures[part::jobs]:
+                    draw()
+                code = 0
+            finally:
+                os._exit(code)
+        children.append(pid)
+    try:
+        for draw in figures[0::jobs]:
+            draw()
+    finally:
+        failed = [pid for pid in children if os.waitpid(pid, 0)[1] != 0]
+    if failed:
+        raise PlotError(f"{len(failed)} of {jobs - 1} figure processes failed: some figures "
+                        f"in {Path(figures[0].args[0]).parent} are missing")
+
+
+class PlotError(RuntimeError, EhstError):
+    """A figure could not be written."""
 
 
 def _aligned(time, values, other_time):
@@ -81,24 +123,38 @@ def _time_plot(path, title, ylabel, ref_time, ref, curves) -> Path:
         if target is None:
             continue
         if ref is not None:
-            target.plot(ref_time, ref, color="black", lw=1.2, label="Reference")
+            target.plot(*_shown(ref_time, ref, end), color="black", lw=1.2, label="Reference")
         for label, (time, values) in curves.items():
-            target.plot(time, values, lw=0.9, label=label)
+            target.plot(*_shown(time, values, end), lw=0.9, label=label)
     ax.set_xlim(WINDOW[0], end)
     _limit_y(ax, [ref] if ref is not None else [], ref_time, curves, (WINDOW[0], end))
     if inset is not None:
         inset.set_xlim(*ZOOM)
         _limit_y(inset, [ref] if ref is not None else [], ref_time, curves, ZOOM)
         inset.tick_params(labelsize=7)
+        inset.locator_params(axis="y", nbins=4)
         ax.indicate_inset_zoom(inset, edgecolor="gray")
     ax.set_xlabel("Time (s)")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower left", fontsize=8)
-    fig.tight_layout()
+    _fixed_margins(fig)
     fig.savefig(path)
     return path
+
+
+def _fixed_margins(fig) -> None:
+    """The margins of every figure: room for the labels of an 8 x 4.5 in figure, without
+    tight_layout's measuring draw (which cost as much as drawing the figure itself)."""
+    fig.subplots_adjust(left=0.135, right=0.97, bottom=0.11, top=0.925)
+
+
+def _shown(time, values, end):
+    """The samples up to the first one after ``end`` (s): the figure shows [0, end], and
+    the line to that sample is cut at the edge as before (a 10-s run: 5x fewer points)."""
+    stop = int(np.searchsorted(time, end, side="right")) + 1
+    return time[:stop], values[:stop]
 
 
 def _limit_y(ax, refs, ref_time, curves, window):
@@ -121,13 +177,13 @@ def _psd_plot(path, axis, ref_time, ref, curves, band, unit) -> Path:
     ax = fig.add_subplot(1, 1, 1)
     fs = 1.0 / float(np.median(np.diff(ref_time)))
     nperseg = segment_length(len(ref))
-    f, p = signal.welch(ref, fs=fs, nperseg=nperseg)
+    f, p, _, _ = welch_spectra(ref, None, fs, nperseg)
     low, high = max(f[1], band[0] / 2), min(f[-1], band[1] * 10)
     ax.loglog(f[1:], p[1:], color="black", lw=1.2, label="Reference")
     shown = [p[(f >= low) & (f <= high)]]
     for label, (time, values) in curves.items():
-        fr, pr = signal.welch(values, fs=1.0 / float(np.median(np.diff(time))),
-                              nperseg=segment_length(len(values)))
+        fr, pr, _, _ = welch_spectra(values, None, 1.0 / float(np.median(np.diff(time))),
+                                     segment_length(len(values)))
         ax.loglog(fr[1:], pr[1:], lw=0.9, label=label)
         shown.append(pr[(fr >= low) & (fr <= high)])
     ax.axvspan(band[0], band[1], color="tab:green", alpha=0.08, label="Reference band")
@@ -141,7 +197,7 @@ def _psd_plot(path, axis, ref_time, ref, curves, band, unit) -> Path:
     ax.set_title(f"Acceleration PSD, {axis}: reference vs achieved")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
+    _fixed_margins(fig)
     fig.savefig(path)
     return path
 
@@ -182,7 +238,7 @@ def save_spectrum_plots(out_dir: Path, spectra: Mapping[str, Mapping], band_pct,
         ax.set_title(f"Response spectrum, {axis}, {100 * damping:g} % damping")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-        fig.tight_layout()
+        _fixed_margins(fig)
         path = out_dir / f"response_spectrum_{axis}.png"
         fig.savefig(path)
         paths.append(path)
