@@ -76,7 +76,11 @@ def test_loop_delay_estimate_is_an_integer_output_starting_at_loop_delay_steps(h
                                          ("measurement_delay_steps", -2)])
 def test_out_of_range_delay_parameters_are_refused_by_name(harness, name, value):
     fmu = harness("Smc")
-    with pytest.raises(InitializationRefused, match=f"'{name}' = {value}.*out of range"):
+    # the integer as given, and no unit for a count: "= 9 is out of range: expected an
+    # integer in [0, 8]" (not "= 9.0 ... [0, 8] 1")
+    with pytest.raises(InitializationRefused,
+                       match=rf"'{name}' = {value} is out of range: expected an integer in "
+                             rf"\[-?\d+, (\d+|inf)\](;|$)"):
         fmu.initialize(**{name: value})
 
 

@@ -356,13 +356,16 @@ class EhstSlave(Fmi2Slave):
         for port in self.ports.values():
             if port.causality != "parameter" or (port.low is None and port.high is None):
                 continue
-            value = float(getattr(self, port.name))
+            given = getattr(self, port.name)
+            value = float(given)
             low = -math.inf if port.low is None else port.low
             high = math.inf if port.high is None else port.high
             if not (math.isfinite(value) and low <= value <= high):
+                unit = "" if port.units[0] == "1" else f" {port.units[0]}"
+                kind = "an integer" if isinstance(given, int) else "a finite value"
                 raise SlaveParameterError(
-                    f"parameter '{port.name}' = {value!r} is out of range: expected a finite "
-                    f"value in [{low:g}, {high:g}] {port.units[0]}"
+                    f"parameter '{port.name}' = {given!r} is out of range: expected {kind} "
+                    f"in [{low:g}, {high:g}]{unit}"
                 )
 
     def _refresh_feedthrough(self, groups=None) -> None:
