@@ -5,7 +5,8 @@ Each FMU carries, in its ``resources/``:
 * its slave script, renamed ``<stem>_<hash>.py`` so that module names stay unique across all
   FMUs (and across ehst versions) loaded in one process;
 * the parts of ehst it needs (``errors``, ``physics``, ``control``, and of ``fmi`` the slave
-  modules ``slave``, ``ports``, ``description``, ``units``, ``controller_slave``) vendored
+  modules ``slave``, ``ports``, ``description``, ``feedthrough``, ``units``,
+  ``controller_slave``) vendored
   as the package ``ehst_<hash>_<script>`` (one per FMU); the script's ``from ehst.`` imports
   are rewritten to it;
 * ``requirements.txt`` (numpy, scipy, numba) for ``pythonfmu deploy``;
@@ -42,7 +43,8 @@ from .exit_patch import ExitPatchError, is_patched, patch_exit_reset
 SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
 FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
 VENDORED = ("errors.py", "physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/ports.py",
-            "fmi/description.py", "fmi/units.py", "fmi/controller_slave.py")
+            "fmi/description.py", "fmi/feedthrough.py", "fmi/units.py",
+            "fmi/controller_slave.py")
 REQUIREMENTS = "numpy\nscipy\nnumba\n"
 GUID_NAMESPACE = uuid.UUID("6f1c1d2e-5b0a-4c39-9a53-0e55b1a1e457")
 _IMPORT = re.compile(r"^(\s*from\s+)ehst(\.)", re.MULTILINE)

@@ -32,6 +32,7 @@ from pythonfmu.enums import Fmi2Status
 from ..errors import EhstError
 from ..physics.parameters import PARAMETER_SPECS, PlantParameters, validate
 from .description import complete_model_description
+from .feedthrough import FeedthroughGroups
 from .ports import Pool, Port
 
 
@@ -39,7 +40,7 @@ class SlaveParameterError(ValueError, EhstError):
     """A parameter value outside its declared range (the message names it)."""
 
 
-class EhstSlave(Fmi2Slave):
+class EhstSlave(FeedthroughGroups, Fmi2Slave):
     """pythonfmu slave with declared, documented, checked ports. See the module docstring."""
 
 
@@ -47,23 +48,13 @@ class EhstSlave(Fmi2Slave):
     default_step_size = 5e-4
     default_stop_time = 10.0
 
-    #: Method name -> the feedthrough outputs it computes from the inputs they depend on, for
-    #: a slave whose feedthrough outputs fall into independent groups: reading an output then
-    #: computes only its group, and writing an input makes stale only the groups that depend
-    #: on it. None: one group, :meth:`compute_outputs`, for every feedthrough output.
-    feedthrough_groups: dict[str, tuple[str, ...]] | None = None
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.ports: dict[str, Port] = {}
         self._inputs: list[Port] = []
         self._outputs: list[Port] = []
-        # one flag per feedthrough group: its outputs are not those of the current inputs
-        self._stale: list[bool] = [True]
-        self._all_stale = (True,)
-        self._group_methods: list = []  # per group: the bound method computing it
-        self._groups_fed: dict[str, tuple[int, ...]] = {}  # input name -> groups it feeds
-        self._group_of: dict[str, int] = {}  # feedthrough output name -> its group
+        self._init_feedthrough()
         self._configured = False
         self._params_dirty = True
         self._refusal = None  # why this instance refuses to step, if it does
@@ -195,53 +186,6 @@ class EhstSlave(Fmi2Slave):
 
         return getter
 
-    # ------------------------------------------------------------------ feedthrough groups
-    def _resolve_groups(self) -> None:
-        """Number the feedthrough groups and map inputs and outputs to them (once)."""
-        if self._group_methods:
-            return
-        through = [port for port in self._outputs if port.depends_on]
-        declared = self.feedthrough_groups or {"compute_outputs": tuple(p.name for p in through)}
-        for group, (method, names) in enumerate(declared.items()):
-            self._group_methods.append(getattr(self, method))
-            for name in names:
-                self._group_of[name] = group
-        missing = [port.name for port in through if port.name not in self._group_of]
-        if missing:
-            raise ValueError(f"feedthrough outputs {missing} are in no feedthrough group")
-        fed: dict[str, set] = {}
-        for port in through:
-            for dep in port.depends_on:
-                fed.setdefault(dep, set()).add(self._group_of[port.name])
-        self._groups_fed = {name: tuple(sorted(groups)) for name, groups in fed.items()}
-        self._stale = [True] * len(self._group_methods)
-        self._all_stale = tuple(self._stale)
-
-    def _feeding(self, input_names) -> tuple[int, ...]:
-        """The groups fed by any of ``input_names`` (one name or several)."""
-        self._resolve_groups()
-        names = (input_names,) if isinstance(input_names, str) else input_names
-        return tuple(sorted({g for name in names for g in self._groups_fed.get(name, ())}))
-
-    def _groups_computing(self, output_names) -> tuple[int, ...]:
-        """The groups that compute any of the feedthrough ``output_names``."""
-        self._resolve_groups()
-        return tuple(sorted({self._group_of[name] for name in output_names
-                             if name in self._group_of}))
-
-    def mark_stale(self, groups=None) -> None:
-        """Mark feedthrough groups (all when None) as to be computed again before a read."""
-        stale = self._stale
-        if groups is None:
-            stale[:] = self._all_stale
-            return
-        for group in groups:
-            stale[group] = True
-
-    def outputs_stale(self) -> bool:
-        """True if any feedthrough group is to be computed again."""
-        return any(self._stale)
-
     # ------------------------------------------------------------------ hooks
     def initialize(self) -> None:
         """Build models from the parameters (called at initialization, parameters set)."""
@@ -367,21 +311,6 @@ class EhstSlave(Fmi2Slave):
                     f"parameter '{port.name}' = {given!r} is out of range: expected {kind} "
                     f"in [{low:g}, {high:g}]{unit}"
                 )
-
-    def _refresh_feedthrough(self, groups=None) -> None:
-        """Compute the stale ones of ``groups`` (all when None) from the current inputs."""
-        if not self._ensure_configured():
-            return
-        stale, methods = self._stale, self._group_methods
-        for group in range(len(stale)) if groups is None else groups:
-            if not stale[group]:
-                continue
-            try:
-                methods[group]()
-            except Exception as error:  # must not reach pythonfmu
-                self._refuse(f"computing outputs failed: {error}")
-                return
-            stale[group] = False
 
     def enter_initialization_mode(self):
         self._ensure_configured()
