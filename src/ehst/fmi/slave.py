@@ -48,7 +48,6 @@ class EhstSlave(FeedthroughGroups, Fmi2Slave):
     default_step_size = 5e-4
     default_stop_time = 10.0
 
-
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.ports: dict[str, Port] = {}
