@@ -1,4 +1,5 @@
-"""Writing ehst's output files: atomic JSON, reproducible zip archives, and TOML reading.
+"""Writing ehst's output files: atomic JSON, reproducible zip archives; TOML reading and a
+file's SHA-256.
 
 Every writer goes through a ``<name>.part`` file renamed over the target, so a reader (or an
 interrupted run) never sees half a file.
@@ -6,6 +7,7 @@ interrupted run) never sees half a file.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import sys
@@ -18,7 +20,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["ZIP_TIME", "tomllib", "write_json", "write_reproducible_zip"]
+__all__ = ["ZIP_TIME", "file_sha256", "tomllib", "write_json", "write_reproducible_zip"]
 
 #: the timestamp of every entry of a reproducible archive (the earliest a zip can hold)
 ZIP_TIME = (1980, 1, 1, 0, 0, 0)
@@ -45,3 +47,12 @@ def write_reproducible_zip(path: Path, entries: Iterable[tuple[str, bytes, int]]
             archive.writestr(info, data)
     os.replace(partial, path)
     return path
+
+
+def file_sha256(path) -> str:
+    """SHA-256 (hex) of the file's bytes, read a MiB at a time."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()

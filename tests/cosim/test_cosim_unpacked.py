@@ -11,6 +11,7 @@ import pytest
 
 import ehst.cosim.unpacked as unpacked
 from ehst.archive import ArchiveError
+from ehst.files import file_sha256
 
 
 def _archive(path, members: dict) -> str:
@@ -30,8 +31,8 @@ def cache(tmp_path, monkeypatch):
 def test_an_archive_is_unpacked_once_under_its_content_digest(tmp_path, cache, monkeypatch):
     fmu = _archive(tmp_path / "a.fmu", {"modelDescription.xml": "<x/>", "resources/r.txt": "r"})
     folder = unpacked.unpacked_fmu(fmu, tmp_path / "fallback")
-    assert folder == str(cache / unpacked.content_digest(fmu))
-    assert (cache / unpacked.content_digest(fmu) / "resources" / "r.txt").read_text() == "r"
+    assert folder == str(cache / file_sha256(fmu))
+    assert (cache / file_sha256(fmu) / "resources" / "r.txt").read_text() == "r"
 
     def refuse(*args):
         raise AssertionError("unpacked a second time")

@@ -19,7 +19,6 @@ it points to are on disk. Older checkpoint files are removed once the new one is
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import re
@@ -27,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from ..files import file_sha256
 
 FORMAT = 2  # 2: the value buffer laid out by ehst.cosim.plan.contiguous_layout
 _NAME = re.compile(r"^checkpoint-(\d+)\.npz$")
@@ -53,14 +54,6 @@ class Checkpointing:
     folder: Path
     every_steps: int  # communication steps between two checkpoints (> 0)
     fingerprint: dict
-
-
-def file_sha256(path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def fingerprint(system, overrides=(), swaps=()) -> dict:

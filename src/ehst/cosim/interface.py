@@ -14,9 +14,9 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from ..archive import ArchiveError, check_fmu
+from ..files import file_sha256
 from ..fmi.ports import VECTOR_ELEMENT
 from .errors import CosimError
-from .unpacked import content_digest
 
 #: SHA-256 of an FMU's bytes -> the interface read from them in this process
 _READ: dict[str, FmuInterface] = {}
@@ -101,7 +101,7 @@ class FmuInterface:
         path = Path(path)
         if not path.is_file():
             raise FmuLoadError(f"no FMU file at '{path}'")
-        key = content_digest(path)
+        key = file_sha256(path)
         known = _READ.get(key)
         if known is None:
             known = _READ[key] = cls._read(path)

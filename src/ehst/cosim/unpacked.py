@@ -14,7 +14,6 @@ written, the archive is unpacked into the caller's temporary folder instead, as 
 
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
 import tempfile
@@ -22,9 +21,9 @@ import time
 from pathlib import Path
 
 from ..archive import safe_extract
+from ..files import file_sha256
 
 KEEP_DAYS = 7  # days an unused entry is kept
-_CHUNK = 1 << 20  # bytes hashed per read
 
 
 def cache_root() -> Path:
@@ -33,21 +32,12 @@ def cache_root() -> Path:
     return Path(root) if root else Path.home() / ".cache" / "ehst" / "unpacked"
 
 
-def content_digest(path) -> str:
-    """SHA-256 (hex) of the file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(_CHUNK), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def unpacked_fmu(path, fallback) -> str:
     """The folder of the unpacked FMU ``path``: its cache entry, made now if missing, or,
     if the cache cannot be written, ``fallback`` (a folder of the caller's, unpacked into).
     Raises :class:`ehst.archive.ArchiveError` for an archive that is refused."""
     root = cache_root()
-    entry = root / content_digest(path)
+    entry = root / file_sha256(path)
     if entry.is_dir():
         _touch(entry)
         return str(entry)
