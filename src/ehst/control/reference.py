@@ -313,15 +313,6 @@ class ReferenceSignal:
     def into(self, t: float, out: np.ndarray) -> np.ndarray:
         """Write pose, vel, acc, jerk at ``t`` (s) into the rows of ``out`` (4, 6), the
         columns of the moving DOFs only (the others are never written: pass zeros)."""
-        table = self._table
-        if table is not None and not self._faded(t):  # a row of the table: _derivatives
-            x = t / self._table_step                   # inlined (once per step of a run)
-            m = round(x)
-            if abs(x - m) <= GRID_TOLERANCE and m >= 0:
-                m %= self._period
-                if m < len(table):
-                    out[:, self._columns] = table[m]
-                    return out
         if not self._faded(t):
             out[:, self._columns] = self._derivatives(t)
             return out
