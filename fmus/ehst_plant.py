@@ -1,9 +1,11 @@
 """EhstPlant FMU: the nonlinear 8-actuator, 6-DOF electro-hydraulic shaking table.
 
-Inputs are valve currents (A); outputs are actuator and table signals computed from the
-integrated state only: the plant has no direct feedthrough. Every physical parameter of
-:class:`~ehst.physics.parameters.PlantParameters` is an FMI parameter with its default, and so
-is every actuator fault of :class:`~ehst.physics.faults.FaultSettings` (default: none).
+Inputs are valve currents (A) and the wrench a specimen exerts on the table (N, N m; zero when
+unconnected); outputs are actuator and table signals computed from the integrated state (and
+the wrench held over the step that led to it): the plant has no direct feedthrough. Every
+physical parameter of :class:`~ehst.physics.parameters.PlantParameters` is an FMI parameter
+with its default, and so is every actuator fault of
+:class:`~ehst.physics.faults.FaultSettings` (default: none).
 """
 
 import dataclasses
@@ -12,9 +14,9 @@ import math
 import numpy as np
 from pythonfmu.enums import Fmi2Status
 
-from ehst.fmi.ports import all_finite
+from ehst.fmi.ports import all_finite, any_nonzero
 from ehst.fmi.slave import EhstSlave
-from ehst.fmi.units import pose_units
+from ehst.fmi.units import WRENCH_UNITS, pose_units
 from ehst.physics.actuator import update_end_stop_flags
 from ehst.physics.faults import FAULT_SPECS, FaultSettings
 from ehst.physics.kinematics import ACTUATORS
@@ -52,6 +54,13 @@ class EhstPlant(EhstSlave):
                         "contact with an end stop), else 0")
         self.add_output("p_supply", None, "Pa", "Supply pressure in effect (falls with the "
                         "supply_sag fault)")
+        # after the original ports, so that their value references stay as they were
+        self.add_input("f_ext", 6, WRENCH_UNITS, "Wrench on the table at its reference "
+                       "point, table frame (a specimen's reaction), Fx Fy Fz Mx My Mz; held "
+                       "over each step, zero when unconnected")
+        self.add_output("vel_true", 6, pose_units("/s"), "True table velocity (pose rates) "
+                        "X Y Z Rx Ry Rz")
+        self._held_wrench = None  # the f_ext of the last step (None: zero)
         self.model = None
         self.state = None
         self._current = np.zeros(8)  # A, i_valve + i_offset of the step
@@ -71,6 +80,7 @@ class EhstPlant(EhstSlave):
         self._faults_stuck = self.faults.faults_at(math.inf)
         self.model.apply_faults(self._faults_free)
         self.state = self.model.initial_state()
+        self._held_wrench = None
         self.time = self.start_time
         self._publish()
 
@@ -92,9 +102,11 @@ class EhstPlant(EhstSlave):
     def _publish(self, t=None):
         """Outputs of self.state (the values of PlantModel.outputs, written in place)."""
         state, stroke = self.state, self.model.params.stroke
-        self.model.outputs_into(state, self.x_act, self.v_act, self.a_act, self.f_act)
+        self.model.outputs_into(state, self.x_act, self.v_act, self.a_act, self.f_act,
+                                self._held_wrench)
         self.p_load[:] = state[16:24]
         self.pose_true[:] = state[24:30]
+        self.vel_true[:] = state[30:36]
         new = update_end_stop_flags(self.x_act, stroke, self.end_stop)
         if t is not None and new:
             names = ", ".join(a for i, a in enumerate(ACTUATORS) if new >> i & 1)
@@ -108,7 +120,10 @@ class EhstPlant(EhstSlave):
     def advance(self, t, h):
         self._apply_faults(t, h)
         current = np.add(self.i_valve, self.i_offset, out=self._current)
-        new_state = self.model.step(self.state, current, h, self.substeps or None)
+        # unconnected (all zero): no wrench at all, the plant exactly as without the port
+        self._held_wrench = self.f_ext.copy() if any_nonzero(self.f_ext) else None
+        new_state = self.model.step(self.state, current, h, self.substeps or None,
+                                    self._held_wrench)
         if not all_finite(new_state):
             raise ValueError("the plant state became non-finite (integrator diverged)")
         self.state = new_state
@@ -116,9 +131,12 @@ class EhstPlant(EhstSlave):
         self._publish(t + h)
 
     def get_internal_state(self):
-        return {"state": self.state.tolist(), "time": self.time}
+        held = None if self._held_wrench is None else self._held_wrench.tolist()
+        return {"state": self.state.tolist(), "time": self.time, "held_wrench": held}
 
     def set_internal_state(self, state):
         self.state = np.array(state["state"], dtype=float)
         self.time = float(state["time"])
+        held = state.get("held_wrench")
+        self._held_wrench = None if held is None else np.array(held, dtype=float)
         self._publish()

@@ -66,6 +66,8 @@ def base_exponents(unit: str) -> dict[str, int]:
 
 #: Units of a pose-like vector X Y Z Rx Ry Rz (rotations in rad).
 POSE_UNITS = ("m", "m", "m", "rad", "rad", "rad")
+#: Units of a wrench Fx Fy Fz Mx My Mz.
+WRENCH_UNITS = ("N", "N", "N", "N.m", "N.m", "N.m")
 
 
 def pose_units(suffix: str = "") -> tuple[str, ...]:

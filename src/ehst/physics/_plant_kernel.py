@@ -11,7 +11,8 @@ Everything that may change at run time is an argument, read at every call:
   are the arrays of ``_plant_constants.Constants``; actuator faults change them);
 * ``mats``: (linear part (36, 36), inverse mass matrix (6, 6), platform hinges b_i (3, 8),
   base hinges a_i (3, 8), small-angle J^T (6, 8));
-* ``forcing`` (36,): the input's constant part of dx/dt (omega^2 u in the spool-rate rows);
+* ``forcing`` (36,): the inputs' constant part of dx/dt (omega^2 u in the spool-rate rows,
+  M^-1 times an external wrench in the pose-rate rows);
 * ``scalars``: SCALAR_FIELDS (geometry and end-stop constants, SI units).
 """
 
@@ -214,7 +215,7 @@ def rates(x, forcing, c, mats, scalars, exact, dx, force, stroke, velocity, jt, 
         acc = 0.0
         for k in range(6):
             acc += minv[r, k] * gen[k]
-        dx[30 + r] = acc
+        dx[30 + r] = acc + forcing[30 + r]
 
 
 @kernel
@@ -245,15 +246,16 @@ def integrate(x, forcing, h, n, c, mats, scalars, exact):
 
 
 @kernel
-def outputs(x, c, mats, scalars, exact, stroke, velocity, acceleration, force):
+def outputs(x, forcing, c, mats, scalars, exact, stroke, velocity, acceleration, force):
     """Fill the measured stroke, velocity, acceleration and force (8,) for state x (36,).
 
     a = J(q) q'' + (velocity-product terms of the exact geometry), with q'' from the state's
-    forces (the input does not enter them: zero forcing).
+    forces and the external wrench's part of ``forcing`` (36,; its pose-rate rows: the valve
+    current does not enter q'').
     """
     dx = np.empty(36)
     jt, prod = np.empty((6, 8)), np.empty((12, 8))
-    rates(x, np.zeros(36), c, mats, scalars, exact, dx, force, stroke, velocity, jt, prod)
+    rates(x, forcing, c, mats, scalars, exact, dx, force, stroke, velocity, jt, prod)
     for i in range(8):
         acc = 0.0
         for k in range(6):

@@ -12,9 +12,10 @@ slice      name        unit      content
 30:36      POSE_RATE   m/s, r/s  pose rates (rotations: rates of the angles of R)
 =========  ==========  ========  =====================================================
 
-Input: the total valve current (8,) in A (i_valve + i_offset). The plant has no direct
-feedthrough: every output is a function of the state. Equations and parameter sources are
-in docs/model.md.
+Inputs: the total valve current (8,) in A (i_valve + i_offset) and, optionally, an external
+wrench (6,) on the table (N, N m: a specimen's reaction), both held over a step. The plant has
+no direct feedthrough: every output is a function of the state (and of the wrench held over
+the step that led to it). Equations and parameter sources are in docs/model.md.
 """
 
 from __future__ import annotations
@@ -131,6 +132,7 @@ class PlantModel:
         self._omega2 = p.valve_omega**2
         self._inv_omega = 1.0 / p.valve_omega
         self.last_substeps = 0
+        self._no_forcing = np.zeros(STATE_SIZE)  # outputs() without an external wrench
         self._equilibrium()
 
     # ----------------------------------------------------------------- equilibrium
@@ -242,18 +244,32 @@ class PlantModel:
                       np.empty((6, 8)), np.empty((12, 8)))
         return dx, force
 
-    def _forcing(self, current):
-        """(36,) constant part of dx/dt: omega^2 u in the spool-rate rows, u from the current."""
+    def _forcing(self, current, wrench=None):
+        """(36,) constant part of dx/dt: omega^2 u in the spool-rate rows, u from the current;
+        M^-1 wrench in the pose-rate rows (wrench None: zero, exactly)."""
         current = np.asarray(current, dtype=float)
         if current.shape != (8,) or not current.flags.c_contiguous:
             current = np.ascontiguousarray(np.broadcast_to(current, 8))
         forcing = np.empty(STATE_SIZE)
         _kernel.fill_forcing(current, self._const_table(), forcing)
+        if wrench is not None:
+            forcing[POSE_RATE] = self.external_acceleration(wrench)
         return forcing
 
-    def derivatives(self, x, current) -> np.ndarray:
-        """dx/dt (36,) for state x (36,) and total valve current (8,) in A."""
-        return self._rates(np.ascontiguousarray(x, dtype=float), self._forcing(current))[0]
+    def external_acceleration(self, wrench) -> np.ndarray:
+        """q'' (6,) that an external wrench (6,) on the table (N, N, N, N m, N m, N m at the
+        reference point) adds: M^-1 wrench."""
+        wrench = np.asarray(wrench, dtype=float)
+        if wrench.shape != (6,):
+            raise ValueError(f"expected an external wrench of 6 values, got shape "
+                             f"{wrench.shape}")
+        return self.mass_matrix_inverse @ wrench
+
+    def derivatives(self, x, current, wrench=None) -> np.ndarray:
+        """dx/dt (36,) for state x (36,), total valve current (8,) in A and external wrench
+        (6,) in N and N m (None: none)."""
+        return self._rates(np.ascontiguousarray(x, dtype=float),
+                           self._forcing(current, wrench))[0]
 
     # ----------------------------------------------------------------- integration
     def _pole_bounds(self) -> tuple[float, float, float]:
@@ -309,8 +325,10 @@ class PlantModel:
         """Calls of the right-hand side per step (RK4: 4 per substep)."""
         return 4 * int(substeps)
 
-    def step(self, x, current, h: float, substeps: int | None = None) -> np.ndarray:
-        """State after h (s) with the total valve current (8,) A held constant.
+    def step(self, x, current, h: float, substeps: int | None = None,
+             wrench=None) -> np.ndarray:
+        """State after h (s) with the total valve current (8,) A and the external wrench (6,)
+        N, N m (None: none) held constant.
 
         Classical RK4 with n equal substeps (4 derivative evaluations each), where
         n = max(substeps, stable_substeps(x, current, h)); ``substeps`` None or 0 means
@@ -322,7 +340,7 @@ class PlantModel:
         if requested < 0:
             raise IntegrationError(f"substeps must be positive, got {substeps!r}")
         y = np.ascontiguousarray(x, dtype=float)
-        forcing = self._forcing(current)
+        forcing = self._forcing(current, wrench)
         n = max(requested, self._stable_substeps(y, forcing[8:16] / self._omega2, h))
         self.last_substeps = n
         return self._integrate(y, forcing, h, n)
@@ -333,24 +351,30 @@ class PlantModel:
                                  self._scalars, self.exact_geometry)
 
     # ----------------------------------------------------------------- outputs
-    def outputs(self, x) -> PlantOutputs:
+    def outputs(self, x, wrench=None) -> PlantOutputs:
         """Measured signals for state x (no current input: no direct feedthrough).
 
         a_act = J(q) q'' + (velocity-product terms of the exact geometry), with q'' from the
-        state's forces through the mass matrix.
+        state's forces and the external wrench (6,) N, N m (None: none) through the mass
+        matrix.
         """
         x = np.ascontiguousarray(x, dtype=float)
         stroke, velocity, acceleration, force = (np.empty(8), np.empty(8), np.empty(8),
                                                  np.empty(8))
-        self.outputs_into(x, stroke, velocity, acceleration, force)
+        self.outputs_into(x, stroke, velocity, acceleration, force, wrench)
         return PlantOutputs(x_act=stroke, v_act=velocity, a_act=acceleration,
                             p_load=x[16:24].copy(), f_act=force, pose_true=x[24:30].copy())
 
-    def outputs_into(self, x, stroke, velocity, acceleration, force) -> None:
+    def outputs_into(self, x, stroke, velocity, acceleration, force, wrench=None) -> None:
         """Write the x_act, v_act, a_act and f_act of :meth:`outputs` into the given
-        contiguous float64 (8,) arrays (x: contiguous float64 (36,)); no allocation."""
-        _kernel.outputs(x, self._const_table(), self._mats(), self._scalars, self.exact_geometry,
-                        stroke, velocity, acceleration, force)
+        contiguous float64 (8,) arrays (x: contiguous float64 (36,)); no allocation without
+        a wrench."""
+        forcing = self._no_forcing
+        if wrench is not None:
+            forcing = np.zeros(STATE_SIZE)
+            forcing[POSE_RATE] = self.external_acceleration(wrench)
+        _kernel.outputs(x, forcing, self._const_table(), self._mats(), self._scalars,
+                        self.exact_geometry, stroke, velocity, acceleration, force)
 
     def end_stop_hit(self, x) -> np.ndarray:
         """Bool (8,): actuator beyond its stroke (in contact with an end stop)."""
