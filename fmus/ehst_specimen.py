@@ -1,0 +1,105 @@
+"""Specimen FMU: a flexible structure on the table (ehst.physics.specimen).
+
+Per horizontal axis a shear building of up to four storeys, and a vertical mode; its floors at
+heights, so that their inertia forces put overturning moments on Rx and Ry. Inputs: the
+table's pose and velocity; outputs, computed from them when read (direct feedthrough): the
+wrench on the table (wire it to ``EhstPlant.f_ext``), the floors' accelerations and drifts and
+the base shear. Defaults: two storeys of 150 kg (30 % of the plant's 1000-kg payload) with
+modes at 3 and 9 Hz, 2 % damping.
+"""
+
+import numpy as np
+
+from ehst.fmi.slave import EhstSlave
+from ehst.fmi.units import WRENCH_UNITS, pose_units
+from ehst.physics.specimen import MAX_STOREYS, SpecimenModel, SpecimenParameters
+
+_DEFAULTS = SpecimenParameters()
+_PER_FLOOR = (("mass", "masses", "kg", "Mass of floor {k}"),
+              ("height", "heights", "m", "Height of floor {k} above the specimen's base"),
+              ("stiffness_x", "stiffness_x", "N/m", "Stiffness of storey {k} along X "
+               "(between floor {k} and the one below)"),
+              ("stiffness_y", "stiffness_y", "N/m", "Stiffness of storey {k} along Y"))
+_SCALARS = (("damping_ratio", "1", "Damping ratio of every horizontal mode"),
+            ("vertical_frequency", "Hz", "Frequency of the vertical mode (the whole mass)"),
+            ("vertical_damping_ratio", "1", "Damping ratio of the vertical mode"),
+            ("base_height", "m", "Height of the specimen's base above the table's reference "
+             "point"),
+            ("gravity", "m/s2", "Gravity, for the weight's P-delta moment (0: none)"))
+
+
+class Specimen(EhstSlave):
+    """A linear multi-storey structure whose reaction loads the table."""
+
+    description = ("Flexible specimen: a shear building per horizontal axis (up to 4 storeys) "
+                   "and a vertical mode; outputs its wrench on the table")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.add_parameter("storeys", len(_DEFAULTS.masses), "1", "Number of storeys (floors "
+                           "beyond it are ignored)", low=1, high=MAX_STOREYS)
+        for name, field, unit, text in _PER_FLOOR:
+            values = getattr(_DEFAULTS, field)
+            for k in range(1, MAX_STOREYS + 1):
+                default = float(values[k - 1]) if k <= len(values) else 0.0
+                self.add_parameter(f"{name}_{k}", default, unit, text.format(k=k))
+        for name, unit, text in _SCALARS:
+            self.add_parameter(name, float(getattr(_DEFAULTS, name)), unit, text)
+        self.add_input("pose", 6, pose_units(), "Table pose X Y Z Rx Ry Rz")
+        self.add_input("vel", 6, pose_units("/s"), "Table velocity (pose rates)")
+        inputs = ("pose", "vel")
+        self.add_output("wrench", 6, WRENCH_UNITS, "Wrench of the specimen on the table at its "
+                        "reference point, about the specimen's static equilibrium",
+                        depends_on=inputs)
+        self.add_output("floor_acc_x", MAX_STOREYS, "m/s2", "Absolute acceleration of each "
+                        "floor along X (0 beyond the storeys)", depends_on=inputs)
+        self.add_output("floor_acc_y", MAX_STOREYS, "m/s2", "Absolute acceleration of each "
+                        "floor along Y", depends_on=inputs)
+        self.add_output("floor_acc_z", None, "m/s2", "Absolute vertical acceleration of the "
+                        "specimen's mass", depends_on=inputs)
+        self.add_output("drift_x", MAX_STOREYS, "m", "Storey drift along X (floor minus the "
+                        "floor below, relative to the rigid motion)", depends_on=inputs)
+        self.add_output("drift_y", MAX_STOREYS, "m", "Storey drift along Y", depends_on=inputs)
+        self.add_output("base_shear", 2, "N", "Base shear X, Y (the wrench's forces)",
+                        depends_on=inputs)
+        self.model = None
+        self.state = None  # set at the first step or read: at rest relative to the table
+
+    def specimen_parameters(self) -> SpecimenParameters:
+        """The parameters as set on this FMU, for ``storeys`` floors."""
+        n = int(self.storeys)
+        per_floor = {field: tuple(float(getattr(self, f"{name}_{k}")) for k in range(1, n + 1))
+                     for name, field, _, _ in _PER_FLOOR}
+        scalars = {name: float(getattr(self, name)) for name, _, _ in _SCALARS}
+        return SpecimenParameters(**per_floor, **scalars)
+
+    def initialize(self):
+        self.model = SpecimenModel(self.specimen_parameters())
+        self.state = None
+
+    def _current_state(self):
+        if self.state is None:
+            self.state = self.model.initial_state(self.pose, self.vel)
+        return self.state
+
+    def compute_outputs(self):
+        response = self.model.response(self._current_state(), self.pose, self.vel)
+        n = self.model.n
+        for port, values in ((self.floor_acc_x, response.acc_x),
+                             (self.floor_acc_y, response.acc_y),
+                             (self.drift_x, response.drift_x), (self.drift_y, response.drift_y)):
+            port[:n] = values
+            port[n:] = 0.0
+        self.floor_acc_z[:] = response.acc_z
+        self.wrench[:] = response.wrench
+        self.base_shear[:] = response.wrench[:2]
+
+    def advance(self, t, h):
+        self.state = self.model.step(self._current_state(), self.pose, self.vel, h)
+
+    def get_internal_state(self):
+        return {"state": None if self.state is None else self.state.tolist()}
+
+    def set_internal_state(self, state):
+        saved = state["state"]
+        self.state = None if saved is None else np.array(saved, dtype=float)
