@@ -1,0 +1,96 @@
+"""The pass loop of the drive iteration, independent of how a pass is run.
+
+``run_pass(k, drive)`` plays the drive of pass k (``drive`` None for the first pass: the
+scenario's own) and returns what was played and achieved; :func:`iterate` measures each pass
+against the target, updates the FRF estimate and corrects the drive, until every axis
+passes or the passes run out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from .correction import DEFAULT_BAND_HZ, DEFAULT_FLOOR, correction, regularised_inverse
+from .frf import FrfEstimate
+from .measures import axis_measures
+
+
+class PassRun(NamedTuple):
+    """One pass as run: (samples, axes) arrays sampled every dt, m/s^2."""
+
+    played: np.ndarray  # the reference acceleration the loop was given
+    achieved: np.ndarray  # the table's measured acceleration
+
+
+@dataclass(frozen=True)
+class IterationSettings:
+    """How the passes are judged and corrected."""
+
+    axes: tuple[str, ...]  # names of the columns, e.g. ("X", "Y", "Z")
+    dt: float  # s, sample step of the runs
+    gain: float = 0.7  # G, in (0, 1]
+    floor: float = DEFAULT_FLOOR  # the regularised inverse's |H| floor (-)
+    band_hz: tuple[float, float] = DEFAULT_BAND_HZ  # corrected band
+    damping: float = 0.05  # response-spectrum damping ratio
+    spectrum_hz: tuple[float, float] = (1.0, 33.0)  # response-spectrum frequencies
+    tolerance_pct: tuple[float, float] = (-10.0, 30.0)  # TRS/RRS - 1 band
+
+
+@dataclass
+class IterationRecord:
+    """What the loop did: per pass the measures of each axis, and the drives."""
+
+    passes: list[dict] = field(default_factory=list)  # {"iteration", "axes": {axis: {...}}}
+    drives: list[np.ndarray] = field(default_factory=list)  # the drive each pass played
+    stopped: str = ""  # why the loop ended
+
+    def iteration_json(self) -> dict:
+        """``{"iterations": [{"iteration": k, "axes": {axis: measures}}]}`` without spectra."""
+        return {"iterations": [
+            {"iteration": p["iteration"],
+             "axes": {a: {k: v for k, v in m.items() if k != "spectra"}
+                      for a, m in p["axes"].items()}}
+            for p in self.passes]}
+
+
+def measure_pass(target, achieved, settings: IterationSettings) -> dict:
+    """axis -> :func:`axis_measures` of one pass."""
+    return {axis: axis_measures(target[:, i], achieved[:, i], settings.dt, settings.damping,
+                                settings.spectrum_hz, settings.tolerance_pct)
+            for i, axis in enumerate(settings.axes)}
+
+
+def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: int,
+            settings: IterationSettings, on_pass=None,
+            target: np.ndarray | None = None) -> IterationRecord:
+    """Up to ``iterations`` passes; the target is the first pass's played reference unless
+    given. ``on_pass(k, measures)`` is called after each pass (progress)."""
+    record, frf, drive = IterationRecord(), None, None
+    for k in range(1, iterations + 1):
+        run = run_pass(k, drive)
+        played, achieved = np.asarray(run.played, float), np.asarray(run.achieved, float)
+        if target is None:
+            target = played
+        drive = played if drive is None else drive
+        measures = measure_pass(target, achieved, settings)
+        record.passes.append({"iteration": k, "axes": measures})
+        record.drives.append(drive)
+        if on_pass is not None:
+            on_pass(k, measures)
+        if all(m["passed"] for m in measures.values()):
+            record.stopped = f"every axis passed at iteration {k}"
+            return record
+        if k == iterations:
+            break
+        if frf is None:
+            frf = FrfEstimate(settings.dt, played.shape[1])
+        frf.add(played, achieved)
+        inverse = regularised_inverse(frf.response(), frf.coherence(), settings.floor)
+        drive = drive + correction(target - achieved, settings.dt, frf.frequencies, inverse,
+                                   settings.gain, settings.band_hz)
+    record.stopped = f"{iterations} iterations done, not every axis passed"
+    return record
