@@ -16,7 +16,9 @@ Each FMU carries, in its ``resources/``:
   another Python version ignores them and compiles as before).
 
 The Linux shared library pythonfmu writes is repaired (:mod:`ehst.fmi.exit_patch`): as
-written, it corrupts the host's heap at process exit.
+written, it corrupts the host's heap at process exit. Where a C compiler exists, it moves to
+``<model>_pythonfmu.so`` behind the native loader of :mod:`ehst.fmi.native`, so that the FMU
+also runs in hosts that hold no Python.
 
 ``<hash>`` is derived from the sources, and the GUID from the whole FMU content, so rebuilding
 the same source gives the same GUID. The archive itself is written with fixed timestamps.
@@ -34,11 +36,13 @@ import sys
 import tempfile
 import uuid
 import zipfile
+from functools import lru_cache
 from pathlib import Path
 
 from ..errors import EhstError
 from ..files import write_reproducible_zip
-from .exit_patch import ExitPatchError, is_patched, patch_exit_reset
+from . import native
+from .exit_patch import SYMBOL, ExitPatchError, is_patched, patch_exit_reset
 
 SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
 FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
@@ -46,6 +50,7 @@ VENDORED = ("errors.py", "physics", "control", "fmi/__init__.py", "fmi/slave.py"
             "fmi/description.py", "fmi/feedthrough.py", "fmi/units.py",
             "fmi/controller_slave.py")
 REQUIREMENTS = "numpy\nscipy\nnumba\n"
+REQUIRED_PACKAGES = REQUIREMENTS.split()
 GUID_NAMESPACE = uuid.UUID("6f1c1d2e-5b0a-4c39-9a53-0e55b1a1e457")
 _IMPORT = re.compile(r"^(\s*from\s+)ehst(\.)", re.MULTILINE)
 _CLASS = re.compile(r"^class\s+(\w+)\s*\(\s*\w*Slave\s*\)", re.MULTILINE)
@@ -70,8 +75,10 @@ def _vendored_files() -> list[tuple[str, Path]]:
 def source_hash(script: Path | None = None) -> str:
     """Short sha256 of the vendored sources (and ``script``, if given), of this module and of
     the library repair (how an FMU is packaged is part of what it is)."""
-    packaging = Path(__file__), Path(__file__).with_name("exit_patch.py")
+    packaging = (Path(__file__), Path(__file__).with_name("exit_patch.py"),
+                 Path(native.__file__))
     digest = hashlib.sha256(b"".join(path.read_bytes() + b"\0" for path in packaging))
+    digest.update(native.loader_identity(REQUIRED_PACKAGES))
     extra = [(script.name, script)] if script is not None else []
     for rel, path in _vendored_files() + extra:
         digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
@@ -169,14 +176,42 @@ def _is_linux_library(name: str) -> bool:
 
 def _check_binaries(fmu: Path, patched: bool = False) -> None:
     """BuildError unless the archive holds the Linux shared library of its model (and, with
-    ``patched``, that library has the exit repair of :mod:`ehst.fmi.exit_patch`)."""
+    ``patched``, pythonfmu's library has the exit repair of :mod:`ehst.fmi.exit_patch`)."""
     with zipfile.ZipFile(fmu) as archive:
         libraries = [n for n in archive.namelist() if _is_linux_library(n)]
         if not libraries:
             raise BuildError(f"built '{fmu.name}' without binaries/linux64: pythonfmu's "
                              "export library was not found")
-        if patched and not all(is_patched(archive.read(n)) for n in libraries):
+        pythonfmu = [data for data in map(archive.read, libraries) if SYMBOL in data]
+        if patched and not (pythonfmu and all(map(is_patched, pythonfmu))):
             raise BuildError(f"'{fmu.name}' has pythonfmu's unrepaired Linux library")
+
+
+@lru_cache(maxsize=1)
+def _native_loader() -> bytes | None:
+    """The native loader's library for this interpreter (compiled once), or None."""
+    try:
+        return native.compile_loader(REQUIRED_PACKAGES)
+    except native.NativeLoaderError as error:
+        raise BuildError(str(error)) from error
+
+
+def has_native_loader() -> bool:
+    """True if this machine's builds put the native loader in front of pythonfmu's library."""
+    return _native_loader() is not None
+
+
+def _linux_libraries(name: str, library: bytes) -> dict[str, bytes]:
+    """``{member: bytes}`` for pythonfmu's library ``name``: repaired, behind the loader
+    where one can be compiled."""
+    try:
+        repaired = patch_exit_reset(library)
+    except ExitPatchError as error:
+        raise BuildError(f"{name}: {error}") from error
+    loader = _native_loader()
+    if loader is None:
+        return {name: repaired}
+    return {name: loader, name[:-len(".so")] + native.INNER_SUFFIX: repaired}
 
 
 def _forget_staged_modules(stage: Path, package: str, module: str) -> None:
@@ -195,9 +230,9 @@ def _make_reproducible(raw: Path, out: Path) -> None:
         entries = {n: archive.read(n) for n in archive.namelist() if "__pycache__" not in n}
     for name in [n for n in entries if _is_linux_library(n)]:
         try:
-            entries[name] = patch_exit_reset(entries[name])
-        except ExitPatchError as error:
-            raise BuildError(f"{raw.name}: {name}: {error}") from error
+            entries.update(_linux_libraries(name, entries.pop(name)))
+        except BuildError as error:
+            raise BuildError(f"{raw.name}: {error}") from error
     description = entries.pop("modelDescription.xml").decode("utf-8")
     description = re.sub(r'\s+generationDateAndTime="[^"]*"', "", description)
     description = re.sub(r'guid="[^"]*"', 'guid="{GUID}"', description, count=1)
