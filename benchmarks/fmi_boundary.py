@@ -31,11 +31,12 @@ from pathlib import Path
 import numpy as np
 from fmpy import extract
 
-from ehst.cosim import load_scenario, resolve_system
+from ehst.cosim import resolve_system
 from ehst.cosim.instance import FmuInstance
 from ehst.cosim.plan import Plan
 from ehst.cosim.stepping import initialize
 from ehst.process import exit_without_teardown
+from ehst.scenario import load_scenario
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_random.toml"
 H = 5e-4  # s

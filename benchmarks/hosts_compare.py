@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import load_scenario
 from ehst.ssp import export_ssp
 from ehst.ssp.ecos import run_ecos
 from ehst.ssp.libcosim import run_libcosim

@@ -28,10 +28,11 @@ import numpy as np  # noqa: E402
 from cosim_testkit import build_test_fmus, write_scenario  # noqa: E402
 from master_overhead import SCENARIO as CHAIN  # noqa: E402
 
-from ehst.cosim import load_scenario, resolve_system, simulate  # noqa: E402
 from ehst.cosim import master as master_module  # noqa: E402
+from ehst.cosim import resolve_system, simulate  # noqa: E402
 from ehst.cosim.interlocks import Interlocks  # noqa: E402
 from ehst.cosim.plan import Plan  # noqa: E402
+from ehst.scenario import load_scenario  # noqa: E402
 
 STEPS = 20_000
 PAPER = REPO / "scenarios" / "paper_random.toml"

@@ -20,7 +20,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from ehst.cosim import load_scenario, resolve_system
+from ehst.cosim import resolve_system
+from ehst.scenario import load_scenario
 from ehst.ssp import export_ssp
 from ehst.ssp.libcosim import run_libcosim
 

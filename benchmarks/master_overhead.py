@@ -28,9 +28,10 @@ sys.path.insert(0, str(REPO / "tests"))  # cosim_testkit: the test FMUs
 
 from cosim_testkit import build_test_fmus, write_scenario  # noqa: E402
 
-from ehst.cosim import load_scenario, resolve_system, simulate  # noqa: E402
+from ehst.cosim import resolve_system, simulate  # noqa: E402
 from ehst.cosim.instance import FmuInstance  # noqa: E402
 from ehst.cosim.plan import Plan  # noqa: E402
+from ehst.scenario import load_scenario  # noqa: E402
 
 STEPS = 20_000
 SCENARIO = """

@@ -32,8 +32,9 @@ PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper_random.toml"
 CHILD = """
 import json, resource, sys, time
 from pathlib import Path
-from ehst.cosim import load_scenario, resolve_system, simulate
-from ehst.cosim.metrics import run_metrics
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import load_scenario
+from ehst.analysis.metrics import run_metrics
 def peak():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 seconds, csv = float(sys.argv[1]), Path(sys.argv[2])

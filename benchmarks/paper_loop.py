@@ -55,9 +55,10 @@ from pathlib import Path
 import numpy as np
 
 import ehst.cosim.master as master_module
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.analysis.metrics import run_metrics
+from ehst.cosim import resolve_system, simulate
 from ehst.cosim.instance import FmuInstance
-from ehst.cosim.metrics import run_metrics
+from ehst.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper_random.toml"

@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "cosim"))
-from test_cosim_spectrum_metrics import ColumnResult  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "analysis"))
+from test_analysis_spectrum_metrics import ColumnResult  # noqa: E402
 
-from ehst.cosim.metrics import run_metrics  # noqa: E402
-from ehst.cosim.model import MetricsSpec  # noqa: E402
+from ehst.analysis.metrics import run_metrics  # noqa: E402
+from ehst.scenario.model import MetricsSpec  # noqa: E402
 
 
 def synthetic_run(seconds: float, dt: float = 5e-4) -> ColumnResult:

@@ -55,7 +55,7 @@ def spectrum_figure(compare_dir: Path, out: Path, axis: str = "Z") -> Path:
     import shutil
     import tempfile
 
-    from ehst.cosim.plots import save_spectrum_plots
+    from ehst.analysis.plots import save_spectrum_plots
 
     comparison = json.loads((compare_dir / "comparison.json").read_text())
     spectra = {name.upper() if name != "threestate" else "ThreeState": m["response_spectrum"]

@@ -65,7 +65,8 @@ def scenario_file(tmp_path, test_fmus):
 def run_scenario(scenario_file):
     """Factory: ``run_scenario(template, overrides=(), **simulate_options)`` -> the result of
     ``simulate`` on the scenario ``scenario_file(template, overrides)``."""
-    from ehst.cosim import load_scenario, resolve_system, simulate
+    from ehst.cosim import resolve_system, simulate
+    from ehst.scenario import load_scenario
 
     def run(template, overrides=(), **options):
         return simulate(resolve_system(load_scenario(scenario_file(template, overrides))),

@@ -61,7 +61,7 @@ def scenario_text(template: str, fmus: dict[str, Path], overrides=(), swaps=()) 
     """The TOML of a template (a name in tests/scenarios, or TOML text if it holds a newline)
     with ``--set`` ``overrides`` (and ``--swap`` ``swaps``) applied as ``ehst run`` applies
     them; problems (an override naming no component) raise."""
-    from ehst.cosim.overrides import apply_overrides
+    from ehst.scenario.overrides import apply_overrides
 
     text = template if "\n" in template else template_text(template)
     raw = tomllib.loads(fill_fmus(text, fmus))

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from ehst.cosim import load_scenario
-from ehst.record_check import demand_lines, record_check, refusal
+from ehst.runs.record_check import demand_lines, record_check, refusal
+from ehst.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 

@@ -22,8 +22,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
 from ehst.cosim.checkpoint import Checkpointing, fingerprint, latest_checkpoint
+from ehst.scenario import load_scenario
 
 
 class StopAt:

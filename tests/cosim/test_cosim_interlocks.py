@@ -14,13 +14,14 @@ import pytest
 from cosim_testkit import template_text
 from numpy.testing import assert_array_equal
 
-from ehst.cosim.errors import InterlockError, ScenarioError
+from ehst.cosim.errors import InterlockError
 from ehst.cosim.interlocks import Interlocks
-from ehst.cosim.loader import load_scenario
 from ehst.cosim.master import simulate
 from ehst.cosim.plan import Plan
 from ehst.cosim.recorder import read_results_csv
 from ehst.cosim.system import resolve_system
+from ehst.scenario.errors import ScenarioError
+from ehst.scenario.loader import load_scenario
 
 H = 0.001  # s
 N = 10  # steps

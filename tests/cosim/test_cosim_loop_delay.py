@@ -13,8 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from ehst.cosim import load_scenario, resolve_system
+from ehst.cosim import resolve_system
 from ehst.cosim.loop_delay import loop_delay
+from ehst.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "scenarios" / "paper_random.toml"

@@ -15,12 +15,13 @@ import pytest
 from fmpy.fmi2 import FMU2Slave
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ehst.cosim.errors import AlgebraicLoopError, ScenarioError, SimulationError
-from ehst.cosim.loader import load_scenario
+from ehst.cosim.errors import AlgebraicLoopError, SimulationError
 from ehst.cosim.master import plan_order, simulate
 from ehst.cosim.recorder import read_results_csv
 from ehst.cosim.stepping import StepFailed, run_calls
 from ehst.cosim.system import resolve_system
+from ehst.scenario.errors import ScenarioError
+from ehst.scenario.loader import load_scenario
 
 H = 0.001  # s
 N = 10  # steps

@@ -14,8 +14,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from ehst.cli import main
-from ehst.cosim import load_scenario, plan_order, resolve_system, simulate
+from ehst.cosim import plan_order, resolve_system, simulate
 from ehst.physics.kinematics import PAPER_DECOMPOSITION, synthesis_matrix
+from ehst.scenario import load_scenario
 
 PAPER = Path(__file__).resolve().parents[2] / "scenarios" / "paper_random.toml"
 RECORD = ["plant.x_act", "mapping.pose", "controller.pose", "controller.u_dof",

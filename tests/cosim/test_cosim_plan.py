@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ehst.cosim import load_scenario, resolve_system
+from ehst.cosim import resolve_system
 from ehst.cosim.plan import Plan, contiguous_layout, merge_runs
+from ehst.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

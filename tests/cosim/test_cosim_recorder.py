@@ -123,7 +123,8 @@ def _record_into(folder, rows):
 CHILD = """
 import sys
 from pathlib import Path
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import load_scenario
 from ehst.process import exit_without_teardown
 system = resolve_system(load_scenario(sys.argv[1], [("simulation.stop_time", 0.002)]))
 result = simulate(system)

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
 from ehst.physics.kinematics import ACTUATORS
 from ehst.physics.redundancy import PATTERNS
+from ehst.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 FAULT_FROM = 0.2  # s

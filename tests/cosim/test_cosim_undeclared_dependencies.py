@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
 
-from ehst.cosim import AlgebraicLoopError, FmuInterface, load_scenario, resolve_system, simulate
+from ehst.cosim import AlgebraicLoopError, FmuInterface, resolve_system, simulate
+from ehst.scenario import load_scenario
 
 SCRIPT = Path(__file__).resolve().parent / "plain_fmus" / "cosim_plain_hold.py"
 

@@ -16,8 +16,9 @@ from interop_helpers import PAPER, ROOT
 from numpy.testing import assert_allclose
 
 from ehst.cli import main
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
 from ehst.fmi.inspect import validation_problems
+from ehst.scenario import load_scenario
 from ehst.ssp.container import container_plan, container_system, export_fmu
 
 STOP = 0.4  # s

@@ -19,7 +19,8 @@ import pytest
 from interop_helpers import PAPER, make_folder, ssd_text, zip_folder
 from numpy.testing import assert_allclose, assert_array_equal
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import load_scenario
 from ehst.ssp import export_ssp
 from ehst.ssp.ecos import EcosError, run_ecos
 

@@ -21,8 +21,9 @@ from interop_helpers import PAPER, make_folder, ssd_text, write_text
 from numpy.testing import assert_allclose, assert_array_equal
 
 from ehst.cli import main
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
 from ehst.fmi.build import fmu_scripts
+from ehst.scenario import load_scenario
 from ehst.ssp import export_ssp, load_system
 from ehst.ssp.libcosim import LibcosimError, run_libcosim
 

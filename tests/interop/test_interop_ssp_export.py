@@ -15,7 +15,8 @@ from interop_helpers import PAPER, edit_model_description, without_unit_definiti
 from lxml import etree
 from numpy.testing import assert_array_equal
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import load_scenario
 from ehst.ssp import export_ssp, load_system
 
 SCHEMAS = Path(os.path.dirname(fmpy.__file__)) / "ssp" / "schema"

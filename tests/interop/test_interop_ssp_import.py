@@ -18,7 +18,8 @@ from interop_helpers import (
 )
 from numpy.testing import assert_array_equal
 
-from ehst.cosim import ScenarioError, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import ScenarioError
 from ehst.ssp import load_system
 
 

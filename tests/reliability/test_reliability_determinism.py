@@ -12,7 +12,8 @@ from __future__ import annotations
 import pytest
 from reliability_kit import PAPER_SCENARIO, run_ehst
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import load_scenario
 
 STOP = "simulation.stop_time=0.05"  # 100 steps of 0.5 ms: every FMU steps, the loop closes
 

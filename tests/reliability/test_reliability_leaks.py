@@ -31,8 +31,9 @@ import pytest
 from fmu_harness import FmuHarness
 from reliability_kit import PAPER_SCENARIO
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
 from ehst.fmi.build import builtin_fmu
+from ehst.scenario import load_scenario
 
 MB = 2 ** 20
 PAGE = os.sysconf("SC_PAGE_SIZE")

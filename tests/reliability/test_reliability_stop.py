@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 from reliability_kit import PAPER_SCENARIO
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
 from ehst.cosim.recorder import read_results_csv
 from ehst.cosim.stopping import SignalStop
+from ehst.scenario import load_scenario
 
 H = 0.0005  # s, the scenario's step_size
 ASKED = 20  # the stop request comes at the 20th question, i.e. after 20 steps

@@ -10,8 +10,8 @@ import zipfile
 import pytest
 
 from ehst.archive import ArchiveError, check_archive, read_member, safe_extract
-from ehst.cosim.errors import ScenarioError
 from ehst.cosim.interface import FmuInterface, FmuLoadError
+from ehst.scenario.errors import ScenarioError
 from ehst.ssp import load_system
 
 SSD = "SystemStructure.ssd"

@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 
 from ehst.control.records import read_at2, read_csv_record, read_record
 from ehst.control.validation import RecordError
-from ehst.cosim.errors import ScenarioError
-from ehst.cosim.loader import load_scenario, scenario_from_dict
+from ehst.scenario.errors import ScenarioError
+from ehst.scenario.loader import load_scenario, scenario_from_dict
 
 if sys.version_info >= (3, 11):
     import tomllib

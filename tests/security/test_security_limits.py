@@ -8,8 +8,8 @@ from cosim_testkit import COUNTER_GAIN_SCENARIO
 
 from ehst.control.records import MAX_RECORD_BYTES, read_at2, read_csv_record
 from ehst.control.validation import RecordError
-from ehst.cosim.errors import ScenarioError
-from ehst.cosim.loader import load_scenario
+from ehst.scenario.errors import ScenarioError
+from ehst.scenario.loader import load_scenario
 from ehst.sweep.spec import SweepError, parse_distribution, run_table
 
 BASE = COUNTER_GAIN_SCENARIO

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from ehst.cosim.loader import parse_override
+from ehst.scenario.loader import parse_override
 from ehst.sweep.spec import SweepError, parse_distribution, parse_param, parse_vary
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -10,8 +10,9 @@ from pathlib import Path
 import pytest
 from numpy.testing import assert_allclose
 
-from ehst.cosim import load_scenario, resolve_system, simulate
-from ehst.cosim.metrics import run_metrics
+from ehst.analysis.metrics import run_metrics
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import load_scenario
 from ehst.sweep import SweepError, read_csv, sweep
 
 PAPER = Path(__file__).resolve().parents[2] / "scenarios" / "paper_random.toml"

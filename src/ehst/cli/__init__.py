@@ -26,7 +26,7 @@ import threading
 
 from ..errors import EhstError
 from ..process import print_error, report_input_error
-from ..runs import InterlockTripped, RunInterrupted
+from ..runs.single import InterlockTripped, RunInterrupted
 from . import compare, interop, run, sweep
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, EXIT_USAGE, UsageError
 

@@ -1,5 +1,5 @@
 """``ehst compare SCENARIO --controllers a,b,...``: one run per controller (the runs are made by
-:mod:`ehst.compare`), the paper's tables on stdout, ``comparison.json`` and the figures."""
+:mod:`ehst.runs.compare`), the paper's tables on stdout, ``comparison.json`` and the figures."""
 
 from __future__ import annotations
 
@@ -7,19 +7,19 @@ import sys
 from contextlib import nullcontext
 from pathlib import Path
 
-from ..compare import (
+from ..analysis.report import markdown_tables
+from ..files import write_json
+from ..folder_lock import folder_lock
+from ..process import print_error
+from ..runs.compare import (
     Controller,
     WorkerPool,
     check_comparable,
     controller_system,
     run_controllers,
 )
-from ..cosim.loader import is_fmu_path
-from ..cosim.report import markdown_tables
-from ..files import write_json
-from ..folder_lock import folder_lock
-from ..process import print_error
-from ..scenarios import load_any
+from ..runs.loading import load_any
+from ..scenario.loader import is_fmu_path
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, UsageError
 from .progress import run_progress
 from .run import add_scenario_options, out_dir
@@ -88,7 +88,7 @@ def _compare_into(args, controllers: dict[str, Controller], out: Path, pool) -> 
     if comparison:
         write_json(out / "comparison.json", comparison)
         print(markdown_tables({labels[k]: v for k, v in comparison.items()}))
-        from ..cosim.plots import save_run_plots, save_spectrum_plots
+        from ..analysis.plots import save_run_plots, save_spectrum_plots
 
         spec = next(iter(controllers.values())).system.scenario.metrics
         paths = save_run_plots(out, results, spec, jobs=args.jobs)

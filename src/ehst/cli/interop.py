@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ..errors import EhstError
 from ..process import print_error, report_input_error
-from ..scenarios import load_any
+from ..runs.loading import load_any
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 
 

@@ -16,8 +16,8 @@ from ..cosim.system import resolve_system
 from ..files import write_json
 from ..folder_lock import folder_lock
 from ..process import print_error
-from ..runs import run_into
-from ..scenarios import load_any
+from ..runs.loading import load_any
+from ..runs.single import run_into
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
 
@@ -93,7 +93,7 @@ def run_command(args) -> int:
 def check_record(scenario) -> None:
     """Before a record is played: print what it needs of the table against the table's
     limits (stderr) and refuse, with one line naming the limit, one the table cannot play."""
-    from ..record_check import demand_lines, record_check, refusal
+    from ..runs.record_check import demand_lines, record_check, refusal
 
     try:
         demand = record_check(scenario)
@@ -203,13 +203,13 @@ def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: b
     written = [out / "results.csv", out / "run.json"]
     spec = system.scenario.metrics
     if spec.enabled:
-        from ..cosim.metrics import run_metrics
+        from ..analysis.metrics import run_metrics
 
         metrics = run_metrics(result, spec)
         write_json(out / "metrics.json", metrics)
         written.append(out / "metrics.json")
         if plot:
-            from ..cosim.plots import save_run_plots, save_spectrum_plots
+            from ..analysis.plots import save_run_plots, save_spectrum_plots
 
             written += save_run_plots(out, {"Response": result}, spec)
             if metrics.get("response_spectrum"):

@@ -2,7 +2,7 @@
 
 :func:`resolve_system` reads every component's model description (building a built-in FMU on
 demand) and checks, collecting every problem into one
-:class:`~ehst.cosim.errors.ScenarioError`: parameter names and types (Real, Integer, Boolean,
+:class:`~ehst.scenario.errors.ScenarioError`: parameter names and types (Real, Integer, Boolean,
 String; unknown names are errors), connection ends (an output to an input, both Real), sizes
 (a vector of n to a vector of n), units (element by element, unless ``check_units = false``),
 inputs driven twice, and recorded variables.
@@ -14,11 +14,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import Problem, ScenarioError
+from ..scenario.errors import Problem, ScenarioError
+from ..scenario.model import ComponentSpec, Scenario, VariableRef
+from ..scenario.size_limits import record_size_problem
 from .interface import FmuInterface, FmuLoadError, ParameterAssignment, Port
 from .loop_delay import with_loop_delays
-from .model import ComponentSpec, Scenario, VariableRef
-from .scenario_limits import record_size_problem
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 ``export_ssp(scenario, "system.ssp")`` writes an archive any SSP tool opens (OMSimulator,
 libcosim); ``load_system("system.ssp")`` reads one (ours or another tool's) into the same
-:class:`~ehst.cosim.model.Scenario` the TOML loader returns; ``ehst.scenarios.load_any``
+:class:`~ehst.scenario.model.Scenario` the TOML loader returns; ``ehst.runs.loading.load_any``
 reads either.
 """
 

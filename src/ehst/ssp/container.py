@@ -41,8 +41,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..cosim.errors import CosimError
-from ..cosim.model import Scenario
 from ..cosim.system import System, resolve_system
+from ..scenario.model import Scenario
 from .container_description import complete_model_description, unit_of
 
 

@@ -40,11 +40,11 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 from fmpy import read_model_description
 
 from .. import __version__
-from ..cosim.model import Scenario
 from ..cosim.system import System, resolve_system
 from ..errors import EhstError
 from ..files import write_reproducible_zip
 from ..fmi.units import UnitDefinition, fmu_unit_definitions, unit_definition
+from ..scenario.model import Scenario
 from .unpack import SSD_NAME
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, fmt, q
 

@@ -1,4 +1,4 @@
-"""Load an SSP archive (``.ssp``) or a bare ``.ssd`` into a :class:`~ehst.cosim.model.Scenario`.
+"""Load an SSP archive (``.ssp``) or a bare ``.ssd`` into a :class:`~ehst.scenario.model.Scenario`.
 
 ``load_system(path, overrides, swaps)`` returns the same object as
 :func:`ehst.cosim.load_scenario`, so everything that runs a TOML scenario runs an SSP: the
@@ -31,12 +31,12 @@ from urllib.parse import unquote, urlparse
 
 from fmpy import read_model_description
 
-from ..cosim.errors import Problem, ScenarioError
 from ..cosim.interface import FmuInterface, FmuLoadError
-from ..cosim.loader import scenario_from_dict
-from ..cosim.model import Scenario
 from ..fmi.ports import VECTOR_ELEMENT
 from ..fmi.units import UnitDefinition, fmu_unit_definitions, unit_definition
+from ..scenario.errors import Problem, ScenarioError
+from ..scenario.loader import scenario_from_dict
+from ..scenario.model import Scenario
 from .reader import SsdComponent, SsdSystem, read_ssd
 from .unpack import unpack_ssp
 from .xmlns import q

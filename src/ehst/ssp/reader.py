@@ -16,8 +16,8 @@ from pathlib import Path
 from xml.etree import ElementTree
 
 from .. import limits
-from ..cosim.errors import Problem
 from ..fmi.units import UnitDefinition
+from ..scenario.errors import Problem
 from .xmlns import EHST_ANNOTATION, OSP_ANNOTATION, local, q
 
 _CONNECTOR_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")

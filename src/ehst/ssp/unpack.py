@@ -11,7 +11,7 @@ import zipfile
 from pathlib import Path
 
 from ..archive import ArchiveError, check_archive, safe_extract
-from ..cosim.errors import Problem, ScenarioError
+from ..scenario.errors import Problem, ScenarioError
 
 SSD_NAME = "SystemStructure.ssd"
 

@@ -11,8 +11,9 @@ import time as _time
 from collections.abc import Callable
 from pathlib import Path
 
-from ..cosim.errors import CosimError, ScenarioError
+from ..cosim.errors import CosimError
 from ..files import write_json
+from ..scenario.errors import ScenarioError
 from .runner import finished_row, prepare_system, run_one
 from .spec import (
     RunSpec,
@@ -147,10 +148,10 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
 
 def pinned_fmus(scenario: Path, overrides, alternatives) -> dict:
     """``(component, built-in name) -> .fmu path`` of every built-in FMU a run may use."""
-    from ..cosim.loader import is_fmu_path
     from ..cosim.system import builtin_or_file
     from ..fmi.build import BuildError, builtin_fmu
-    from ..scenarios import load_any
+    from ..runs.loading import load_any
+    from ..scenario.loader import is_fmu_path
 
     try:
         base = load_any(scenario, list(overrides))
@@ -271,7 +272,7 @@ def _close(client, own_cluster: bool) -> None:
 
 
 def _absolute_fmu(fmu: str) -> str:
-    from ..cosim.loader import is_fmu_path
+    from ..scenario.loader import is_fmu_path
 
     return str(Path(fmu).resolve()) if is_fmu_path(fmu) else fmu
 

@@ -31,7 +31,7 @@ def prepare_system(scenario_path, overrides, swaps):
     """The checked :class:`~ehst.cosim.system.System` of one run (raises ScenarioError)."""
     from ..cosim.master import plan_order
     from ..cosim.system import resolve_system
-    from ..scenarios import load_any
+    from ..runs.loading import load_any
 
     system = resolve_system(load_any(scenario_path, list(overrides), list(swaps)))
     plan_order(system)
@@ -57,11 +57,11 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
     -------
     dict
         ``status`` ("completed" or "failed"), ``error`` (text or None), ``wall_time_s`` (s),
-        ``metrics`` (nested dict of :func:`ehst.cosim.metrics.run_metrics` or None).
+        ``metrics`` (nested dict of :func:`ehst.analysis.metrics.run_metrics` or None).
         It never raises for a failing run: a failed run is a row with its error.
     """
+    from ..analysis.metrics import run_metrics
     from ..cosim.master import simulate
-    from ..cosim.metrics import run_metrics
 
     out = Path(run_dir)
     out.mkdir(parents=True, exist_ok=True)

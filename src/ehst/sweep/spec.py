@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cosim.overrides import parse_override
 from ..errors import EhstError
 from ..limits import SWEEP_RUNS
+from ..scenario.overrides import parse_override
 
 
 class SweepError(ValueError, EhstError):

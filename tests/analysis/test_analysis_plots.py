@@ -1,4 +1,4 @@
-"""Figures drawn in forked processes (ehst.cosim.plots.draw_all): the same files as drawn
+"""Figures drawn in forked processes (ehst.analysis.plots.draw_all): the same files as drawn
 serially, each exactly once, and a child's failure is reported, not lost."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehst.cosim.plots import PlotError, _time_plot, draw_all
+from ehst.analysis.plots import PlotError, _time_plot, draw_all
 
 
 def _figures(folder: Path, count: int) -> list:

@@ -31,7 +31,7 @@ def markdown_tables(comparison: Mapping[str, dict]) -> str:
     Parameters
     ----------
     comparison : mapping
-        Run label -> metrics dict of :func:`ehst.cosim.metrics.tracking_metrics`.
+        Run label -> metrics dict of :func:`ehst.analysis.metrics.tracking_metrics`.
     """
     axes = _axes(comparison)
     blocks = []

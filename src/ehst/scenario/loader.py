@@ -1,7 +1,7 @@
-"""Load a scenario TOML file into frozen :mod:`ehst.cosim.model` objects.
+"""Load a scenario TOML file into frozen :mod:`ehst.scenario.model` objects.
 
 Every problem (unknown key, wrong type, missing component, malformed variable name, ...) is
-collected and raised together as one :class:`~ehst.cosim.errors.ScenarioError` naming the file
+collected and raised together as one :class:`~ehst.scenario.errors.ScenarioError` naming the file
 (or the ``--set``/``--swap`` option a value came from), the key and what was expected.
 
 This module checks what the file alone can tell; :func:`ehst.cosim.system.resolve_system`
@@ -30,8 +30,8 @@ from .model import (
     VariableRef,
 )
 from .overrides import apply_overrides, is_fmu_path, no_component, parse_override, parse_swap
-from .scenario_limits import raw_problems, read_scenario_text, steps_problem
-from .scenario_sections import SectionChecks, kind_of, whole_steps
+from .sections import SectionChecks, kind_of, whole_steps
+from .size_limits import raw_problems, read_scenario_text, steps_problem
 
 __all__ = ["is_fmu_path", "load_scenario", "parse_override", "parse_swap",
            "scenario_from_dict"]
@@ -51,7 +51,7 @@ def load_scenario(path, overrides=(), swaps=()) -> Scenario:
     ----------
     path : str or Path
         The TOML file (relative .fmu paths in it are relative to its folder); SSP archives
-        and system descriptions are read by :func:`ehst.scenarios.load_any`.
+        and system descriptions are read by :func:`ehst.runs.loading.load_any`.
     overrides : iterable of str or (str, value)
         ``"NAME.KEY=VALUE"`` (as ``--set``): ``simulation.KEY``, ``record.KEY``,
         ``metrics.KEY``, or ``COMPONENT.PARAMETER``.

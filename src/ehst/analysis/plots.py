@@ -208,7 +208,7 @@ def save_spectrum_plots(out_dir: Path, spectra: Mapping[str, Mapping], band_pct,
     RRS and its tolerance band (log-log).
 
     ``spectra``: run label -> the ``response_spectrum`` entry of its metrics (axis ->
-    :func:`~ehst.cosim.response_spectrum.response_spectra` dict or None); the RRS is the
+    :func:`~ehst.analysis.response_spectrum.response_spectra` dict or None); the RRS is the
     first run's.
     ``band_pct`` (low, high) in %. Returns the paths written.
     """

@@ -1,5 +1,5 @@
 """The checks of a scenario's ``[metrics]`` and ``[interlocks]`` tables, and the helpers every
-scenario check shares (:mod:`ehst.cosim.loader` checks the rest of the file)."""
+scenario check shares (:mod:`ehst.scenario.loader` checks the rest of the file)."""
 
 from __future__ import annotations
 

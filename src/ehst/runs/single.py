@@ -12,12 +12,12 @@ import dataclasses
 import signal
 from pathlib import Path
 
-from .cosim.loop_delay import loop_delay_record
-from .cosim.master import simulate
-from .cosim.result import RunResult
-from .cosim.stopping import SignalStop
-from .errors import EhstError
-from .files import write_json
+from ..cosim.loop_delay import loop_delay_record
+from ..cosim.master import simulate
+from ..cosim.result import RunResult
+from ..cosim.stopping import SignalStop
+from ..errors import EhstError
+from ..files import write_json
 
 __all__ = ["InterlockTripped", "RunInterrupted", "outcome", "run_into", "stopped_at"]
 
@@ -95,7 +95,7 @@ def _write_incomplete_metrics(system, result: RunResult, out: Path) -> str:
     spec = system.scenario.metrics
     if not spec.enabled:
         return ""
-    from .cosim.metrics import run_metrics
+    from ..analysis.metrics import run_metrics
 
     marks = {"complete": False, "stopped_at": stopped_at(system, result),
              "stopped_by": result.stopped_by, "rows": result.row_count,

@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from ehst.cosim.metrics import run_metrics
-from ehst.cosim.model import MetricsSpec
-from ehst.cosim.plots import save_spectrum_plots
-from ehst.cosim.response_spectrum import octave_frequencies, response_spectra
+from ehst.analysis.metrics import run_metrics
+from ehst.analysis.plots import save_spectrum_plots
+from ehst.analysis.response_spectrum import octave_frequencies, response_spectra
+from ehst.scenario.model import MetricsSpec
 
 DT = 5e-4
 
@@ -93,7 +93,7 @@ def test_spectrum_figure_is_written_per_axis(tmp_path):
 
 
 def test_compare_tables_give_pass_fail_and_worst_deviation_per_axis():
-    from ehst.cosim.report import markdown_tables
+    from ehst.analysis.report import markdown_tables
 
     comparison = {"Good": run_metrics(shaking_run(), SPEC),
                   "Low on Z": run_metrics(shaking_run((1.0, 1.2, 0.8)), SPEC)}

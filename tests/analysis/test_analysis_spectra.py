@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from ehst.cosim.spectra import hann_periodic, welch_spectra
+from ehst.analysis.spectra import hann_periodic, welch_spectra
 
 
 def _signals(n, seed=0):

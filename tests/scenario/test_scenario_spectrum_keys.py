@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from ehst.cosim import load_scenario
-from ehst.cosim.errors import ScenarioError
+from ehst.scenario import load_scenario
+from ehst.scenario.errors import ScenarioError
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 from cosim_testkit import COUNTER_GAIN_SCENARIO
 
-from ehst.cosim.errors import ScenarioError
-from ehst.cosim.loader import load_scenario, parse_override
 from ehst.cosim.system import resolve_system
+from ehst.scenario.errors import ScenarioError
+from ehst.scenario.loader import load_scenario, parse_override
 
 BASE = COUNTER_GAIN_SCENARIO
 
@@ -225,7 +225,7 @@ def test_metrics_variables_must_be_6_vectors(scenario_file):
 
 
 def test_string_parameter_naming_a_file_next_to_the_scenario_resolves_to_it(tmp_path):
-    from ehst.cosim.loader import scenario_from_dict
+    from ehst.scenario.loader import scenario_from_dict
 
     (tmp_path / "data").mkdir()
     record = tmp_path / "data" / "quake.AT2"

@@ -3,7 +3,7 @@
 processes), then scored with the scenario's ``[metrics]``.
 
 A signal stops every run at its next communication point (each keeps its files) and raises
-:class:`~ehst.runs.RunInterrupted` once all have ended.
+:class:`~ehst.runs.single.RunInterrupted` once all have ended.
 """
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import NamedTuple
 
-from .cosim.errors import Problem, ScenarioError
-from .cosim.interface import FmuInterface
-from .cosim.plan import plan_order
-from .cosim.result import RunResult
-from .cosim.system import builtin_or_file, resolve_system
-from .files import write_json
-from .runs import InterlockTripped, RunInterrupted, run_into
-from .scenarios import load_any
+from ..cosim.interface import FmuInterface
+from ..cosim.plan import plan_order
+from ..cosim.result import RunResult
+from ..cosim.system import builtin_or_file, resolve_system
+from ..files import write_json
+from ..scenario.errors import Problem, ScenarioError
+from .loading import load_any
+from .single import InterlockTripped, RunInterrupted, run_into
 
 __all__ = ["Controller", "ControllerRun", "WorkerPool", "check_comparable",
            "controller_system", "run_controllers"]
@@ -107,7 +107,7 @@ class WorkerPool:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        from .cosim.stopping import SignalRelay, start_relayed_worker
+        from ..cosim.stopping import SignalRelay, start_relayed_worker
 
         self.jobs = jobs
         context = multiprocessing.get_context("spawn")
@@ -139,7 +139,7 @@ class WorkerPool:
         from concurrent.futures import CancelledError
         from concurrent.futures.process import BrokenProcessPool
 
-        from .cosim.recorder import read_results_csv
+        from ..cosim.recorder import read_results_csv
 
         relay, runs = self.relay, {}
         if relay() is not None:  # a signal while the controllers were checked: no run
@@ -176,8 +176,8 @@ def _warm_up() -> None:
     """In a new worker: import what a run needs and initialise numba's CPU target."""
     import numpy as np
 
-    from .cosim import master  # noqa: F401
-    from .fmi.ports import all_finite
+    from ..cosim import master  # noqa: F401
+    from ..fmi.ports import all_finite
 
     all_finite(np.zeros(1))
 
@@ -186,7 +186,7 @@ def _controller_worker(scenario_path: str, overrides: list, given: str,
                        out_dir: str) -> ControllerRun:
     """One controller's run in a worker process; a completed run's rows come back in memory
     (pickled: 8 MB for the paper run, against 0.6 s for the parent to parse its CSV)."""
-    from .cosim.stopping import relayed_signal
+    from ..cosim.stopping import relayed_signal
 
     system, _ = controller_system(Path(scenario_path), overrides, given)
     try:
@@ -206,7 +206,7 @@ def _score(system, result: RunResult, out: Path) -> ControllerRun:
     """The run's status and metrics; metrics.json written for a completed run."""
     if not result.ok:
         return ControllerRun("failed", result.failure.describe(), None)
-    from .cosim.metrics import run_metrics
+    from ..analysis.metrics import run_metrics
 
     metrics = run_metrics(result, system.scenario.metrics)
     write_json(out / "metrics.json", metrics)

@@ -20,8 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ehst.cosim import load_scenario, resolve_system, simulate
-from ehst.cosim.metrics import AXES, frf_in_band, psd_deviation_db, run_metrics, segment_length
+from ehst.analysis.metrics import AXES, frf_in_band, psd_deviation_db, run_metrics, segment_length
+from ehst.cosim import resolve_system, simulate
+from ehst.scenario import load_scenario
 
 PAPER = Path(__file__).resolve().parents[2] / "scenarios" / "paper_random.toml"
 _QUIET = 1e-9

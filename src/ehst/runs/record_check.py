@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import dataclasses
 
-from .control.record_demand import RecordDemand, record_demand
-from .control.reference import ReferenceParameters, ReferenceSignal
-from .physics.parameters import PlantParameters
+from ..control.record_demand import RecordDemand, record_demand
+from ..control.reference import ReferenceParameters, ReferenceSignal
+from ..physics.parameters import PlantParameters
 
 _UNITS = {"stroke": ("mm", 1e3), "velocity": ("m/s", 1.0), "force": ("kN", 1e-3),
           "valve flow": ("L/min", 6e4)}

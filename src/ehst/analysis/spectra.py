@@ -2,7 +2,7 @@
 
 The same estimator as ``scipy.signal.welch`` / ``csd`` with their defaults (periodic Hann
 window, 50 % overlap, each segment's mean removed, density scaling, one-sided, mean over
-segments), agreeing with them to rounding (``tests/cosim/test_cosim_spectra.py``: 1e-12
+segments), agreeing with them to rounding (``tests/analysis/test_analysis_spectra.py``: 1e-12
 relative). It exists because importing ``scipy.signal`` costs about 0.6 s of a run (measured
 in docs/performance.md) for two functions; it also transforms each signal once for its auto
 and cross spectra, one segment at a time (the memory is two segments, not the whole record).

@@ -1,7 +1,7 @@
 """Frozen, typed scenario objects (what a scenario TOML file loads into).
 
-See ``docs/scenarios.md`` for the file format; :func:`ehst.cosim.loader.load_scenario` builds
-these objects and reports every problem as a :class:`~ehst.cosim.errors.ScenarioError`.
+See ``docs/scenarios.md`` for the file format; :func:`ehst.scenario.loader.load_scenario` builds
+these objects and reports every problem as a :class:`~ehst.scenario.errors.ScenarioError`.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ All values in SI units (m, rad, m/s2, rad/s2, s). Definitions, per axis X Y Z Rx
   ``start_time`` to the end of the run.
 * errors are reference minus response (``pose_error = reference_pose - pose``).
 * FRF (pose response over pose reference), H1 estimator ``H = P_xy / P_xx`` from Welch
-  estimates (:func:`ehst.cosim.spectra.welch_spectra`, the estimator of
+  estimates (:func:`ehst.analysis.spectra.welch_spectra`, the estimator of
   ``scipy.signal.csd``/``welch``: Hann window, 50 % overlap, segments of ``nperseg``
   samples: the largest power of two not above a quarter of the record, at least 64), on the bins
   with ``band_hz[0] <= f <= band_hz[1]``: ``amplitude_ratio`` mean/min/max of ``|H|``;
@@ -119,7 +119,7 @@ def tracking_metrics(time: np.ndarray, reference_pose: np.ndarray, pose: np.ndar
 
 def run_metrics(result, spec) -> dict:
     """:func:`tracking_metrics` of a :class:`~ehst.cosim.result.RunResult` per a
-    :class:`~ehst.cosim.model.MetricsSpec`, loading two recorded columns at a time (the
+    :class:`~ehst.scenario.model.MetricsSpec`, loading two recorded columns at a time (the
     memory needed does not grow with the number of axes; a 600-s run at 2 kHz needs a few
     columns of 9.6 MB each)."""
     names = [result.columns_of(str(v)) for v in spec.variables()]

@@ -1,4 +1,4 @@
-"""Response spectra (ehst.cosim.response_spectrum) against closed-form oscillator responses."""
+"""Response spectra (ehst.analysis.response_spectrum) against closed-form oscillator responses."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from eqsig.sdof import pseudo_response_spectra
 
-from ehst.cosim.response_spectrum import (
+from ehst.analysis.response_spectrum import (
     band_check,
     octave_frequencies,
     pseudo_acceleration_spectrum,

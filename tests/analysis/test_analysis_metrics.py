@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from ehst.cosim.metrics import AXES, peak_and_rms, segment_length, tracking_metrics
+from ehst.analysis.metrics import AXES, peak_and_rms, segment_length, tracking_metrics
 
 FS = 1000.0  # Hz
 T = np.arange(10_000) / FS  # 10 s: ten whole periods of 1 Hz
