@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cosim.response_spectrum import octave_frequencies, response_spectra
+from ..analysis.response_spectrum import octave_frequencies, response_spectra
 
 
 def axis_measures(target: np.ndarray, achieved: np.ndarray, dt: float, damping: float,
