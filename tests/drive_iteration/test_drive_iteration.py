@@ -139,6 +139,12 @@ def test_regularised_inverse_limits_small_responses():
     assert np.max(np.abs(inverse)) <= 1 / (2 * 0.1) + 1e-12
 
 
+def test_no_correction_where_the_response_does_not_follow_the_drive():
+    h = np.full(3, 2.0 + 0j)
+    inverse = regularised_inverse(h, np.array([0.49, 0.5, 0.9]), floor=0.1)
+    np.testing.assert_allclose(inverse, [0.0, 0.5 * 2 / 4.01, 0.9 * 2 / 4.01])
+
+
 def test_iteration_json_has_the_format_of_the_lab_report():
     b, a = second_order(12.0, 0.3)  # fails the -10 / +30 % band at first (+33 %)
     settings = IterationSettings(axes=("X",), dt=DT)

@@ -27,7 +27,7 @@ import threading
 from ..errors import EhstError
 from ..process import print_error, report_input_error
 from ..runs.single import InterlockTripped, RunInterrupted
-from . import compare, interop, run, sweep
+from . import compare, interop, iterate, run, sweep
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, EXIT_USAGE, UsageError
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERLOCK", "EXIT_OK", "EXIT_USAGE", "UsageError",
@@ -51,6 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.register(sub)
     interop.register(sub)
     sweep.register(sub)
+    iterate.register(sub)
     return parser
 
 

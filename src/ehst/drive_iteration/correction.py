@@ -2,12 +2,13 @@
 
 The inverse is Tikhonov-regularised and weighted by the coherence,
 
-    Hinv = coherence * conj(H) / (|H|^2 + floor^2),
+    Hinv = coherence * conj(H) / (|H|^2 + floor^2)   where coherence >= MIN_COHERENCE,
 
-so that where |H| is well above ``floor`` it is 1/H, where the table barely responds (a
-specimen's notch, the roll-off above the band) it stays below 1 / (2 floor), and where the
-achieved motion does not follow the drive (low coherence) the correction fades out. Outside
-the correction band it is zero: the drive keeps its content there.
+and zero elsewhere, so that where |H| is well above ``floor`` it is 1/H, where the table
+barely responds (a specimen's notch, the roll-off above the band) it stays below
+1 / (2 floor), and where the achieved motion does not follow the drive (low coherence: its
+content there does not come from the drive, and a drive cannot cancel it) there is no
+correction. Outside the correction band it is zero too: the drive keeps its content there.
 """
 
 from __future__ import annotations
@@ -18,12 +19,16 @@ import numpy as np
 DEFAULT_FLOOR = 0.1
 #: Hz, the band corrected: above the shaping high-pass, up to the loop's useful bandwidth
 DEFAULT_BAND_HZ = (0.2, 50.0)
+#: below this coherence the achieved motion is mostly not the drive's response: no correction
+MIN_COHERENCE = 0.5
 
 
 def regularised_inverse(response: np.ndarray, coherence: np.ndarray,
                         floor: float = DEFAULT_FLOOR) -> np.ndarray:
-    """coherence * conj(H) / (|H|^2 + floor^2), element-wise (H, coherence: same shape)."""
-    return coherence * np.conj(response) / (np.abs(response) ** 2 + floor * floor)
+    """coherence * conj(H) / (|H|^2 + floor^2) where coherence >= MIN_COHERENCE, else 0,
+    element-wise (H, coherence: same shape)."""
+    inverse = coherence * np.conj(response) / (np.abs(response) ** 2 + floor * floor)
+    return np.where(coherence >= MIN_COHERENCE, inverse, 0.0)
 
 
 def correction(error: np.ndarray, dt: float, frequencies: np.ndarray, inverse: np.ndarray,

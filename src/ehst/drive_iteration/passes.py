@@ -19,6 +19,11 @@ from .frf import FrfEstimate
 from .measures import axis_measures
 
 
+class IterationStopped(Exception):
+    """A pass that cannot be run or failed: the loop ends with what it has (the message
+    says why)."""
+
+
 class PassRun(NamedTuple):
     """One pass as run: (samples, axes) arrays sampled every dt, m/s^2."""
 
@@ -47,6 +52,7 @@ class IterationRecord:
     passes: list[dict] = field(default_factory=list)  # {"iteration", "axes": {axis: {...}}}
     drives: list[np.ndarray] = field(default_factory=list)  # the drive each pass played
     stopped: str = ""  # why the loop ended
+    failed: bool = False  # a pass could not be run or failed (IterationStopped)
 
     def iteration_json(self) -> dict:
         """``{"iterations": [{"iteration": k, "axes": {axis: measures}}]}`` without spectra."""
@@ -71,7 +77,11 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
     given. ``on_pass(k, measures)`` is called after each pass (progress)."""
     record, frf, drive = IterationRecord(), None, None
     for k in range(1, iterations + 1):
-        run = run_pass(k, drive)
+        try:
+            run = run_pass(k, drive)
+        except IterationStopped as stop:
+            record.stopped, record.failed = str(stop), True
+            return record
         played, achieved = np.asarray(run.played, float), np.asarray(run.achieved, float)
         if target is None:
             target = played

@@ -61,7 +61,7 @@ def controller_system(scenario_path: Path, overrides, given: str):
     """The scenario with ``given`` swapped into 'controller', checked; and the controller
     parameters the swapped-in FMU does not declare (dropped)."""
     scenario = load_any(scenario_path, overrides, [("controller", given)])
-    scenario, dropped = _keep_declared_parameters(scenario, "controller")
+    scenario, dropped = keep_declared_parameters(scenario, "controller")
     system = resolve_system(scenario)
     plan_order(system)
     return system, dropped
@@ -213,7 +213,7 @@ def _score(system, result: RunResult, out: Path) -> ControllerRun:
     return ControllerRun("completed", "", metrics)
 
 
-def _keep_declared_parameters(scenario, name: str):
+def keep_declared_parameters(scenario, name: str):
     """Drop the parameters of component ``name`` its (swapped-in) FMU does not declare."""
     spec = scenario.component(name)
     try:

@@ -1,0 +1,95 @@
+"""``ehst iterate SCENARIO --iterations N [--gain G] --out DIR``: offline drive iteration.
+
+The first pass plays the scenario's records; each next pass plays the drive corrected through
+the FRF estimated from the passes so far (:mod:`ehst.drive_iteration`). Writes, in DIR,
+``drive_k/`` (the drive of pass k as files the Reference plays), ``pass_k/`` (results.csv,
+run.json, metrics.json), ``iteration.json`` and two figures; a line per pass on stdout.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from ..files import write_json
+from ..folder_lock import folder_lock
+from ..runs.compare import keep_declared_parameters
+from ..runs.loading import load_any
+from .errors import EXIT_FAILED, EXIT_OK, UsageError
+from .progress import run_progress
+from .run import add_scenario_options, check_record
+
+
+def register(subparsers) -> None:
+    """Add ``iterate`` to an argparse subparsers object."""
+    cmd = subparsers.add_parser("iterate", help="offline drive iteration of a record "
+                                "scenario until its response spectra pass")
+    add_scenario_options(cmd)
+    cmd.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
+                     help="replace a component's FMU (built-in name or .fmu path); the "
+                     "component's parameters the new FMU lacks are dropped")
+    cmd.add_argument("--iterations", type=int, required=True, metavar="N",
+                     help="at most N passes (the first plays the scenario's records)")
+    cmd.add_argument("--gain", type=float, default=0.7, metavar="G",
+                     help="correction gain in (0, 1] (default 0.7)")
+    cmd.set_defaults(handler=iterate_command)
+
+
+def _checked_options(args) -> None:
+    if args.iterations < 1:
+        raise UsageError(f"--iterations: expected N >= 1, got {args.iterations}")
+    if not (math.isfinite(args.gain) and 0.0 < args.gain <= 1.0):
+        raise UsageError(f"--gain: expected G in (0, 1], got {args.gain:g}")
+
+
+def load_iterated(path: Path, overrides, swaps):
+    """The scenario with ``swaps`` applied and each swapped component's undeclared
+    parameters dropped (listed on stderr)."""
+    scenario = load_any(path, overrides, swaps)
+    for item in swaps:
+        name = item.partition("=")[0].strip()
+        scenario, dropped = keep_declared_parameters(scenario, name)
+        if dropped:
+            print(f"ehst: note: {name}: parameters the swapped-in FMU lacks: "
+                  f"{', '.join(dropped)}: not applied", file=sys.stderr)
+    return scenario
+
+
+def _progress_line(k: int, measures: dict) -> str:
+    parts = [f"{axis} {m['rms_acc_error_pct']:.3g} % rms, TRS {m['trs_worst_pct']:+.3g} % "
+             f"({'pass' if m['passed'] else 'FAIL'})" for axis, m in measures.items()]
+    return f"iteration {k}: " + "; ".join(parts)
+
+
+def iterate_command(args) -> int:
+    """``ehst iterate``; the exit code (0: the passes ran, whether or not every axis passed;
+    1: a pass could not be run or failed)."""
+    from ..drive_iteration.passes import IterationSettings, iterate
+    from ..drive_iteration.plots import convergence_plot, trs_plot
+    from ..drive_iteration.scenario_passes import ScenarioPasses
+
+    _checked_options(args)
+    scenario = load_iterated(args.scenario, args.overrides, args.swap)
+    out = args.out if args.out is not None else Path("out") / f"{args.scenario.stem}_iterate"
+    passes = ScenarioPasses(scenario, out, progress_for=run_progress)  # checks the reference
+    check_record(scenario)
+    spec = scenario.metrics
+    settings = IterationSettings(axes=passes.axes, dt=passes.dt, gain=args.gain,
+                                 damping=spec.response_spectrum_damping,
+                                 spectrum_hz=tuple(spec.response_spectrum_frequencies),
+                                 tolerance_pct=tuple(spec.response_spectrum_band))
+    out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):
+        record = iterate(passes, args.iterations, settings,
+                         on_pass=lambda k, m: print(_progress_line(k, m), flush=True))
+        if not record.passes:
+            raise UsageError(record.stopped)
+        write_json(out / "iteration.json", record.iteration_json())
+        figures = [convergence_plot(out / "iteration_convergence.png", record.passes),
+                   trs_plot(out / "iteration_trs.png", record.passes, settings.tolerance_pct,
+                            settings.damping)]
+    print(f"ehst: {record.stopped}", file=sys.stderr)
+    for path in [out / "iteration.json", *figures]:
+        print(path)
+    return EXIT_FAILED if record.failed else EXIT_OK
