@@ -12,14 +12,18 @@ import numpy as np
 
 from ehst.fmi.slave import EhstSlave
 from ehst.fmi.units import WRENCH_UNITS, pose_units
-from ehst.physics.specimen import MAX_STOREYS, SpecimenModel, SpecimenParameters
+from ehst.physics.specimen import (
+    MAX_STOREYS,
+    SpecimenModel,
+    default_settings,
+    parameters_from_settings,
+)
 
-_DEFAULTS = SpecimenParameters()
-_PER_FLOOR = (("mass", "masses", "kg", "Mass of floor {k}"),
-              ("height", "heights", "m", "Height of floor {k} above the specimen's base"),
-              ("stiffness_x", "stiffness_x", "N/m", "Stiffness of storey {k} along X "
-               "(between floor {k} and the one below)"),
-              ("stiffness_y", "stiffness_y", "N/m", "Stiffness of storey {k} along Y"))
+_PER_FLOOR = (("mass", "kg", "Mass of floor {k}"),
+              ("height", "m", "Height of floor {k} above the specimen's base"),
+              ("stiffness_x", "N/m", "Stiffness of storey {k} along X (between floor {k} and "
+               "the one below)"),
+              ("stiffness_y", "N/m", "Stiffness of storey {k} along Y"))
 _SCALARS = (("damping_ratio", "1", "Damping ratio of every horizontal mode"),
             ("vertical_frequency", "Hz", "Frequency of the vertical mode (the whole mass)"),
             ("vertical_damping_ratio", "1", "Damping ratio of the vertical mode"),
@@ -36,15 +40,15 @@ class Specimen(EhstSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.add_parameter("storeys", len(_DEFAULTS.masses), "1", "Number of storeys (floors "
+        defaults = default_settings()
+        self.add_parameter("storeys", defaults["storeys"], "1", "Number of storeys (floors "
                            "beyond it are ignored)", low=1, high=MAX_STOREYS)
-        for name, field, unit, text in _PER_FLOOR:
-            values = getattr(_DEFAULTS, field)
+        for name, unit, text in _PER_FLOOR:
             for k in range(1, MAX_STOREYS + 1):
-                default = float(values[k - 1]) if k <= len(values) else 0.0
-                self.add_parameter(f"{name}_{k}", default, unit, text.format(k=k))
+                self.add_parameter(f"{name}_{k}", defaults[f"{name}_{k}"], unit,
+                                   text.format(k=k))
         for name, unit, text in _SCALARS:
-            self.add_parameter(name, float(getattr(_DEFAULTS, name)), unit, text)
+            self.add_parameter(name, defaults[name], unit, text)
         self.add_input("pose", 6, pose_units(), "Table pose X Y Z Rx Ry Rz")
         self.add_input("vel", 6, pose_units("/s"), "Table velocity (pose rates)")
         inputs = ("pose", "vel")
@@ -65,16 +69,9 @@ class Specimen(EhstSlave):
         self.model = None
         self.state = None  # set at the first step or read: at rest relative to the table
 
-    def specimen_parameters(self) -> SpecimenParameters:
-        """The parameters as set on this FMU, for ``storeys`` floors."""
-        n = int(self.storeys)
-        per_floor = {field: tuple(float(getattr(self, f"{name}_{k}")) for k in range(1, n + 1))
-                     for name, field, _, _ in _PER_FLOOR}
-        scalars = {name: float(getattr(self, name)) for name, _, _ in _SCALARS}
-        return SpecimenParameters(**per_floor, **scalars)
-
     def initialize(self):
-        self.model = SpecimenModel(self.specimen_parameters())
+        settings = {name: getattr(self, name) for name in default_settings()}
+        self.model = SpecimenModel(parameters_from_settings(settings))
         self.state = None
 
     def _current_state(self):

@@ -16,6 +16,7 @@ from ..files import write_json
 from ..folder_lock import folder_lock
 from ..runs.compare import keep_declared_parameters
 from ..runs.loading import load_any
+from ..runs.specimen_check import check_specimens
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
 from .run import add_scenario_options, check_record
@@ -74,6 +75,7 @@ def iterate_command(args) -> int:
     out = args.out if args.out is not None else Path("out") / f"{args.scenario.stem}_iterate"
     passes = ScenarioPasses(scenario, out, progress_for=run_progress)  # checks the reference
     check_record(scenario)
+    check_specimens(scenario)
     spec = scenario.metrics
     settings = IterationSettings(axes=passes.axes, dt=passes.dt, gain=args.gain,
                                  damping=spec.response_spectrum_damping,

@@ -18,6 +18,7 @@ from ..folder_lock import folder_lock
 from ..process import print_error
 from ..runs.loading import load_any
 from ..runs.single import run_into
+from ..runs.specimen_check import check_specimens
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
 
@@ -72,6 +73,7 @@ def run_command(args) -> int:
         raise UsageError("expected a SCENARIO file (or --resume DIR) (see 'ehst run --help')")
     scenario = load_any(args.scenario, args.overrides, args.swap)
     check_record(scenario)
+    check_specimens(scenario)
     system = resolve_system(scenario)
     plan_order(system)
     out = out_dir(args)

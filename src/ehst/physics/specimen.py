@@ -77,6 +77,41 @@ class SpecimenParameters:
     gravity: float = GRAVITY  # m/s^2, for the P-delta moment
 
 
+#: per-floor settings: (setting name prefix, SpecimenParameters field); name_k for floor k
+PER_FLOOR = (("mass", "masses"), ("height", "heights"), ("stiffness_x", "stiffness_x"),
+             ("stiffness_y", "stiffness_y"))
+#: the scalar SpecimenParameters fields that are settings of the same name
+SCALARS = ("damping_ratio", "vertical_frequency", "vertical_damping_ratio", "base_height",
+           "gravity")
+
+
+def default_settings() -> dict:
+    """The Specimen FMU's parameters (``storeys``, ``mass_1`` .. ``mass_4``, ...) and their
+    defaults: those of SpecimenParameters, 0 for the floors beyond its storeys."""
+    d = SpecimenParameters()
+    values = {"storeys": len(d.masses)}
+    for prefix, name in PER_FLOOR:
+        floors = getattr(d, name)
+        for k in range(1, MAX_STOREYS + 1):
+            values[f"{prefix}_{k}"] = float(floors[k - 1]) if k <= len(floors) else 0.0
+    values.update({name: float(getattr(d, name)) for name in SCALARS})
+    return values
+
+
+def parameters_from_settings(settings) -> SpecimenParameters:
+    """SpecimenParameters from FMU-style settings (a mapping; missing names: defaults),
+    checked: ParameterError names the setting."""
+    values = dict(default_settings(), **settings)
+    storeys = values["storeys"]
+    if not (isinstance(storeys, int) and 1 <= storeys <= MAX_STOREYS):
+        raise ParameterError(f"parameter 'storeys' = {storeys!r}: expected an integer "
+                             f"1 .. {MAX_STOREYS}")
+    per_floor = {name: tuple(float(values[f"{prefix}_{k}"]) for k in range(1, storeys + 1))
+                 for prefix, name in PER_FLOOR}
+    scalars = {name: float(values[name]) for name in SCALARS}
+    return validate_specimen(SpecimenParameters(**per_floor, **scalars))
+
+
 def validate_specimen(p: SpecimenParameters) -> SpecimenParameters:
     """``p`` if physical; ParameterError naming the first bad parameter otherwise."""
     n = len(p.masses)

@@ -1,0 +1,75 @@
+"""``ehst iterate``: input errors, and a short drive iteration end to end."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+SPECIMEN = ROOT / "scenarios" / "elcentro_specimen.toml"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--iterations", "0"], "--iterations: expected N >= 1, got 0"),
+    (["--iterations", "3", "--gain", "0"], "--gain: expected G in (0, 1], got 0"),
+    (["--iterations", "3", "--gain", "1.5"], "--gain: expected G in (0, 1], got 1.5"),
+    (["--iterations", "3", "--gain", "nan"], "--gain: expected G in (0, 1], got nan"),
+    (["--iterations", "3", "--set", "specimen.mass_2=-5"],
+     "components.specimen: parameter 'mass_2' = -5.0 kg: expected a finite value > 0"),
+    (["--iterations", "3", "--set", "specimen.storeys=7"], "parameter 'storeys' = 7"),
+], ids=["no-iterations", "zero-gain", "gain-above-1", "nan-gain", "bad-specimen-mass",
+        "too-many-storeys"])
+def test_bad_input_gets_one_line_exit_2_and_nothing_written(tmp_path, ehst_cli, args,
+                                                             message):
+    out = tmp_path / "out"
+    printed = ehst_cli("iterate", SPECIMEN, *args, "--out", out)
+    assert printed.code == 2
+    errors = [line for line in printed.err.splitlines() if line.startswith("ehst: error:")]
+    assert len(errors) == 1 and message in errors[0]
+    assert "Traceback" not in printed.err
+    assert not out.exists()
+
+
+def test_a_scenario_that_plays_no_record_is_refused(tmp_path, ehst_cli):
+    out = tmp_path / "out"
+    printed = ehst_cli("iterate", ROOT / "scenarios" / "sine.toml", "--iterations", "2",
+                       "--out", out)
+    assert printed.code == 2
+    assert "needs one Reference playing records" in printed.err
+    assert not out.exists()
+
+
+def test_run_refuses_a_bad_specimen_parameter_before_writing(tmp_path, ehst_cli):
+    out = tmp_path / "out"
+    printed = ehst_cli("run", SPECIMEN, "--set", "specimen.damping_ratio=2.0", "--out", out)
+    assert printed.code == 2
+    assert "parameter 'damping_ratio' = 2.0: expected 0 <= value < 1" in printed.err
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_two_passes_write_drives_runs_and_iteration_json(tmp_path, ehst_cli):
+    out = tmp_path / "it"
+    short = ["--set", "simulation.stop_time=4", "--set", "reference.duration=4"]
+    printed = ehst_cli("iterate", SPECIMEN, "--swap", "controller=ThreeState", "--iterations",
+                       "2", "--gain", "0.5", *short, "--out", out)
+    assert printed.code == 0
+    lines = [line for line in printed.out.splitlines() if line.startswith("iteration ")]
+    assert len(lines) == 2 and "X " in lines[0] and "TRS" in lines[0]
+    data = json.loads((out / "iteration.json").read_text())
+    assert [p["iteration"] for p in data["iterations"]] == [1, 2]
+    for entry in data["iterations"]:
+        assert set(entry["axes"]) == {"X", "Y", "Z"}
+    # the second drive is a record the Reference plays, at scale 1 from t = 0
+    reference = json.loads((out / "drive_2" / "reference.json").read_text())["parameters"]
+    assert reference["record_x"] == "x.csv" and reference["scale"] == 1.0
+    drive = np.loadtxt(out / "drive_2" / "x.csv", delimiter=",")
+    assert drive.shape == (8001, 2)  # every 0.5 ms over the 4-s run
+    assert (out / "drive_1" / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2").exists()
+    for k in (1, 2):
+        assert (out / f"pass_{k}" / "results.csv").exists()
+        assert (out / f"pass_{k}" / "metrics.json").exists()
+    assert (out / "iteration_convergence.png").exists() and (out / "iteration_trs.png").exists()
