@@ -152,3 +152,19 @@ def test_iteration_json_has_the_format_of_the_lab_report():
     assert [p["iteration"] for p in data["iterations"]] == [1, 2]
     assert set(data["iterations"][0]["axes"]["X"]) == {
         "rms_acc_error_pct", "trs_worst_pct", "trs_outside_pct", "pga_ratio", "passed"}
+
+
+@pytest.mark.parametrize("factor, passed", [(1.1, True), (1.4, False), (0.85, False)],
+                         ids=["+10%", "+40%", "-15%"])
+def test_measures_of_a_scaled_response(factor, passed):
+    # achieved = factor * target: every response spectrum scales by it (a linear oscillator),
+    # so TRS/RRS - 1 = factor - 1 at every frequency, the RMS error is |factor - 1|
+    from ehst.drive_iteration.measures import axis_measures
+
+    target = target_signal()[:, 0]
+    m = axis_measures(target, factor * target, DT, 0.05, (1.0, 33.0), (-10.0, 30.0))
+    assert m["rms_acc_error_pct"] == pytest.approx(100 * abs(factor - 1), rel=1e-9)
+    assert m["trs_worst_pct"] == pytest.approx(100 * (factor - 1), rel=1e-9)
+    assert m["pga_ratio"] == pytest.approx(factor, rel=1e-12)
+    assert m["passed"] is passed
+    assert m["trs_outside_pct"] == (0.0 if passed else 100.0)
