@@ -10,6 +10,7 @@ Ecos's own command-line program on the exported jacobi archive.
 from __future__ import annotations
 
 import csv
+import importlib.util
 import os
 import shutil
 import stat
@@ -24,9 +25,10 @@ from fmpy.fmi2 import FMU2Slave
 from interop_helpers import PAPER
 from numpy.testing import assert_allclose
 
-from ehst.cosim import load_scenario, resolve_system, simulate
+from ehst.cosim import resolve_system, simulate
 from ehst.fmi.build import builtin_fmu, fmu_scripts, has_native_loader
 from ehst.fmi.native_host import clean_env, compile_host, extract, host_command, printed_outputs
+from ehst.scenario import load_scenario
 from ehst.ssp import export_ssp
 from ehst.ssp.container import export_fmu
 from ehst.ssp.ecos import tbb_library
@@ -139,8 +141,10 @@ def test_a_bogus_interpreter_setting_gives_null_and_a_logged_message(host, tmp_p
 
 def ecos_binary(tmp_path) -> Path:
     """Ecos's CLI from the ecospy wheel, copied with its execute bit (the wheel drops it)."""
-    ecospy = pytest.importorskip("ecospy")
-    source = Path(ecospy.__file__).parent / "binaries"
+    spec = importlib.util.find_spec("ecospy")  # not imported: its library needs libtbb
+    if spec is None or not spec.submodule_search_locations:
+        pytest.skip("ecospy is not installed")
+    source = Path(spec.submodule_search_locations[0]) / "binaries"
     target = tmp_path / "ecos_binaries"
     shutil.copytree(source, target)
     for program in ("ecos", "proxyfmu"):

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import pytest
 
-from ehst.fmi.build import builtin_fmu
+from ehst.fmi.build import builtin_fmu, has_native_loader
 from ehst.fmi.host_exit import FMPY_SEQUENCE, run_host
 
 pytestmark = pytest.mark.subprocess
@@ -38,3 +38,13 @@ def test_a_host_whose_program_fails_is_counted():
     runs = run_host("fmpy", 2, jobs=2, fmus=fmus, stop_time=0.01)
     assert runs.failures == 2 and runs.aborts == 0
     assert "missing.fmu" in runs.last_error or "No such file" in runs.last_error
+
+
+def test_native_hosts_exit_with_status_zero():
+    # a C host holds no Python: the FMUs' loader starts one, pythonfmu never owns it, and
+    # the process ends through the C library's exit with four pythonfmu libraries loaded
+    if not has_native_loader():
+        pytest.skip("no C compiler: the FMUs were built without the native loader")
+    fmus = [builtin_fmu(name) for name in FMPY_SEQUENCE]
+    runs = run_host("native", 10, jobs=2, fmus=fmus, stop_time=0.01)
+    assert runs.statuses == [0] * 10, runs.last_error

@@ -14,7 +14,9 @@ Hosts (:data:`HOSTS`):
   ``output_interval`` given as a string, caught by the host), so no FMU is ever freed;
 * ``libcosim``: the paper loop of an SSP archive in libcosim (``libcosimpy``);
 * ``ecos``: the same archive in Ecos (``ecospy``; its library needs ``libtbb.so.12`` of the
-  ``tbb`` wheel, found through ``LD_LIBRARY_PATH=<prefix>/lib``).
+  ``tbb`` wheel, found through ``LD_LIBRARY_PATH=<prefix>/lib``);
+* ``native``: the fmpy hosts' FMUs in ehst's C host (:mod:`ehst.fmi.native_host`), a process
+  with no Python but the one the FMUs' loader starts, in a desktop's environment.
 """
 
 from __future__ import annotations
@@ -82,7 +84,7 @@ sim.free()
 '''
 
 _PROGRAMS = {"fmpy": _FMPY, "fmpy-raise": _FMPY, "libcosim": _LIBCOSIM, "ecos": _ECOS}
-HOSTS = tuple(_PROGRAMS)
+HOSTS = (*_PROGRAMS, "native")
 
 
 @dataclass
@@ -114,8 +116,10 @@ def host_command(host: str, script: Path, *, fmus=None, ssp=None, stop_time: flo
     archive of libcosim and Ecos; ``stop_time`` and ``step_size`` in s; ``parameter_set``:
     the set Ecos applies at init ("" for none).
     """
-    if host not in _PROGRAMS:
+    if host not in HOSTS:
         raise ValueError(f"unknown host '{host}': expected one of {', '.join(HOSTS)}")
+    if host == "native":
+        return _native_command(script.parent, fmus, stop_time, step_size)
     script.write_text(_PROGRAMS[host])
     command = [sys.executable, str(script)]
     if host.startswith("fmpy"):
@@ -129,10 +133,28 @@ def host_command(host: str, script: Path, *, fmus=None, ssp=None, stop_time: flo
     return command + ([parameter_set] if host == "ecos" else [])
 
 
-def host_env() -> dict[str, str]:
+def _native_command(folder: Path, fmus, stop_time: float, step_size: float) -> list[str]:
+    """The C host's argv on ``fmus`` (extracted into ``folder``), compiled there."""
+    from . import native_host
+
+    if not fmus:
+        raise ValueError("host 'native' needs FMU files")
+    binary = native_host.compile_host(folder)
+    if binary is None:
+        raise ValueError("host 'native' needs a C compiler (cc) and fmpy's FMI headers")
+    extracted = [native_host.extract(Path(fmu), folder / f"fmu_{k}") for k, fmu in
+                 enumerate(fmus)]
+    return native_host.host_command(binary, extracted, step_size, round(stop_time / step_size))
+
+
+def host_env(host: str = "fmpy") -> dict[str, str]:
     """The children's environment: this one, with ``<prefix>/lib`` on LD_LIBRARY_PATH (the
     tbb wheel's ``libtbb.so.12``, which Ecos's library needs) and no PYTHONPATH (a host has
-    no ehst)."""
+    no ehst); for the ``native`` host, a desktop's PATH and HOME only."""
+    if host == "native":
+        from .native_host import clean_env
+
+        return clean_env(str(Path.home()))
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     lib = str(Path(sys.prefix) / "lib")
     paths = [p for p in env.get("LD_LIBRARY_PATH", "").split(os.pathsep) if p]
@@ -148,7 +170,7 @@ def run_host(host: str, processes: int, *, jobs: int = 2, timeout: float = 600.0
         script = Path(tmp) / f"host_{host.replace('-', '_')}.py"
         command = host_command(host, script, **options)
         runs = HostRuns(host, command)
-        env = host_env()
+        env = host_env(host)
         env["TMPDIR"] = tmp  # fmpy's extractions of FMUs that were never freed go here
 
         def one(_):
