@@ -31,11 +31,18 @@ def export_library() -> bytes:
     return (root / "resources" / "binaries" / "linux64" / "libpythonfmu-export.so").read_bytes()
 
 
+def _pythonfmu_member(fmu: Path) -> str:
+    """The archive member of pythonfmu's Linux library (behind the native loader, if any)."""
+    with zipfile.ZipFile(fmu) as archive:
+        names = [n for n in archive.namelist() if n.startswith("binaries/linux64/")
+                 and SYMBOL in archive.read(n)]
+    assert len(names) == 1, names
+    return names[0]
+
+
 def _linux_library(fmu: Path) -> bytes:
     with zipfile.ZipFile(fmu) as archive:
-        names = [n for n in archive.namelist() if n.startswith("binaries/linux64/")]
-        assert len(names) == 1
-        return archive.read(names[0])
+        return archive.read(_pythonfmu_member(fmu))
 
 
 def test_the_installed_library_is_unrepaired_and_the_repair_changes_one_byte(export_library):
@@ -89,8 +96,7 @@ def test_a_cached_fmu_without_the_repair_is_built_again(built_fmus, tmp_path, mo
     # an older cache entry: the same FMU with pythonfmu's library as it writes it
     with zipfile.ZipFile(fresh) as archive:
         entries = {n: archive.read(n) for n in archive.namelist()}
-    name = next(n for n in entries if n.startswith("binaries/linux64/"))
-    entries[name] = export_library
+    entries[_pythonfmu_member(fresh)] = export_library
     with zipfile.ZipFile(fresh, "w") as archive:
         for entry, data in entries.items():
             archive.writestr(entry, data)
@@ -111,18 +117,22 @@ import ctypes, os, sys
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
-fmu, finalize_value, pystate_value = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+fmu, member = sys.argv[1], sys.argv[4]
+finalize_value, pystate_value = int(sys.argv[2]), int(sys.argv[3])
 md = read_model_description(fmu)
-slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(fmu), instanceName="probe",
+folder = extract(fmu)
+slave = FMU2Slave(guid=md.guid, unzipDirectory=folder, instanceName="probe",
                   modelIdentifier=md.coSimulation.modelIdentifier)
 slave.instantiate()
-finalize = slave.dll.finalizePythonInterpreter
+# pythonfmu's library, loaded by the FMU's own binary (itself, or the native loader)
+library = ctypes.CDLL(os.path.join(folder, member), mode=os.RTLD_NOLOAD)
+finalize = library.finalizePythonInterpreter
 base = ctypes.cast(finalize, ctypes.c_void_p).value - finalize_value
 pystate = base + pystate_value
 block = ctypes.c_void_p.from_address(pystate + 8).value
 count = ctypes.c_uint32.from_address(block + 8)
 assert count.value == 1, count.value  # one owner: the static pyState
-destructor = getattr(slave.dll, "_ZNSt10shared_ptrIN9pythonfmu7PyStateEED1Ev")
+destructor = getattr(library, "_ZNSt10shared_ptrIN9pythonfmu7PyStateEED1Ev")
 destructor.argtypes = [ctypes.c_void_p]
 destructor(pystate)  # what exit() runs first: frees the block, leaves the pointer
 before = count.value
@@ -139,7 +149,7 @@ def _exit_order_probe(fmu: Path, tmp_path: Path) -> tuple[int, int]:
     script.write_text(_PROBE)
     done = subprocess.run(
         [sys.executable, str(script), str(fmu), str(symbol_value(library, SYMBOL)),
-         str(symbol_value(library, b"_ZN12_GLOBAL__N_17pyStateE"))],
+         str(symbol_value(library, b"_ZN12_GLOBAL__N_17pyStateE")), _pythonfmu_member(fmu)],
         capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     before, after = map(int, done.stdout.split()[-2:])
@@ -163,7 +173,7 @@ def test_at_exit_pythonfmus_library_decrements_a_count_in_the_freed_block(built_
             zipfile.ZipFile(unrepaired, "w") as target:
         for name in source.namelist():
             data = source.read(name)
-            target.writestr(name, export_library if name.startswith("binaries/linux64/")
-                            else data)
+            target.writestr(name, export_library if name == _pythonfmu_member(
+                built_fmus["DofMapping"]) else data)
     before, after = _exit_order_probe(unrepaired, tmp_path)
     assert after == (before - 1) % 2**32

@@ -15,7 +15,9 @@ list, then ``_dl_fini`` runs the libraries' destructors):
 When the freed block sits in one of glibc's doubly linked bins, offset 8 is its ``bk`` link,
 and a later ``free`` at exit aborts with "corrupted double-linked list" (see
 docs/reliability.md). The reset in step 2 is redundant: step 1 already destroyed the
-``PyState`` (and with it, in a non-Python host, finalized the interpreter it started). So the
+``PyState`` (which finalizes the interpreter only where pythonfmu started it; behind ehst's
+native loader, :mod:`ehst.fmi.native`, it never does: in a host without Python the loader
+starts the interpreter, and nobody finalizes it). Both still run at every exit, so the
 build turns ``finalizePythonInterpreter`` into an immediate return: one byte, at the address
 the library's dynamic symbol table gives, after checking that the bytes there are the ones
 of the known pythonfmu 0.7 build. The Windows DLL resets ``pyState`` from ``DllMain`` before
