@@ -224,3 +224,13 @@ def test_build_lists_the_built_fmus(monkeypatch, tmp_path, capsys):
     assert calls == [tmp_path / "f"]
     assert capsys.readouterr().out.split() == [str(tmp_path / "f" / "A.fmu"),
                                                str(tmp_path / "f" / "B.fmu")]
+
+
+@pytest.mark.parametrize("loader", [True, False], ids=["with-loader", "without"])
+def test_build_says_when_its_fmus_load_in_python_hosts_only(monkeypatch, tmp_path, capsys,
+                                                           loader):
+    monkeypatch.setattr("ehst.fmi.build.build_all", lambda out_dir: [out_dir / "A.fmu"])
+    monkeypatch.setattr("ehst.fmi.build.has_native_loader", lambda: loader)
+    assert main(["build", "--out", str(tmp_path)]) == 0
+    note = capsys.readouterr().err
+    assert ("these FMUs load in Python hosts only" in note) is not loader

@@ -8,6 +8,7 @@ usage or input error (a scenario that does not check, a file that is no FMU).
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from ..errors import EhstError
@@ -152,6 +153,10 @@ def build_command(args) -> int:
         return EXIT_FAILED
     for path in [*paths, *folders]:
         print(path)
+    if not build.has_native_loader():
+        print("ehst: note: no C compiler ($CC or cc) or no FMI headers: these FMUs load in "
+              "Python hosts only (docs/external-tools.md, 'What the host needs')",
+              file=sys.stderr)
     return EXIT_OK
 
 
