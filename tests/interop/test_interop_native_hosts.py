@@ -4,7 +4,8 @@ Each host runs with ``PATH=/usr/bin:/bin``, ``HOME`` and nothing else (no PYTHON
 PYTHONHOME, LD_PRELOAD, no virtual environment): the FMU's native loader has to find the
 interpreter that built it by itself (ehst.fmi.native). Hosts: ehst's minimal C host
 (``ehst.fmi.native_host``) on every built-in FMU and on the paper loop's FMU container, and
-Ecos's own command-line program on the exported jacobi archive.
+Ecos's own command-line program and libcosim's C library (from a C program) on the exported
+jacobi archive.
 """
 
 from __future__ import annotations
@@ -139,12 +140,70 @@ def test_a_bogus_interpreter_setting_gives_null_and_a_logged_message(host, tmp_p
         assert "set EHST_FMU_PYTHON to a Python 3.10+ executable" in logged[0]
 
 
+def package_folder(name: str) -> Path:
+    """The installed folder of package ``name``, found without importing it (ecospy's and
+    libcosimpy's modules load their native libraries on import); skip where it is absent."""
+    spec = importlib.util.find_spec(name)
+    if spec is None or not spec.submodule_search_locations:
+        pytest.skip(f"{name} is not installed")
+    return Path(spec.submodule_search_locations[0])
+
+
+#: libcosimpy (a Python host) on the archive argv[1] to argv[2] s, with the C program's
+#: observer (last values): the plant's pose_true[1..3]
+LIBCOSIMPY = """
+import sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimObserver import CosimObserver
+log_output_level(CosimLogLevel.ERROR)
+execution = CosimExecution.from_ssp_file(sys.argv[1], step_size=500_000)
+observer = CosimObserver.create_last_value()
+execution.add_observer(observer)
+assert execution.simulate_until(round(float(sys.argv[2]) * 1e9))
+plant = execution.slave_index_from_instance_name("plant")
+print(" ".join(repr(v) for v in observer.last_real_values(plant, list(map(int, sys.argv[3:])))))
+"""
+
+
+@pytest.mark.libcosim
+def test_libcosims_c_library_runs_the_jacobi_archive_from_a_c_program(host, tmp_path):
+    # libcosimc.so driven from C (tests/interop/native/libcosim_host.c), with a desktop's
+    # environment, gives the bits libcosimpy gives with the same observer
+    from fmpy import read_model_description
+
+    from ehst.fmi.native import compiler
+
+    library = package_folder("libcosimpy") / "libcosimc" / "libcosimc.so"
+    binary = tmp_path / "libcosim_host"
+    subprocess.run([compiler(), "-O1", "-Wall", "-o", str(binary),
+                    str(Path(__file__).parent / "native" / "libcosim_host.c"), "-ldl"],
+                   check=True)
+    stop = 0.05
+    archive = export_ssp(load_scenario(PAPER, [("simulation.algorithm", "jacobi"),
+                                               ("simulation.stop_time", stop)]),
+                         tmp_path / "paper_jacobi.ssp")
+    plant = read_model_description(str(builtin_fmu("EhstPlant"))).modelVariables
+    vrs = [str(v.valueReference) for k in (1, 2, 3) for v in plant
+           if v.name == f"pose_true[{k}]"]
+    done = subprocess.run([str(binary), str(library), str(archive), repr(stop), repr(STEP),
+                           "plant", *vrs], capture_output=True, text=True, timeout=600,
+                          env=clean_env(HOME))
+    assert done.returncode == 0, done.stderr[-2000:]
+    theirs = [float(field.split("=")[1]) for field in done.stdout.split()]
+    # the same environment: OpenBLAS's thread count (OPENBLAS_NUM_THREADS=1 in a test
+    # session) changes the FMUs' last bits, which the loop amplifies
+    python = subprocess.run([sys.executable, "-c", LIBCOSIMPY, str(archive), repr(stop), *vrs],
+                            capture_output=True, text=True, timeout=600, check=True,
+                            env=clean_env(HOME))
+    ours = [float(v) for v in python.stdout.split()]
+    assert abs(ours[0]) > 1e-7  # the table moved
+    assert theirs == ours  # one library, the same FMUs and calls: the same bits
+
+
 def ecos_binary(tmp_path) -> Path:
     """Ecos's CLI from the ecospy wheel, copied with its execute bit (the wheel drops it)."""
-    spec = importlib.util.find_spec("ecospy")  # not imported: its library needs libtbb
-    if spec is None or not spec.submodule_search_locations:
-        pytest.skip("ecospy is not installed")
-    source = Path(spec.submodule_search_locations[0]) / "binaries"
+    source = package_folder("ecospy") / "binaries"
     target = tmp_path / "ecos_binaries"
     shutil.copytree(source, target)
     for program in ("ecos", "proxyfmu"):
