@@ -121,10 +121,12 @@ def test_the_documented_names_are_the_code_s():
 
     text = DOC.read_text(encoding="utf-8")
     assert f"`{PARAMETER_SET}`" in text and f'init(parameter_set="{PARAMETER_SET}")' in text
-    table = text[text.index("## Which loop delay each host adds"):]
+    section = text[text.index("## Which loop delay each host adds"):]
+    table = section[section.index("| host"):section.index("\n\n", section.index("| host"))]
     hosts = [line.split("|")[1].strip() for line in table.splitlines()
              if line.startswith("| ") and not line.startswith("| host") and "---" not in line]
-    assert len(hosts) == 9
+    assert len(hosts) == 13
     for name in ("ehst (default)", "libcosim", "Ecos", "sequential", "--parallel",
-                 "OMSimulator", "Simulink", "Dymola"):
+                 "OMSimulator", "Simulink", "Dymola", "Ecos's CLI", "ehst's C host",
+                 "libcosim's C library", "FMU Compliance Checker"):
         assert any(name in host for host in hosts), name
