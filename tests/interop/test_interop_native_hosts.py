@@ -140,6 +140,43 @@ def test_a_bogus_interpreter_setting_gives_null_and_a_logged_message(host, tmp_p
         assert "set EHST_FMU_PYTHON to a Python 3.10+ executable" in logged[0]
 
 
+def libpython_of(python: str) -> str:
+    """The shared libpython of the interpreter ``python`` ("" for a static build)."""
+    code = ("import os, sysconfig; v = sysconfig.get_config_var; "
+            "print(os.path.join(v('LIBDIR'), v('INSTSONAME')) if v('Py_ENABLE_SHARED') else '')")
+    return subprocess.run([python, "-c", code], capture_output=True, text=True,
+                          check=True).stdout.strip()
+
+
+def linked_host(tmp_path, libpython: str) -> Path:
+    """The C host linked with ``libpython``, which it never initializes (a native tool that
+    embeds Python for its own scripting and has not started it)."""
+    folder, name = os.path.split(libpython)
+    return compile_host(tmp_path / name, link=(f"-L{folder}", "-Wl,--no-as-needed",
+                                               f"-l:{name}", f"-Wl,-rpath,{folder}"))
+
+
+def test_a_host_linked_with_an_unstarted_python_gets_it_started_if_it_is_the_fmus(host,
+                                                                                 tmp_path):
+    own = libpython_of(sys.executable)
+    if not own:
+        pytest.skip("this Python has no shared libpython to link a host with")
+    native = extract(builtin_fmu("Reference"), tmp_path / "fmu")
+    done = run_host(linked_host(tmp_path, own), [native])
+    assert done.returncode == 0, done.stderr  # the interpreter's own runtime: started
+    others = [libpython_of(p) for p in os.environ.get("EHST_TEST_PYTHONS", "").split(
+        os.pathsep) if p]
+    others = [lib for lib in others if lib and os.path.realpath(lib) != os.path.realpath(own)]
+    if not others:
+        pytest.skip("no other CPython's libpython ($EHST_TEST_PYTHONS) to link a host with")
+    done = run_host(linked_host(tmp_path, others[0]), [native])
+    # another version's runtime is neither started with this interpreter's name nor joined
+    # by a second one: NULL and one line, no abort
+    assert done.returncode == INSTANTIATE_NULL, done.stderr
+    assert "this process holds a Python runtime that it has not started" in done.stderr
+    assert os.path.basename(others[0]) in done.stderr
+
+
 def package_folder(name: str) -> Path:
     """The installed folder of package ``name``, found without importing it (ecospy's and
     libcosimpy's modules load their native libraries on import); skip where it is absent."""

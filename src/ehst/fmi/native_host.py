@@ -38,15 +38,16 @@ class NativeFmu:
                          *map(str, self.outputs)])
 
 
-def compile_host(out_dir: Path) -> Path | None:
-    """Compile the host into ``out_dir``; its path, or None without a C compiler or headers."""
+def compile_host(out_dir: Path, link: tuple[str, ...] = ()) -> Path | None:
+    """Compile the host into ``out_dir`` (``link``: more linker arguments); its path, or None
+    without a C compiler or headers."""
     cc, headers = compiler(), fmi_headers()
     if cc is None or headers is None:
         return None
     out_dir.mkdir(parents=True, exist_ok=True)
     binary = out_dir / "native_host"
     command = [cc, "-O1", "-Wall", "-I", str(headers), str(HOST_SOURCE), "-o", str(binary),
-               "-ldl", "-lm"]
+               "-ldl", "-lm", *link]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
         raise NativeLoaderError(f"compiling the native host failed: {done.stderr.strip()}")

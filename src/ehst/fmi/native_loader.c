@@ -5,8 +5,10 @@
  * Python (a C host, Ecos's CLI, OMSimulator, the FMU Compliance Checker) cannot load it. This
  * loader exports the FMI 2 functions and forwards each one. At the first fmi2Instantiate:
  *
- * - a process that already holds a Python (fmpy, libcosimpy, any Python host) is left as it is:
- *   pythonfmu's library is loaded into it, and no second Python runtime ever is;
+ * - a process that already holds a started Python (fmpy, libcosimpy, any Python host) is left
+ *   as it is: pythonfmu's library is loaded into it, and no second Python runtime ever is (a
+ *   process linked with a runtime that nobody started gets it started only if it is the
+ *   interpreter's own; another is refused);
  * - otherwise the loader asks the interpreter that built the FMU (or the one EHST_FMU_PYTHON
  *   names) for its libpython and the packages the FMU needs, by running it once; loads that
  *   libpython RTLD_GLOBAL (its extension modules resolve the C API from the global scope);
@@ -27,6 +29,7 @@
 #include <pthread.h>
 #include <spawn.h>
 #include <stdarg.h>
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -149,7 +152,7 @@ static int start_python(const facts_t *facts, const char *setting)
     void *(*save_thread)(void) = (void *(*)(void))dlsym(library, "PyEval_SaveThread");
     if (!is_initialized || !decode || !set_program_name || !initialize || !save_thread)
         return fail("'%s' lacks the Python 3.10-3.13 initialization API", facts->libpython);
-    if (is_initialized()) return 0;
+    if (is_initialized()) return 0;  /* loaded and started before, out of the global scope */
     wchar_t *program = decode(facts->executable, NULL);  /* kept: Python holds on to it */
     if (!program) return fail("cannot decode the path '%s'", facts->executable);
     set_program_name(program);
@@ -179,21 +182,37 @@ static int load_inner(void)
     return 0;
 }
 
+/* A runtime linked into the host but not started: only the interpreter's own may be started
+ * (a second one beside it, or another version's started with this program name, could abort
+ * the host). */
+static int same_runtime(void *symbol, const facts_t *facts, const char *setting)
+{
+    Dl_info where;
+    char linked[4096], wanted[4096];
+    if (!dladdr(symbol, &where) || !where.dli_fname || !realpath(where.dli_fname, linked))
+        return fail("this process holds a Python runtime that it has not started");
+    if (!realpath(facts->libpython, wanted) || strcmp(linked, wanted) != 0)
+        return fail("this process holds a Python runtime that it has not started (%s), not the "
+                    "one of the Python interpreter '%s' (%s)", linked, facts->executable,
+                    setting);
+    return 0;
+}
+
 static int start(void)
 {
     pthread_mutex_lock(&start_lock);
     if (started == 0) {
         int (*is_initialized)(void) = (int (*)(void))dlsym(RTLD_DEFAULT, "Py_IsInitialized");
-        int ok = 0;
+        int ok = 1;
         if (!is_initialized || !is_initialized()) {
             const char *python = getenv("EHST_FMU_PYTHON");
             const char *setting = python && *python ? "from EHST_FMU_PYTHON"
                                                     : "the interpreter that built this FMU";
             facts_t facts;
             if (!(python && *python)) python = EHST_EXECUTABLE;
-            ok = probe(python, setting, &facts) == 0 && start_python(&facts, setting) == 0;
-        } else {
-            ok = 1;
+            ok = probe(python, setting, &facts) == 0
+                 && (!is_initialized || same_runtime((void *)is_initialized, &facts, setting) == 0)
+                 && start_python(&facts, setting) == 0;
         }
         started = ok && load_inner() == 0 ? 1 : -1;
     }
