@@ -79,7 +79,8 @@ def test_what_the_blocks_show(doc_runs):
     shown = output_of(runs, "ehst info").stdout  # ehst info, then ehst validate
     assert shown.startswith("Aismc: ") and "sample_time" in shown
     models = sorted(["Aismc", "Asmc", "DofMapping", "EhstPlant", "Ismc", "PressureStabilizer",
-                     "Reference", "Sensor", "Smc", "ThreeState", "VelocityEstimator"])
+                     "Reference", "Sensor", "Smc", "Specimen", "ThreeState",
+                     "VelocityEstimator"])
     verdicts = shown.splitlines()[-len(models):]
     assert [line.split(": ")[0] for line in verdicts] == [f"build/fmus/{m}.fmu" for m in models]
     assert all(line.endswith(": OK") for line in verdicts)
