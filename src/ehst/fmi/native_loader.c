@@ -64,6 +64,8 @@ static struct { INNER_FUNCTIONS(POINTER) } inner;
 static pthread_mutex_t start_lock = PTHREAD_MUTEX_INITIALIZER;
 static int started = 0;               /* 1: inner library loaded, -1: failed for good */
 static char failure[MESSAGE_SIZE];    /* why, when started == -1 */
+static void *inner_library = NULL;    /* pythonfmu's library, while started == 1 */
+static long live = 0;                 /* instances made and not freed (and one in the making) */
 
 static int fail(const char *format, ...)
 {
@@ -173,7 +175,7 @@ static int load_inner(void)
         return fail("unexpected library path '%s'", self.dli_fname);
     memcpy(path, self.dli_fname, len - 3);  /* drop ".so" */
     strcpy(path + len - 3, EHST_INNER_SUFFIX);
-    void *library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    void *library = inner_library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!library) return fail("cannot load pythonfmu's library '%s': %s", path, dlerror());
 #define FIND(name) \
     if (!(inner.name = (name##TYPE *)dlsym(library, #name))) \
@@ -198,7 +200,8 @@ static int same_runtime(void *symbol, const facts_t *facts, const char *setting)
     return 0;
 }
 
-static int start(void)
+/* Start (once) and hold the inner library for one more instance; 1 if it is loaded. */
+static int start_and_hold(void)
 {
     pthread_mutex_lock(&start_lock);
     if (started == 0) {
@@ -216,8 +219,23 @@ static int start(void)
         }
         started = ok && load_inner() == 0 ? 1 : -1;
     }
+    if (started == 1) live++;
+    int result = started;
     pthread_mutex_unlock(&start_lock);
-    return started;
+    return result;
+}
+
+/* One instance less: after the last one, pythonfmu's library is closed, as a host closes the
+ * library of an FMU it has freed (it is loaded again by the next fmi2Instantiate). */
+static void release(void)
+{
+    pthread_mutex_lock(&start_lock);
+    if (--live == 0) {
+        dlclose(inner_library);
+        inner_library = NULL;
+        started = 0;
+    }
+    pthread_mutex_unlock(&start_lock);
 }
 
 static void report(const fmi2CallbackFunctions *functions, fmi2String instance)
@@ -245,16 +263,21 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
                               fmi2String resources, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean logging)
 {
-    if (start() != 1) {
+    if (start_and_hold() != 1) {
         report(functions, name);
         return NULL;
     }
-    return inner.fmi2Instantiate(name, type, guid, resources, functions, visible, logging);
+    fmi2Component c = inner.fmi2Instantiate(name, type, guid, resources, functions, visible,
+                                            logging);
+    if (!c) release();
+    return c;
 }
 
 void fmi2FreeInstance(fmi2Component c)
 {
-    if (started == 1) inner.fmi2FreeInstance(c);
+    if (!c || started != 1) return;
+    inner.fmi2FreeInstance(c);
+    release();
 }
 
 /* the rest: a component exists only where fmi2Instantiate loaded the inner library */
