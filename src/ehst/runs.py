@@ -18,6 +18,7 @@ from .cosim.result import RunResult
 from .cosim.stopping import SignalStop
 from .errors import EhstError
 from .files import write_json
+from .provenance import run_provenance, started_now
 
 __all__ = ["InterlockTripped", "RunInterrupted", "outcome", "run_into", "stopped_at"]
 
@@ -53,6 +54,7 @@ def run_into(system, out: Path, progress=None, options=None, checkpointing=None,
     process (``compare --jobs``), or None.
     """
     out.mkdir(parents=True, exist_ok=True)
+    started_at = started_now()
     sim = system.scenario.simulation
     spool = checkpointing.folder / "rows" if checkpointing is not None else None
     if checkpointing is not None:  # what --resume needs, even if this process is killed
@@ -72,6 +74,9 @@ def run_into(system, out: Path, progress=None, options=None, checkpointing=None,
         written["options"] = options
     if resume is not None:
         written["resumed_at"] = sim.start_time + resume.step * sim.step_size
+    written["provenance"] = run_provenance(
+        system.scenario.source, {c.name: str(c.interface.path) for c in system.components},
+        started_at)
     write_json(out / "run.json", written)
     if result.interlock is not None:
         detail = _write_incomplete_metrics(system, result, out)
