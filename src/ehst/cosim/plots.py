@@ -215,31 +215,42 @@ def save_spectrum_plots(out_dir: Path, spectra: Mapping[str, Mapping], band_pct,
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    for axis in AXES[:3]:
-        curves = {label: s[axis] for label, s in spectra.items() if s and s.get(axis)}
-        if not curves:
-            continue
-        first = next(iter(curves.values()))
-        f, rrs = np.asarray(first["frequencies_hz"]), np.asarray(first["rrs"])
-        fig = Figure(figsize=(8, 4.5), dpi=110)
-        FigureCanvasAgg(fig)
-        ax = fig.add_subplot(1, 1, 1)
-        low, high = (1.0 + band_pct[0] / 100.0), (1.0 + band_pct[1] / 100.0)
-        ax.fill_between(f, low * rrs, high * rrs, color="tab:green", alpha=0.15,
-                        label=f"RRS {band_pct[0]:+g} % / {band_pct[1]:+g} %")
-        ax.loglog(f, rrs, color="black", lw=1.4, label="RRS (reference)")
-        for label, s in curves.items():
-            verdict = "pass" if s["passed"] else "FAIL"
-            ax.loglog(f, s["trs"], lw=1.0, label=f"TRS {label}: worst {s['worst_pct']:+.1f} % "
-                                                  f"({verdict})")
-        ax.set_xlim(f[0], f[-1])
-        ax.set_xlabel("Frequency (Hz)")
-        ax.set_ylabel("Pseudo-acceleration (m/s$^2$)")
-        ax.set_title(f"Response spectrum, {axis}, {100 * damping:g} % damping")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-        _fixed_margins(fig)
+    for axis, fig in spectrum_figures(spectra, band_pct, damping).items():
         path = out_dir / f"response_spectrum_{axis}.png"
         fig.savefig(path)
         paths.append(path)
     return paths
+
+
+def spectrum_figures(spectra: Mapping[str, Mapping], band_pct, damping: float) -> dict:
+    """Axis -> the Figure of :func:`save_spectrum_plots` (same arguments), not yet saved."""
+    figures = {}
+    for axis in AXES[:3]:
+        curves = {label: s[axis] for label, s in spectra.items() if s and s.get(axis)}
+        if curves:
+            figures[axis] = _spectrum_figure(axis, curves, band_pct, damping)
+    return figures
+
+
+def _spectrum_figure(axis: str, curves: Mapping[str, Mapping], band_pct, damping: float):
+    first = next(iter(curves.values()))
+    f, rrs = np.asarray(first["frequencies_hz"]), np.asarray(first["rrs"])
+    fig = Figure(figsize=(8, 4.5), dpi=110)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    low, high = (1.0 + band_pct[0] / 100.0), (1.0 + band_pct[1] / 100.0)
+    ax.fill_between(f, low * rrs, high * rrs, color="tab:green", alpha=0.15,
+                    label=f"RRS {band_pct[0]:+g} % / {band_pct[1]:+g} %")
+    ax.loglog(f, rrs, color="black", lw=1.4, label="RRS (reference)")
+    for label, s in curves.items():
+        verdict = "pass" if s["passed"] else "FAIL"
+        ax.loglog(f, s["trs"], lw=1.0, label=f"TRS {label}: worst {s['worst_pct']:+.1f} % "
+                                              f"({verdict})")
+    ax.set_xlim(f[0], f[-1])
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel("Pseudo-acceleration (m/s$^2$)")
+    ax.set_title(f"Response spectrum, {axis}, {100 * damping:g} % damping")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    _fixed_margins(fig)
+    return fig
