@@ -1,0 +1,9 @@
+"""The analysis code the report shares with ``ehst run`` and ``ehst compare``: the paper's
+tables and the response-spectrum figures (the only module of the report importing it)."""
+
+from __future__ import annotations
+
+from ..cosim.plots import spectrum_figures
+from ..cosim.report import paper_tables
+
+__all__ = ["paper_tables", "spectrum_figures"]
