@@ -27,7 +27,7 @@ import threading
 from ..errors import EhstError
 from ..process import print_error, report_input_error
 from ..runs import InterlockTripped, RunInterrupted
-from . import compare, interop, run, sweep
+from . import compare, interop, report, run, sweep
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, EXIT_USAGE, UsageError
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERLOCK", "EXIT_OK", "EXIT_USAGE", "UsageError",
@@ -41,7 +41,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of ``ehst`` (build, run, compare, export-ssp, info, validate, sweep);
+    """The argparse parser of ``ehst`` (build, run, compare, export-ssp, info, validate, sweep,
+    report);
     every subcommand sets ``args.handler(args) -> exit code``."""
     parser = _Parser(prog="ehst", description="FMI 2.0 co-simulation of a 6-DOF "
                      "electro-hydraulic shaking table")
@@ -51,6 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.register(sub)
     interop.register(sub)
     sweep.register(sub)
+    report.register(sub)
     return parser
 
 

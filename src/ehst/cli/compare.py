@@ -22,6 +22,7 @@ from ..process import print_error
 from ..scenarios import load_any
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, UsageError
 from .progress import run_progress
+from .report import add_report_option, report_after_run
 from .run import add_scenario_options, out_dir
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
@@ -36,6 +37,7 @@ def register(subparsers) -> None:
     compare.add_argument("--controllers", required=True,
                          help="comma-separated built-in controllers (e.g. smc,asmc,ismc,aismc)"
                               " or .fmu paths, swapped into the 'controller' component")
+    add_report_option(compare)
     compare.set_defaults(handler=compare_command)
 
 
@@ -99,4 +101,6 @@ def _compare_into(args, controllers: dict[str, Controller], out: Path, pool) -> 
         for path in paths:
             print(path, file=sys.stderr)
         print(out / "comparison.json", file=sys.stderr)
+        if args.report:
+            report_after_run(out)
     return EXIT_FAILED if failed else EXIT_INTERLOCK if tripped else EXIT_OK

@@ -8,6 +8,7 @@ import json
 import math
 import shutil
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 from ..cosim.plan import plan_order
@@ -16,10 +17,11 @@ from ..cosim.system import resolve_system
 from ..files import write_json
 from ..folder_lock import folder_lock
 from ..process import print_error
-from ..runs import run_into
+from ..runs import InterlockTripped, run_into
 from ..scenarios import load_any
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
+from .report import add_report_option, report_after_run
 
 CHECKPOINTS = "checkpoints"  # folder of --out holding the checkpoints and the row spool
 
@@ -43,6 +45,7 @@ def register(subparsers) -> None:
     run.add_argument("--swap", action="append", default=[], metavar="NAME=FMU",
                      help="replace a component's FMU (built-in name or .fmu path)")
     run.add_argument("--plot", action="store_true", help="write PNG figures")
+    add_report_option(run)
     run.add_argument("--checkpoint-every", type=float, default=None, metavar="T",
                      help="write a checkpoint into OUT/checkpoints every T simulated seconds "
                           "(a whole number of steps)")
@@ -77,7 +80,7 @@ def run_command(args) -> int:
     out = out_dir(args)
     options = {"scenario": str(args.scenario.resolve()), "overrides": list(args.overrides),
                "swaps": list(args.swap), "checkpoint_every": args.checkpoint_every,
-               "plot": bool(args.plot)}
+               "plot": bool(args.plot or args.report)}
     checkpointing = None
     if args.checkpoint_every is not None:
         checkpointing = _checkpointing(system, args.checkpoint_every, out, options)
@@ -85,9 +88,24 @@ def run_command(args) -> int:
     with folder_lock(out):  # one writer per folder, until the last file is written
         if checkpointing is not None:
             shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)  # an earlier run's: stale
-        result = run_into(system, out, progress=_progress(system, args.scenario.name),
-                          options=options, checkpointing=checkpointing)
-        return _finish_run(system, out, result, args.plot, checkpointing is not None)
+        with _reporting(args.report, out):
+            result = run_into(system, out, progress=_progress(system, args.scenario.name),
+                              options=options, checkpointing=checkpointing)
+            return _finish_run(system, out, result, options["plot"], checkpointing is not None)
+
+
+@contextmanager
+def _reporting(report: bool, out: Path):
+    """``--report``: the lab report of ``out`` once the run has ended (completed, failed or
+    stopped by an interlock; not when a signal stopped it)."""
+    try:
+        yield
+    except InterlockTripped:
+        if report:
+            report_after_run(out)
+        raise
+    if report:
+        report_after_run(out)
 
 
 def check_record(scenario) -> None:
@@ -188,9 +206,11 @@ def _resume_locked(args, out: Path) -> int:
         raise UsageError(f"--resume {out}: {csv} is missing or shorter than the "
                          f"{checkpoint.csv_bytes} bytes it had at the checkpoint")
     checkpointing = _checkpointing(system, every, out, options)
-    result = run_into(system, out, progress=_progress(system, Path(options["scenario"]).name),
-                      options=options, checkpointing=checkpointing, resume=checkpoint)
-    return _finish_run(system, out, result, args.plot or options.get("plot", False), True)
+    with _reporting(args.report, out):
+        result = run_into(system, out, progress=_progress(system, Path(options["scenario"]).name),
+                          options=options, checkpointing=checkpointing, resume=checkpoint)
+        return _finish_run(system, out, result, args.plot or args.report
+                           or options.get("plot", False), True)
 
 
 def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: bool) -> int:

@@ -14,6 +14,10 @@ MARKERS = (("iteration", "iteration.json"), ("sweep", "sweep.json"),
            ("comparison", "comparison.json"), ("run", "run.json"))
 
 
+_JSON_NAMES = {dict: "object", list: "array", str: "string", int: "number", float: "number",
+               bool: "boolean", type(None): "null"}
+
+
 @dataclass(frozen=True)
 class RunFiles:
     """One run's folder: its label, ``run.json`` (dict) and ``metrics.json`` (dict or None)."""
@@ -74,8 +78,8 @@ def read_json(path: Path, expected: type):
     except (OSError, UnicodeDecodeError, ValueError) as error:
         raise NotAnOutputFolder(f"{path}: not readable as JSON ({error})") from None
     if not isinstance(value, expected):
-        raise NotAnOutputFolder(f"{path}: expected a JSON {expected.__name__}, got "
-                                f"{type(value).__name__}")
+        raise NotAnOutputFolder(f"{path}: expected a JSON {_JSON_NAMES[expected]}, got "
+                                f"{_JSON_NAMES.get(type(value), type(value).__name__)}")
     return value
 
 
