@@ -1,6 +1,6 @@
-"""Output folders of ehst run, compare and sweep on the small test FMUs, made once per
-session for the report tests (tests/scenarios/reference_loop.toml: the counter as the
-reference, a gain or a one-step delay as the controller)."""
+"""Output folders of ehst run and compare on the small test FMUs, made once per test run
+for the report tests (tests/scenarios/reference_loop.toml: the counter as the reference, a
+gain or a one-step delay as the controller)."""
 
 from __future__ import annotations
 
