@@ -142,3 +142,20 @@ def test_report_writes_where_asked(comparison_folder, tmp_path, ehst_cli):
     done = ehst_cli("report", comparison_folder, "-o", target)
     assert done.code == 0 and done.out.strip() == str(target)
     assert target.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+
+
+def test_run_report_after_an_interlock_trip(scenario_file, tmp_path, ehst_cli):
+    # CosimGain (k = 2): y6[6] = 2 * 6e-3 k beyond 0.7 first at k = 59, t = 0.59 s
+    # (tests/cli/test_cli_interlocks.py); the run ends with exit 3 and still gets its report
+    path = scenario_file("reference_loop",
+                         ["interlocks.limit=[{variable = 'controller.y6', max_abs = 0.7}]"])
+    out = tmp_path / "tripped"
+    done = ehst_cli("run", path, "--out", out, "--report")
+    assert done.code == 3, done.err
+    assert str(out / "report.html") in done.err
+    html, page = page_of(out)
+    assert ("Response", "interlocks", "FAIL") in page.checks and "Verdict: FAIL" in html
+    events = next(rows for rows in page.tables if rows and rows[0][:3] == ["Run", "Kind",
+                                                                           "Time (s)"])
+    # the trip, and metrics.json of the rows before it
+    assert [row[1:3] for row in events[1:]] == [["interlock", "0.59"], ["metrics", "0.59"]]
