@@ -51,7 +51,7 @@ def markdown_tables(comparison: Mapping[str, dict]) -> str:
     Parameters
     ----------
     comparison : mapping
-        Run label -> metrics dict of :func:`ehst.cosim.metrics.tracking_metrics`.
+        Run label -> metrics dict of :func:`ehst.analysis.metrics.tracking_metrics`.
     """
     return "\n\n".join(table.markdown() for table in paper_tables(comparison)) + "\n"
 
