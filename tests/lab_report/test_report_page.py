@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import shlex
+import subprocess
+from pathlib import Path
 
 import pytest
 from page_kit import image_bytes, parse_page
@@ -159,3 +161,34 @@ def test_run_report_after_an_interlock_trip(scenario_file, tmp_path, ehst_cli):
                                                                            "Time (s)"])
     # the trip, and metrics.json of the rows before it
     assert [row[1:3] for row in events[1:]] == [["interlock", "0.59"], ["metrics", "0.59"]]
+
+
+def test_a_tripped_controller_of_a_comparison_is_reported_beside_the_scored_ones(
+        tmp_path, comparison_folder):
+    # as 'ehst compare' leaves a controller stopped by an interlock: its folder and run.json,
+    # no entry in comparison.json
+    folder = tmp_path / "cmp"
+    comparison = json.loads((comparison_folder / "comparison.json").read_text())
+    for name in comparison:
+        (folder / name).mkdir(parents=True)
+        (folder / name / "run.json").write_bytes((comparison_folder / name / "run.json")
+                                                  .read_bytes())
+    tripped = json.loads((folder / "CosimGain" / "run.json").read_text())
+    tripped.update(status="interlock", interlock={"time": 0.59, "message": "tripped"})
+    (folder / "CosimGain" / "run.json").write_text(json.dumps(tripped))
+    (folder / "comparison.json").write_text(json.dumps({"CosimDelay": comparison["CosimDelay"]}))
+    report = build_report(folder)
+    failed = {(c.run, c.name) for c in report.checks if not c.passed}
+    assert failed == {("CosimGain", "run completed"), ("CosimGain", "interlocks")}
+    table = next(t for t in report.tables if t.title == "Table 3. Pose error (mm)")
+    assert [row[0] for row in table.rows] == ["CosimDelay"]
+
+
+def test_provenance_names_the_commit_of_a_git_checkout(comparison_folder):
+    repo = Path(__file__).resolve().parents[2]
+    if not (repo / ".git").exists():
+        pytest.skip(f"{repo} is not a git checkout: no commit to record")
+    head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True,
+                          text=True, check=True).stdout.strip()
+    outcome = json.loads((comparison_folder / "CosimDelay" / "run.json").read_text())
+    assert outcome["provenance"]["ehst_commit"].split("+")[0] == head
