@@ -192,3 +192,17 @@ def test_provenance_names_the_commit_of_a_git_checkout(comparison_folder):
                           text=True, check=True).stdout.strip()
     outcome = json.loads((comparison_folder / "CosimDelay" / "run.json").read_text())
     assert outcome["provenance"]["ehst_commit"].split("+")[0] == head
+
+
+def test_text_from_the_folder_is_escaped(tmp_path, run_folder):
+    # a scenario (or an FMU's warning) is untrusted text: shown as text, never as markup
+    folder = tmp_path / "hostile"
+    folder.mkdir()
+    outcome = json.loads((run_folder / "run.json").read_text())
+    outcome["provenance"]["scenario"]["text"] = "</pre><script>alert(1)</script>"
+    outcome["warnings"] = ['<img src="http://example.com/x.png">']
+    (folder / "run.json").write_text(json.dumps(outcome))
+    html = write_report(folder).read_text(encoding="utf-8")
+    page = parse_page(html)
+    assert not [tag for tag, _ in page.tags if tag in ("script", "img")]
+    assert "&lt;/pre&gt;&lt;script&gt;alert(1)&lt;/script&gt;" in html
