@@ -28,8 +28,8 @@ import numpy as np  # noqa: E402
 from cosim_testkit import build_test_fmus, write_scenario  # noqa: E402
 from master_overhead import SCENARIO as CHAIN  # noqa: E402
 
-from ehst.cosim import master as master_module  # noqa: E402
 from ehst.cosim import resolve_system, simulate  # noqa: E402
+from ehst.cosim import trip_hold as trip_hold_module  # noqa: E402
 from ehst.cosim.interlocks import Interlocks  # noqa: E402
 from ehst.cosim.plan import Plan  # noqa: E402
 from ehst.scenario import load_scenario  # noqa: E402
@@ -79,13 +79,13 @@ class _NoInterlocks:
 
 
 def per_step(system, csv: Path, stub: bool) -> float:
-    saved = master_module.Interlocks
+    saved = trip_hold_module.Interlocks
     if stub:
-        master_module.Interlocks = _NoInterlocks
+        trip_hold_module.Interlocks = _NoInterlocks
     try:
         runs = [simulate(system, csv_path=csv) for _ in range(5)]
     finally:
-        master_module.Interlocks = saved
+        trip_hold_module.Interlocks = saved
     assert all(r.complete for r in runs)
     assert all(np.array_equal(r.rows, runs[0].rows) for r in runs)
     return min(r.wall_time for r in runs) / STEPS, runs[0].rows

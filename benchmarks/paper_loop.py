@@ -113,7 +113,7 @@ class _TimedInstance(FmuInstance):
 def benchmark_plain(seconds: float, clock: str = "cpu") -> dict:
     """Benchmark 1 without the per-call clocks: the run as ``ehst run`` makes it.
 
-    The stepping loop is timed from the first progress report (after step 1) to the last."""
+    The stepping loop is timed from the first progress report (before step 1) to the last."""
     system = resolve_system(load_scenario(PAPER, [f"simulation.stop_time={seconds}"]))
     read = CLOCKS[clock]
     marks: list = []
@@ -121,8 +121,7 @@ def benchmark_plain(seconds: float, clock: str = "cpu") -> dict:
     result = simulate(system, progress=lambda done, total: marks.append(read()))
     cpu = time.process_time() - cpu_start
     result.raise_for_failure()
-    n = round(seconds / H)
-    loop = (marks[-1] - marks[0]) * n / (n - 1)  # marks: after step 1 and after step n
+    loop = marks[-1] - marks[0]  # marks: before step 1 and after step n
     total = result.wall_time if clock == "wall" else cpu
     return {"wall": result.wall_time, "cpu": cpu, "total": total, "loop": loop}
 

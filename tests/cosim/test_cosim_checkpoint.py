@@ -85,7 +85,7 @@ def test_a_resumed_run_keeps_the_interlock_hold_counter(scenario_file, tmp_path)
                        checkpoint_policy=policy)
     assert stopped.stopped_by == "test" and stopped.interlock is None
     checkpoint = latest_checkpoint(folder)
-    assert checkpoint.step == 10 and checkpoint.interlock_counts.max() > 0
+    assert checkpoint.step == 10 and checkpoint.parts["interlocks"]["counts"].max() > 0
     resumed = simulate(system, spool_dir=folder / "rows", resume=checkpoint)
     assert resumed.interlock is not None
     assert resumed.interlock.time == pytest.approx(expected_time, abs=1e-12)
@@ -130,7 +130,8 @@ def test_a_checkpoint_of_another_system_is_refused(scenario_file):
 
     system = resolve_system(load_scenario(scenario_file("delay_gain_integrator")))
     shape = Plan(system).values.shape
-    fits = Checkpoint(0, 0, 0, np.zeros(shape), (b"",) * len(system.components), {})
+    at_start = {"recorder": {"rows": np.array([0]), "csv_bytes": np.array([0])}}
+    fits = Checkpoint(0, np.zeros(shape), (b"",) * len(system.components), {}, at_start)
     for wrong in (dataclasses.replace(fits, states=fits.states[1:]),  # a component fewer
                   dataclasses.replace(fits, values=np.zeros(shape[0] + 1))):  # other buffer
         with pytest.raises(ValueError, match="the checkpoint does not fit this system"):

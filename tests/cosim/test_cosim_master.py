@@ -234,7 +234,7 @@ def test_the_failed_fmu_is_freed_without_terminate_the_others_terminated(run_sce
                                           (4, True)])
 def test_an_fmi_call_stops_the_run_from_discard_on_not_at_a_warning(status, stops):
     # fmi2OK 0, fmi2Warning 1, fmi2Discard 2, fmi2Error 3, fmi2Fatal 4
-    calls = [(lambda: 0, 0, "fmi2GetReal"), (lambda: status, 1, "fmi2SetReal")]
+    calls = [(lambda: 0, (), 0, "fmi2GetReal"), (lambda: status, (), 1, "fmi2SetReal")]
     if not stops:
         run_calls(calls)
         return

@@ -2,17 +2,17 @@
 
 A checkpoint taken at communication point ``t_k`` (before the FMUs step from it) holds
 every FMU's state serialised by ``fmi2SerializeFMUstate`` (after its step to ``t_k``), the
-master's state (``k``, the value buffer of connected outputs it holds, the interlocks' hold
-counters and onset readings) and the recorder's
-position (rows recorded, bytes of the CSV, rows of the spool), plus a fingerprint of what ran
-(scenario text, --set and --swap values, FMU files, step size, stop time) so that a resume of
-something else is refused.
+master's state (``k`` and the value buffer of connected outputs it holds) and the state of
+each step participant (:mod:`ehst.cosim.participants`: the recorder's position, i.e. rows
+recorded and bytes of the CSV; the interlocks' hold counters, onset readings and trip; the
+trip hold's progress), plus a fingerprint of what ran (scenario text, --set and --swap
+values, FMU files, step size, stop time) so that a resume of something else is refused.
 
 File: ``<folder>/checkpoint-<k>.npz`` (numpy's zip of arrays, read with
-``allow_pickle=False``): ``meta`` (UTF-8 JSON), ``values`` (float64), ``state<i>`` (uint8, the
-i-th component's serialised state), ``interlock_counts`` (int64) and ``interlock_onset``
-(float64; both absent in files written before they were kept: a resume from such a file starts
-the hold counters from 0). Written to a temporary name, fsynced, then renamed: a
+``allow_pickle=False``): ``meta`` (UTF-8 JSON: step, format, fingerprint), ``values``
+(float64), ``state<i>`` (uint8, the i-th component's serialised state) and
+``part.<key>.<name>`` (a participant's arrays). A file of another format (an older ehst's) is
+refused with one line. Written to a temporary name, fsynced, then renamed: a
 checkpoint file is complete or absent. The recorder's files are fsynced before it, so the rows
 it points to are on disk. Older checkpoint files are removed once the new one is in place.
 """
@@ -22,14 +22,14 @@ from __future__ import annotations
 import json
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..files import file_sha256
 
-FORMAT = 2  # 2: the value buffer laid out by ehst.cosim.plan.contiguous_layout
+FORMAT = 3  # 2: the value buffer laid out by contiguous_layout; 3: the participants' states
 _NAME = re.compile(r"^checkpoint-(\d+)\.npz$")
 
 
@@ -38,13 +38,20 @@ class Checkpoint:
     """The state of a run at communication point ``t_step``."""
 
     step: int  # k: the run goes on with communication point t_k
-    rows: int  # rows recorded before it (the spool holds exactly these)
-    csv_bytes: int  # length of results.csv holding exactly these rows (0: no CSV)
     values: np.ndarray  # the master's value buffer (connected and recorded scalars)
     states: tuple[bytes, ...]  # serialised FMU state, one per component in system order
     fingerprint: dict  # what ran (see fingerprint())
-    interlock_counts: np.ndarray | None = None  # Interlocks.state(): hold counters (n,)
-    interlock_onset: np.ndarray | None = None  # and onset readings (n, 8)
+    parts: dict = field(default_factory=dict)  # participant key -> its state() (arrays)
+
+    @property
+    def rows(self) -> int:
+        """Rows recorded before it (the spool holds exactly these)."""
+        return int(self.parts["recorder"]["rows"][0])
+
+    @property
+    def csv_bytes(self) -> int:
+        """Length of results.csv holding exactly these rows (0: no CSV)."""
+        return int(self.parts["recorder"]["csv_bytes"][0])
 
 
 @dataclass(frozen=True)
@@ -95,15 +102,14 @@ def write_checkpoint(folder: Path, checkpoint: Checkpoint) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     final = folder / f"checkpoint-{checkpoint.step:010d}.npz"
     partial = folder / f".checkpoint-{checkpoint.step:010d}.npz.part"
-    meta = {"step": checkpoint.step, "rows": checkpoint.rows,
-            "csv_bytes": checkpoint.csv_bytes, "fingerprint": checkpoint.fingerprint}
+    meta = {"step": checkpoint.step, "format": FORMAT, "fingerprint": checkpoint.fingerprint}
     arrays = {"meta": np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8),
               "values": np.asarray(checkpoint.values, dtype=float)}
     for i, state in enumerate(checkpoint.states):
         arrays[f"state{i}"] = np.frombuffer(state, dtype=np.uint8)
-    if checkpoint.interlock_counts is not None:
-        arrays["interlock_counts"] = np.asarray(checkpoint.interlock_counts, dtype=np.int64)
-        arrays["interlock_onset"] = np.asarray(checkpoint.interlock_onset, dtype=float)
+    for key, part in checkpoint.parts.items():
+        for name, array in part.items():
+            arrays[f"part.{key}.{name}"] = np.asarray(array)
     with open(partial, "wb") as handle:
         np.savez(handle, **arrays)
         handle.flush()
@@ -134,17 +140,28 @@ def read_checkpoint(path: Path) -> Checkpoint:
     try:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(bytes(data["meta"]).decode())
+            found = meta.get("format", meta["fingerprint"].get("format"))
+            if found != FORMAT:
+                raise _OtherFormat(f"{path}: a checkpoint of format {found}, written by another "
+                                   f"version of ehst: this one reads format {FORMAT} only")
             states = []
             while f"state{len(states)}" in data.files:
                 states.append(bytes(data[f"state{len(states)}"]))
-            values = np.array(data["values"])
-            kept = "interlock_counts" in data.files
-            counts = np.array(data["interlock_counts"]) if kept else None
-            onset = np.array(data["interlock_onset"]) if kept else None
-        return Checkpoint(int(meta["step"]), int(meta["rows"]), int(meta["csv_bytes"]), values,
-                          tuple(states), meta["fingerprint"], counts, onset)
-    except (OSError, KeyError, ValueError) as error:
+            parts: dict[str, dict[str, np.ndarray]] = {}
+            for name in data.files:
+                if name.startswith("part."):
+                    key, _, array = name[len("part."):].partition(".")
+                    parts.setdefault(key, {})[array] = np.array(data[name])
+            return Checkpoint(int(meta["step"]), np.array(data["values"]), tuple(states),
+                              meta["fingerprint"], parts)
+    except _OtherFormat:
+        raise
+    except (OSError, KeyError, ValueError, AttributeError) as error:
         raise ValueError(f"{path}: not a readable checkpoint ({error})") from None
+
+
+class _OtherFormat(ValueError):
+    """A checkpoint file of another format (its message is the whole story)."""
 
 
 def _fsync_folder(folder: Path) -> None:

@@ -1,62 +1,55 @@
 """Checkpoint taking and restoring inside a run: the FMUs' serialised states, the master's value
-buffer and the recorder's position (:mod:`ehst.cosim.checkpoint` writes and reads them)."""
+buffer and every step participant's state (:mod:`ehst.cosim.checkpoint` writes and reads
+them)."""
 
 from __future__ import annotations
 
-from fmpy.fmi1 import FMICallException
-
 from .checkpoint import Checkpoint, Checkpointing, write_checkpoint
 from .instance import FmuInstance
-from .interlocks import Interlocks
 from .plan import Plan
-from .stepping import StepFailed
+from .stepping import fmpy_call
 
 __all__ = ["CheckpointTaker", "restore"]
 
 
-def restore(instances: list[FmuInstance], plan: Plan, resume: Checkpoint,
-            interlocks: Interlocks | None = None) -> int:
+def restore(instances: list[FmuInstance], plan: Plan, resume: Checkpoint, participants) -> int:
     """Give every (initialised) FMU its checkpointed state, the master its value buffer and
-    ``interlocks`` their hold counters; return the step to go on from."""
+    each participant with a ``key`` its state; return the step to go on from."""
     if len(resume.states) != len(instances) or resume.values.shape != plan.values.shape:
         raise ValueError("the checkpoint does not fit this system")  # the fingerprint said so
     for inst, blob in zip(instances, resume.states, strict=True):
-        try:
-            state = inst.fmu.deSerializeFMUstate(blob)
-            inst.fmu.setFMUstate(state)
-            inst.fmu.freeFMUstate(state)
-        except FMICallException as error:
-            raise StepFailed(inst.index, "fmi2SetFMUstate", int(error.status),
-                              resume.step) from None
+        def put(fmu=inst.fmu, blob=blob):
+            state = fmu.deSerializeFMUstate(blob)
+            fmu.setFMUstate(state)
+            fmu.freeFMUstate(state)
+        fmpy_call(inst, "fmi2SetFMUstate", put, resume.step)
     plan.values[:] = resume.values
-    if interlocks is not None and resume.interlock_counts is not None:
-        interlocks.set_state(resume.interlock_counts, resume.interlock_onset)
+    for participant in participants:
+        if participant.key and participant.key in resume.parts:
+            participant.restore(resume.parts[participant.key])
     return resume.step
 
 
 class CheckpointTaker:
-    """``take(k)`` writes a checkpoint at communication point t_k, returns the next due k."""
+    """``taker(k)`` writes a checkpoint at communication point t_k (before the points' work),
+    asking each participant with a ``key`` for its ``state()``; it returns the next due k."""
 
-    def __init__(self, checkpointing: Checkpointing, instances, plan, recorder, start: int,
-                 interlocks: Interlocks | None = None):
-        self.checkpointing, self.instances = checkpointing, instances
-        self.plan, self.recorder, self.interlocks = plan, recorder, interlocks
+    def __init__(self, checkpointing: Checkpointing, instances, plan, participants,
+                 start: int):
+        self.checkpointing, self.instances, self.plan = checkpointing, instances, plan
+        self.participants = [p for p in participants if p.key]
         self.first_due = start + checkpointing.every_steps
 
     def __call__(self, k: int) -> int:
         states = []
         for inst in self.instances:
-            try:
-                state = inst.fmu.getFMUstate()
-                states.append(bytes(inst.fmu.serializeFMUstate(state)))
-                inst.fmu.freeFMUstate(state)
-            except FMICallException as error:
-                raise StepFailed(inst.index, "fmi2SerializeFMUstate", int(error.status),
-                                  k) from None
-        self.recorder.sync()
-        rows, csv_bytes = self.recorder.position()
-        counts, onset = (None, None) if self.interlocks is None else self.interlocks.state()
+            def take(fmu=inst.fmu):
+                state = fmu.getFMUstate()
+                states.append(bytes(fmu.serializeFMUstate(state)))
+                fmu.freeFMUstate(state)
+            fmpy_call(inst, "fmi2SerializeFMUstate", take, k)
+        parts = {p.key: p.state() for p in self.participants}
         write_checkpoint(self.checkpointing.folder,
-                         Checkpoint(k, rows, csv_bytes, self.plan.values.copy(), tuple(states),
-                                    self.checkpointing.fingerprint, counts, onset))
+                         Checkpoint(k, self.plan.values.copy(), tuple(states),
+                                    self.checkpointing.fingerprint, parts))
         return k + self.checkpointing.every_steps

@@ -46,11 +46,15 @@ a non-empty answer (e.g. ``"SIGTERM"``) ends the run there just as cleanly, with
 Interlocks (:mod:`ehst.cosim.interlocks`): at the same place, and at the last point, the values
 of ``t_k`` are checked against the scenario's ``[interlocks]`` and for non-finite values on
 connections; a trip ends the run there just as cleanly, with ``RunResult.interlock`` set.
+
+The recorder, the interlocks with the trip hold, the stop request, the progress report and the
+checkpoint taker are the run's step participants (:mod:`ehst.cosim.participants`): the loops
+of :mod:`ehst.cosim.stepping` call each through the same interface, and a checkpoint keeps the
+state of each.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import shutil
 import tempfile
 import time as _time
@@ -60,12 +64,13 @@ from pathlib import Path
 from .checkpoint import Checkpoint, Checkpointing
 from .checkpoint_taker import CheckpointTaker, restore
 from .instance import FmuInstance, LogMessage
-from .interlocks import Interlocks, InterlockTrip
+from .interlocks import InterlockTrip
+from .participants import Progress, StopRequest
 from .plan import Plan, plan_order
 from .recorder import Recorder
 from .result import RunFailure, RunResult
 from .spool import ColumnSpool, TemporaryFolder
-from .stepping import StepFailed, failure_of, initialize, run_gauss_seidel, run_jacobi
+from .stepping import Loop, StepFailed, failure_of, initialize, run_gauss_seidel, run_jacobi
 from .stopping import SignalStop
 from .system import System
 from .trip_hold import TripHold
@@ -123,78 +128,106 @@ def simulate(system: System, csv_path: Path | None = None,
         Under gauss-seidel, for a cycle of direct-feedthrough dependencies (before any FMU
         is instantiated).
     """
-    sim = system.scenario.simulation
-    t0, h, n_steps = sim.start_time, sim.step_size, sim.n_steps
-    interval = system.scenario.record.interval
-    every = 1 if interval is None else max(1, round(interval / h))
-    messages: list[LogMessage] = []
-    instances: list[FmuInstance] = []
-    recorder = None
-    started = _time.perf_counter()
-    done = start = 0
-    failure = None
-    plan = Plan(system)  # an algebraic loop is refused before any FMU is loaded
-    interlocks = Interlocks(system, plan)
-    owner = TemporaryFolder() if spool_dir is None else None
-    spool = Path(spool_dir) if spool_dir is not None else owner.path
-    workdir = tempfile.mkdtemp(prefix="ehst_cosim_")
+    run = _Run(system, spool_dir)  # an algebraic loop is refused before any FMU is loaded
     try:
-        unzipped: dict[Path, str] = {}
-        for index, comp in enumerate(system.components):
-            path = comp.interface.path
-            if path not in unzipped:
-                unzipped[path] = unpacked_fmu(path, f"{workdir}/{index}")
-            instances.append(FmuInstance(index, comp.name, comp.interface, unzipped[path],
-                                       messages))
-        plan.bind(instances)
-        hold = TripHold(system, plan, interlocks)
-        recorder = Recorder(plan.columns, spool, csv_path, flush_seconds, resume=None
-                            if resume is None else (resume.rows, resume.csv_bytes))
-        now = t0
-        try:
-            initialize(system, instances, plan, t0, sim.stop_time, messages)
-            start = 0 if resume is None else restore(instances, plan, resume, interlocks)
-            taker = None if checkpoint_policy is None else CheckpointTaker(
-                checkpoint_policy, instances, plan, recorder, start, interlocks)
-            run = run_jacobi if sim.algorithm == "jacobi" else run_gauss_seidel
-            interlock = (hold.check if hold.holding else interlocks.check
-                         if interlocks.watching else _never_at)
-            done = run(instances, plan, recorder, t0, h, n_steps, every, progress,
-                       interlock, stop or _never, start, taker)
-            if done == n_steps:
-                interlocks.check(n_steps)  # the last point, where no stop is asked
-        except StepFailed as failed:
-            done = failed.step
-            now = t0 + done * h
-            inst = instances[failed.instance]
-            inst.failed = True
-            inst.failed_status = failed.status
-            failure = failure_of(inst, failed, now, messages)
+        run.load()
+        run.step(csv_path, flush_seconds, progress, stop, checkpoint_policy, resume)
     except BaseException:
-        if owner is not None:
-            owner.remove()
+        if run.owner is not None:
+            run.owner.remove()
         raise
     finally:
+        run.close()
+    return run.result(stop)
+
+
+class _Run:
+    """One run of :func:`simulate`: its FMUs, its participants and what came of it."""
+
+    def __init__(self, system: System, spool_dir: Path | None):
+        self.system, self.sim = system, system.scenario.simulation
+        self.started = _time.perf_counter()
+        self.plan = Plan(system)
+        self.hold = TripHold(system, self.plan)
+        self.messages: list[LogMessage] = []
+        self.instances: list[FmuInstance] = []
+        self.recorder: Recorder | None = None
+        self.failure: RunFailure | None = None
+        self.done = self.start = 0
+        self.owner = TemporaryFolder() if spool_dir is None else None
+        self.spool = Path(spool_dir) if spool_dir is not None else self.owner.path
+        self.workdir = tempfile.mkdtemp(prefix="ehst_cosim_")
+
+    def load(self) -> None:
+        """Unpack and load every FMU (not instantiated yet) and bind the plan to them."""
+        unzipped: dict[Path, str] = {}
+        for index, comp in enumerate(self.system.components):
+            path = comp.interface.path
+            if path not in unzipped:
+                unzipped[path] = unpacked_fmu(path, f"{self.workdir}/{index}")
+            self.instances.append(FmuInstance(index, comp.name, comp.interface, unzipped[path],
+                                              self.messages))
+        overrides = {} if self.hold.after_read is None else {
+            self.hold.after_read: [self.hold.override]}
+        self.plan.bind(self.instances, overrides)
+
+    def step(self, csv_path, flush_seconds, progress, stop, policy: Checkpointing | None,
+             resume: Checkpoint | None) -> None:
+        """Initialize, restore a checkpoint if resuming, and step to the end (or a stop)."""
+        sim = self.sim
+        self.recorder = Recorder(self.plan.columns, self.spool, csv_path, flush_seconds,
+                                 resume=None if resume is None else (resume.rows,
+                                                                     resume.csv_bytes))
+        participants = [self.recorder, self.hold]
+        participants += [StopRequest(stop)] if stop is not None else []
+        participants += [Progress(progress, sim.n_steps)] if progress is not None else []
         try:
-            if recorder is not None:
-                recorder.close()
+            initialize(self.system, self.instances, self.plan, sim.start_time, sim.stop_time,
+                       self.messages)
+            if resume is not None:
+                self.start = restore(self.instances, self.plan, resume, participants)
+            taker = None if policy is None else CheckpointTaker(
+                policy, self.instances, self.plan, participants, self.start)
+            loop = Loop(self.instances, self.plan, self.recorder, sim.start_time,
+                        sim.step_size, sim.n_steps, self.every(),
+                        tuple(p.at_point for p in participants if p.checks), taker)
+            run = run_jacobi if sim.algorithm == "jacobi" else run_gauss_seidel
+            self.done = run(loop, self.start)
+            if self.done == sim.n_steps:
+                for participant in participants:
+                    participant.at_end(self.done)
+        except StepFailed as failed:
+            self.done = failed.step
+            inst = self.instances[failed.instance]
+            inst.failed, inst.failed_status = True, failed.status
+            self.failure = failure_of(inst, failed, sim.start_time + self.done * sim.step_size,
+                                      self.messages)
+
+    def every(self) -> int:
+        """Steps between two recorded rows."""
+        interval = self.system.scenario.record.interval
+        return 1 if interval is None else max(1, round(interval / self.sim.step_size))
+
+    def close(self) -> None:
+        """Close the recorder, free every FMU, remove the unpacked copies."""
+        try:
+            if self.recorder is not None:
+                self.recorder.close()
         finally:
-            for inst in reversed(instances):
+            for inst in reversed(self.instances):
                 inst.free()
-            shutil.rmtree(workdir, ignore_errors=True)
-    rows = ColumnSpool(spool, 1 + len(plan.columns), recorder.count, owner)
-    trip = interlocks.trip if failure is None else None
-    if trip is not None and hold.active:
-        trip = dataclasses.replace(trip, action=hold.note())
-    stopped_by = ((stop() or "stop requested") if failure is None and trip is None
-                  and done < n_steps else None)
-    return RunResult(plan.columns, rows, done, _time.perf_counter() - started, failure,
-                     tuple(messages), stopped_by, trip, steps_run=done - start)
+            shutil.rmtree(self.workdir, ignore_errors=True)
 
-
-def _never() -> None:
-    return None
-
-
-def _never_at(k: int) -> None:
-    return None
+    def result(self, stop) -> RunResult:
+        """The run's rows (read lazily from the spool) and outcome."""
+        rows = ColumnSpool(self.spool, 1 + len(self.plan.columns), self.recorder.count,
+                           self.owner)
+        early = self.done < self.sim.n_steps
+        trip = None if self.failure is not None or early and self.hold.interrupted(
+            self.done) else self.hold.trip
+        stopped = self.failure is None and trip is None and early
+        stopped_by = ((stop() if stop is not None else None) or "stop requested") if stopped \
+            else None
+        return RunResult(self.plan.columns, rows, self.done, _time.perf_counter() - self.started,
+                         self.failure, tuple(self.messages), stopped_by, trip,
+                         steps_run=self.done - self.start)

@@ -51,12 +51,16 @@ class Plan:
                                       for vr in r.vrs], dtype=np.intp)
         self.columns = tuple(c for r in system.recorded for c in r.columns)
 
-    def bind(self, instances: list[FmuInstance]) -> None:
-        """Make the merged FMI calls on the instantiated FMUs."""
+    def bind(self, instances: list[FmuInstance], after_read: dict | None = None) -> None:
+        """Make the merged FMI calls on the instantiated FMUs. ``after_read`` maps a component
+        index to the callables (returning 0, an FMI status) called right after each read of
+        its outputs: a step participant's ``override`` (:mod:`ehst.cosim.participants`)."""
         self.instances = instances
-        self.propagate = self._calls(self.order)
-        self.jacobi_transfer = self._calls(
-            [(c, vr, "out") for c, vr in self.outputs] + [(c, vr, "in") for c, vr in self.inputs])
+        after_read = after_read or {}
+        self.propagate = _with_overrides(self._calls(self.order), after_read)
+        self.jacobi_transfer = _with_overrides(self._calls(
+            [(c, vr, "out") for c, vr in self.outputs] + [(c, vr, "in") for c, vr in self.inputs]),
+            after_read)
         self.record_extra = self._calls([(c, vr, "extra") for c, vr in self.extra])
 
     def _order(self) -> list:
@@ -108,6 +112,16 @@ class Plan:
         fn = inst.set_real if write else inst.get_real
         name = "fmi2SetReal" if write else "fmi2GetReal"
         return _make_call(fn, inst, vrs, self.values, index, write), inst.index, name
+
+
+def _with_overrides(calls: list, after_read: dict) -> list:
+    """``calls`` with the overrides of ``after_read`` after each read of their component."""
+    out = []
+    for call in calls:
+        out.append(call)
+        if call[2] == "fmi2GetReal":
+            out += [(override, call[1], "override") for override in after_read.get(call[1], ())]
+    return out
 
 
 def _make_call(fn, inst: FmuInstance, vrs: np.ndarray, values: np.ndarray, index: np.ndarray,

@@ -20,14 +20,19 @@ from pathlib import Path
 
 import numpy as np
 
+from .participants import Participant
 from .spool import SpoolWriter
 
 CSV_FORMAT = "%.15g"
 CHUNK_ROWS = 4096  # rows buffered in memory (paper scenario: 43 columns -> 1.4 MB)
 
 
-class Recorder:
+class Recorder(Participant):
     """Rows of ``time`` + ``columns``, streamed to ``spool_dir`` and optionally a CSV.
+
+    A step participant whose rows the loops append; its checkpoint state is its position
+    (:meth:`state`), which a resumed run's recorder gets as ``resume`` when it is made (it
+    cuts the CSV and the spool back to it before anything is written).
 
     Parameters
     ----------
@@ -125,6 +130,14 @@ class Recorder:
         """``(rows, csv_bytes)`` after a :meth:`flush`: where a checkpoint cuts back to."""
         self.flush()
         return self.count, (self._file.tell() if self._file is not None else 0)
+
+    key = "recorder"
+
+    def state(self) -> dict[str, np.ndarray]:
+        """``rows`` and ``csv_bytes`` (one integer each), made durable on disk first."""
+        self.sync()
+        rows, csv_bytes = self.position()
+        return {"rows": np.array([rows]), "csv_bytes": np.array([csv_bytes])}
 
     def sync(self) -> None:
         """Flush, then make the CSV and the spool durable on disk (``fsync``)."""

@@ -1,88 +1,99 @@
-"""What the master does after a trip with ``[interlocks] on_trip = "hold"``: like a lab's
-controller on a fault, it does not drop the table but brings its reference to rest.
+"""The interlocks as a step participant, with what the master does after a trip with
+``[interlocks] on_trip = "hold"``: like a lab's controller on a fault, it does not drop the
+table but brings its reference to rest.
 
-From the communication point ``t_trip`` of the trip, the [metrics] reference pose and, if its
-component outputs them, ``vel_ref``, ``acc_ref`` and ``jerk_ref`` (the Reference FMU does) are
-replaced in the master's value buffer, after each read of that component, by the quintic of
+From the communication point ``t_trip`` of the trip, the [metrics] reference pose and the
+rates of it its component outputs (``vel_ref``, ``acc_ref`` and ``jerk_ref``, as the Reference
+FMU does) are replaced in the
+master's value buffer, after each read of that component, by the quintic of
 :func:`ehst.control.rest_ramp.rest_ramp`: from the reference's pose, velocity and acceleration
 at ``t_trip`` to rest at its pose at ``t_trip``, over ``ramp_time``; then held there for
 ``settle_time``; then the run ends (with the trip as its outcome). The controller, the plant
 and every other FMU go on as before, so the table follows the held reference. A non-finite
 value on a connection while holding ends the run at once.
+
+A stop request inside the hold (SIGINT, SIGTERM) ends the run as interrupted, not tripped. The
+hold's state (whether it holds, from which step, from which reference values) and the
+interlocks' (hold counters, the trip) go into a checkpoint, so a run resumed inside a hold
+holds as the uninterrupted run did and ends with its trip.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 
 import numpy as np
 
 from ..control.rest_ramp import rest_ramp
-from .interlocks import Interlocks
+from .interlocks import Interlocks, InterlockTrip
+from .participants import Participant
 from .plan import Plan
 from .system import HOLD_RATES, System
 
 __all__ = ["TripHold"]
 
 
-class TripHold:
+class TripHold(Participant):
     """The interlock check of the loops, with the hold after a trip (see module docstring).
 
-    ``check(k)`` is :meth:`Interlocks.check` until a trip; with ``on_trip = "hold"`` it then
-    starts the hold and answers None until the hold is over. Build it after
-    ``plan.bind(instances)``: it adds its overrides to the plan's calls.
+    ``at_point(k)`` is :meth:`Interlocks.check` until a trip; with ``on_trip = "hold"`` it
+    then starts the hold and answers None until the hold is over. ``after_read`` is the
+    reference's component when holding (its outputs are overridden after each read).
     """
 
-    def __init__(self, system: System, plan: Plan, interlocks: Interlocks):
+    key = "interlocks"
+
+    def __init__(self, system: System, plan: Plan):
         spec = system.scenario.interlocks
-        self.interlocks = interlocks
+        self.interlocks = interlocks = Interlocks(system, plan)
         self.holding = spec.enabled and spec.on_trip == "hold"
+        self.checks = self.holding or interlocks.watching
         self.active = False
-        self.end_step = -1
-        self.held_pose: np.ndarray | None = None
+        self.end_step = self._begun = -1
         self.diverged_at: float | None = None
-        if not self.holding:
-            return
+        self._values = plan.values
+        self._start = np.zeros((3, 6))  # pose, velocity, acceleration at the trip
+        self._now = 0.0  # the ramp time of the next point
         sim = system.scenario.simulation
         self._t0, self._h = sim.start_time, sim.step_size
+        if not self.holding:
+            self.at_point = interlocks.check  # nothing else to do at a point
+            return
         self._ramp, self._duration = spec.ramp_time, spec.ramp_time + spec.settle_time
-        ref = system.scenario.metrics.reference_pose
-        component = system.index(ref.component)
-        names = [str(ref)] + [f"{ref.component}.{n}" for n in HOLD_RATES]
-        watched = {w.ref for w in system.watched}
-        # kind 0 pose, 1 velocity, 2 acceleration, 3 jerk: the rows of rest_ramp
-        self._kinds = [kind for kind, name in enumerate(names) if name in watched]
-        self._slots = np.array([[plan.slot[(component, vr)] for vr in
-                                 system.watched_of(names[kind]).vrs]
-                                for kind in self._kinds], dtype=np.intp)  # (1..4, 6)
-        self._values = plan.values
-        self._start = np.zeros((3, 6))
-        self._now = 0.0
-        plan.propagate = self._with_overrides(plan.propagate, component)
-        plan.jacobi_transfer = self._with_overrides(plan.jacobi_transfer, component)
+        self.after_read, self._kinds, self._slots = _held_slots(system, plan)
 
-    def _with_overrides(self, calls, component: int):
-        out = []
-        for call in calls:
-            out.append(call)
-            if call[1] == component and call[2] == "fmi2GetReal":
-                out.append((self._override, component, "hold"))
-        return out
+    @property
+    def trip(self) -> InterlockTrip | None:
+        """The trip, with what the hold did after it (None if none tripped)."""
+        trip = self.interlocks.trip
+        if trip is None or not self.active:
+            return trip
+        return dataclasses.replace(trip, action=self.note())
 
-    def _override(self) -> int:
+    def interrupted(self, k: int) -> bool:
+        """True if a run that ended at step ``k`` was stopped inside its hold (by a stop
+        request): it is an interrupted run, whose resume goes on holding, and its trip the
+        outcome of the run that ends the hold."""
+        return self.active and self.diverged_at is None and k < self.end_step
+
+    def at_end(self, k: int) -> None:
+        self.interlocks.check(k)  # the last point, where no stop is asked
+
+    def override(self) -> int:
+        """After a read of the reference's outputs: the ramp's values in their place."""
         if self.active:
-            k_time = self._now
             ramp = rest_ramp(self._start[0], self._start[1], self._start[2], self._start[0],
-                             self._ramp, k_time)
+                             self._ramp, self._now)
             self._values[self._slots] = ramp[self._kinds]
         return 0
 
-    def check(self, k: int) -> str | None:
+    def at_point(self, k: int) -> str | None:
         """The reason to end the run at step ``k`` (``'interlock'``), or None."""
         if not self.active:
             reason = self.interlocks.check(k)
-            if reason is None or not self.holding or self.interlocks.trip.interlock == \
-                    "non_finite":
+            if reason is None or self.interlocks.trip.interlock == "non_finite":
                 return reason
             self._begin(k)
             return None
@@ -91,7 +102,7 @@ class TripHold:
             return "interlock"
         if k >= self.end_step:
             return "interlock"
-        self._now = (k + 1 - self._begun) * self._h  # the ramp time of the next point
+        self._now = (k + 1 - self._begun) * self._h
         return None
 
     def _begin(self, k: int) -> None:
@@ -100,11 +111,30 @@ class TripHold:
         for row, kind in zip(rows, self._kinds, strict=True):
             if kind < 3:
                 self._start[kind] = row
-        self.held_pose = rows[0].copy()
         self.active = True
         self._begun = k
         self._now = self._h
         self.end_step = k + max(1, math.ceil(self._duration / self._h - 1e-9))
+
+    def state(self) -> dict[str, np.ndarray]:
+        counts, onset = self.interlocks.state()
+        trip = self.interlocks.trip
+        text = "" if trip is None else json.dumps(dataclasses.asdict(trip))
+        return {"counts": counts, "onset": onset,
+                "trip": np.frombuffer(text.encode(), dtype=np.uint8),
+                "hold": np.array([self.active, self._begun, self.end_step, self._now]),
+                "hold_start": self._start.copy()}
+
+    def restore(self, state: dict[str, np.ndarray]) -> None:
+        self.interlocks.set_state(state["counts"], state["onset"])
+        text = bytes(state["trip"]).decode()
+        self.interlocks.trip = InterlockTrip(**json.loads(text)) if text else None
+        active, begun, end_step, now = state["hold"]
+        if active and not self.holding:
+            raise ValueError("the checkpoint holds after a trip: this run does not hold")
+        self.active, self._begun, self.end_step = bool(active), int(begun), int(end_step)
+        self._now = float(now)
+        self._start[:] = state["hold_start"]
 
     def note(self) -> str:
         """What the hold did, for the trip message ('' if it did not hold)."""
@@ -115,3 +145,16 @@ class TripHold:
                     f"{self.diverged_at:.6g} s ended the run")
         return (f"held: the reference brought to rest at its pose at the trip over "
                 f"{self._ramp:g} s, then held to t = {self._t0 + self.end_step * self._h:.6g} s")
+
+
+def _held_slots(system: System, plan: Plan) -> tuple[int, list[int], np.ndarray]:
+    """(the reference's component, the kinds held: 0 pose, 1 velocity, 2 acceleration,
+    3 jerk, the rows of rest_ramp; their value-buffer slots (kinds, 6))."""
+    ref = system.scenario.metrics.reference_pose
+    component = system.index(ref.component)
+    names = [str(ref)] + [f"{ref.component}.{n}" for n in HOLD_RATES]
+    watched = {w.ref for w in system.watched}
+    kinds = [kind for kind, name in enumerate(names) if name in watched]
+    slots = np.array([[plan.slot[(component, vr)] for vr in system.watched_of(names[kind]).vrs]
+                      for kind in kinds], dtype=np.intp)
+    return component, kinds, slots
