@@ -10,5 +10,3 @@ for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_name, "1")
 
 __version__ = "0.1.0"
-
-from . import sweep  # noqa: E402,F401  - ehst.sweep(...) runs a parameter sweep (Dask)
