@@ -278,7 +278,7 @@ def export_fmu(scenario: Scenario, out_path, expose=(), sequential: bool = True,
     Parameters
     ----------
     scenario : Scenario
-        As loaded by :func:`ehst.cosim.load_scenario` (overrides applied).
+        As loaded by :func:`ehst.scenario.load_scenario` (overrides applied).
     out_path : str or Path
         The ``.fmu`` to write (its folder is created).
     expose : iterable of str
@@ -305,44 +305,12 @@ def export_fmu(scenario: Scenario, out_path, expose=(), sequential: bool = True,
     level = toolbox_log.level
     toolbox_log.setLevel(logging.CRITICAL)  # the split instances leave inputs unconnected
     try:
-        files = {}
-        for inst in plan.instances:
-            comp = system.components[inst.component]
-            if comp.name not in files:
-                files[comp.name] = f"{comp.name}.fmu"
-                shutil.copyfile(comp.interface.path, staging / files[comp.name])
+        files = _staged_fmus(system, plan, staging)
         identifier = _identifier(out_path.stem)
         container = FMUContainer(identifier, staging, fmi_version=2)
         sim = scenario.simulation
         container.start_time, container.stop_time = sim.start_time, sim.stop_time
-        by_comp: dict[int, list[Instance]] = {}
-        for inst in plan.instances:
-            comp = system.components[inst.component]
-            container.get_fmu(files[comp.name], f"{inst.name}.fmu")
-            by_comp.setdefault(inst.component, []).append(inst)
-        owner_out = {(i.component, vr): i for i in plan.instances for vr in i.outputs}
-        owner_in = {(i.component, vr): i for i in plan.instances for vr in i.inputs}
-        for link in system.links:
-            for s, t in zip(link.source_vrs, link.target_vrs, strict=True):
-                a, b = owner_out[(link.source, s)], owner_in[(link.target, t)]
-                container.add_link(f"{a.name}.fmu", system.scalar_name(link.source, s)
-                                   .split(".", 1)[1], f"{b.name}.fmu",
-                                   system.scalar_name(link.target, t).split(".", 1)[1])
-        for link in container.links.values():  # their locals would take the outputs' names
-            link.name = f"links.{link.name}"
-        for c, vr, name in plan.outputs:
-            inst = owner_out[(c, vr)]
-            container.add_output(f"{inst.name}.fmu", name.split(".", 1)[1], name)
-        for c, scalar, name in exposed:
-            for inst in by_comp[c]:
-                container.add_input(name, f"{inst.name}.fmu", scalar)
-        for c, comp in enumerate(system.components):
-            for assignment in comp.parameters:
-                port = comp.interface.port(assignment.name)
-                for scalar, value in zip(port.scalars, assignment.values, strict=True):
-                    text = _start_text(value, assignment.type)
-                    for inst in by_comp[c]:  # an exposed parameter: the container's start
-                        container.add_start_value(f"{inst.name}.fmu", scalar.name, text)
+        _wire(container, system, plan, exposed, files)
         built = staging / f"{identifier}.fmu"
         container.make_fmu(built.name, sim.step_size, sequential=sequential)
         units = {name: unit_of(system, c, vr) for c, vr, name in plan.outputs}
@@ -356,6 +324,49 @@ def export_fmu(scenario: Scenario, out_path, expose=(), sequential: bool = True,
         toolbox_log.setLevel(level)
         shutil.rmtree(staging, ignore_errors=True)
     return plan
+
+
+def _staged_fmus(system: System, plan: ContainerPlan, staging: Path) -> dict[str, str]:
+    """Copy each component's FMU into ``staging`` once: component name -> file name."""
+    files = {}
+    for inst in plan.instances:
+        comp = system.components[inst.component]
+        if comp.name not in files:
+            files[comp.name] = f"{comp.name}.fmu"
+            shutil.copyfile(comp.interface.path, staging / files[comp.name])
+    return files
+
+
+def _wire(container, system: System, plan: ContainerPlan, exposed, files: dict) -> None:
+    """Give ``container`` its instances, links, outputs, exposed inputs and start values."""
+    by_comp: dict[int, list[Instance]] = {}
+    for inst in plan.instances:
+        comp = system.components[inst.component]
+        container.get_fmu(files[comp.name], f"{inst.name}.fmu")
+        by_comp.setdefault(inst.component, []).append(inst)
+    owner_out = {(i.component, vr): i for i in plan.instances for vr in i.outputs}
+    owner_in = {(i.component, vr): i for i in plan.instances for vr in i.inputs}
+    for link in system.links:
+        for s, t in zip(link.source_vrs, link.target_vrs, strict=True):
+            a, b = owner_out[(link.source, s)], owner_in[(link.target, t)]
+            container.add_link(f"{a.name}.fmu", system.scalar_name(link.source, s)
+                               .split(".", 1)[1], f"{b.name}.fmu",
+                               system.scalar_name(link.target, t).split(".", 1)[1])
+    for link in container.links.values():  # their locals would take the outputs' names
+        link.name = f"links.{link.name}"
+    for c, vr, name in plan.outputs:
+        inst = owner_out[(c, vr)]
+        container.add_output(f"{inst.name}.fmu", name.split(".", 1)[1], name)
+    for c, scalar, name in exposed:
+        for inst in by_comp[c]:
+            container.add_input(name, f"{inst.name}.fmu", scalar)
+    for c, comp in enumerate(system.components):
+        for assignment in comp.parameters:
+            port = comp.interface.port(assignment.name)
+            for scalar, value in zip(port.scalars, assignment.values, strict=True):
+                text = _start_text(value, assignment.type)
+                for inst in by_comp[c]:  # an exposed parameter: the container's start
+                    container.add_start_value(f"{inst.name}.fmu", scalar.name, text)
 
 
 def _identifier(stem: str) -> str:

@@ -12,6 +12,9 @@ Modules: ``spec`` (options, distributions, the run table), ``runner`` (one run i
 ``robustness`` (the robustness study's plot and table).
 """
 
+import sys as _sys
+import types as _types
+
 from .engine import check_runs, sweep
 from .spec import Distribution, RunSpec, SweepError, parse_distribution, run_table
 from .table import SweepTable, read_csv
@@ -19,3 +22,13 @@ from .table import SweepTable, read_csv
 __all__ = ["Distribution", "RunSpec", "SweepError", "SweepTable", "check_runs",
            "parse_distribution", "read_csv", "run_table", "sweep"]
 
+
+class _CallableModule(_types.ModuleType):
+    """Lets ``ehst.sweep(...)`` (after ``import ehst.sweep``) call :func:`sweep` while
+    ``ehst.sweep`` stays this package."""
+
+    def __call__(self, *args, **kwargs):
+        return sweep(*args, **kwargs)
+
+
+_sys.modules[__name__].__class__ = _CallableModule

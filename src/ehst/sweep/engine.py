@@ -4,6 +4,7 @@ Dask cluster given its scheduler address."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -78,43 +79,76 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
         Before any run: malformed option, empty value list, malformed distribution, unknown
         component or parameter, a value the FMU refuses, unreachable scheduler.
     """
-    scenario = Path(scenario).resolve()
-    out = Path(out)
+    scenario, out, overrides = Path(scenario).resolve(), Path(out), tuple(overrides)
+    dims = _dimensions(params, swaps, vary, workers, scheduler)  # grid, alternatives, dists
+    pins, runs = _pinned_runs(scenario, overrides, *dims, samples, seed, scheduler is None)
+    header = {"scenario": str(scenario), "overrides": list(overrides), **_dimensions_json(
+        *dims, samples, seed), "engine": _engine_json(scheduler, workers), "fmus": _pins_json(pins)}
+    names = _param_names(*dims)
+    with _client(scheduler, workers, connect_timeout) as client:
+        rows = _execute(client, scenario, overrides, runs, out, keep_results, progress, pins,
+                        lambda rows: _write(out, header, names, rows))
+    return _write(out, header, names, rows)
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int, timeout: float):
+    """A Dask client (None: the runs go in this process), closed (with an own cluster) after."""
+    client = _connect(scheduler, workers, timeout) if (scheduler or workers) else None
+    try:
+        yield client
+    finally:
+        if client is not None:
+            _close(client, own_cluster=scheduler is None)
+
+
+def _dimensions(params, swaps, vary, workers, scheduler) -> tuple[list, list, list]:
+    """The grid (name, values), the FMU alternatives (component, FMUs: paths made absolute)
+    and the distributions (name, Distribution) of ``sweep``'s options (SweepError if one, or
+    ``workers``, is malformed)."""
+    if workers < 0 or (scheduler is None and not isinstance(workers, int)):
+        raise SweepError(f"--workers: expected a number of processes >= 0, got {workers}")
     grid = [parse_param(p) if isinstance(p, str) else (p[0], tuple(p[1])) for p in params]
     alternatives = [parse_swap_values(s) if isinstance(s, str) else (s[0], tuple(s[1]))
                     for s in swaps]
     alternatives = [(c, tuple(_absolute_fmu(f) for f in fmus)) for c, fmus in alternatives]
     dists = [parse_vary(v) if isinstance(v, str) else tuple(v) for v in vary]
-    if workers < 0 or (scheduler is None and not isinstance(workers, int)):
-        raise SweepError(f"--workers: expected a number of processes >= 0, got {workers}")
-    overrides = tuple(overrides)
-    # on this machine every run uses FMU files built once here, before the first run: workers
-    # never build (two builds of one FMU at once race), a source edit during a long sweep
-    # cannot mix FMU versions, and a run is "finished" only for the same FMU files (they are
-    # in the run keys); a remote cluster's workers resolve their own built-in FMUs
-    pins = {} if scheduler else pinned_fmus(scenario, overrides, alternatives)
+    return grid, alternatives, dists
+
+
+def _param_names(grid, alternatives, dists) -> list[str]:
+    """The columns of the swept values in sweep.csv."""
+    return [f"{c}.fmu" for c, _ in alternatives] + [n for n, _ in grid] + [n for n, _ in dists]
+
+
+def _engine_json(scheduler: str | None, workers: int) -> dict:
+    return ({"scheduler": scheduler} if scheduler else
+            {"local_workers": workers} if workers else {"in_process": True})
+
+
+def _pins_json(pins: dict) -> dict:
+    return {f"{c}={name}": path for (c, name), path in pins.items()}
+
+
+def _dimensions_json(grid, alternatives, dists, samples, seed) -> dict:
+    return {"grid": {n: list(v) for n, v in grid},
+            "swaps": {c: list(f) for c, f in alternatives},
+            "vary": {n: str(d) for n, d in dists}, "samples": samples, "seed": seed}
+
+
+def _pinned_runs(scenario: Path, overrides, grid, alternatives, dists, samples, seed,
+                 local: bool) -> tuple[dict, list[RunSpec]]:
+    """The FMU files pinned for a local sweep and the checked run table.
+
+    On this machine every run uses FMU files built once here, before the first run: workers
+    never build (two builds of one FMU at once race), a source edit during a long sweep
+    cannot mix FMU versions, and a run is "finished" only for the same FMU files (they are
+    in the run keys); a remote cluster's workers resolve their own built-in FMUs."""
+    pins = pinned_fmus(scenario, overrides, alternatives) if local else {}
     fingerprint = _fingerprint(scenario, overrides, sorted(pins.values()))
     runs = run_table(grid, alternatives, dists, samples, seed, fingerprint)
     check_runs(scenario, overrides, runs, grid, alternatives, dists)
-    param_names = [f"{c}.fmu" for c, _ in alternatives] + [n for n, _ in grid] + [
-        n for n, _ in dists]
-    header = {
-        "scenario": str(scenario), "overrides": list(overrides),
-        "grid": {n: list(v) for n, v in grid}, "swaps": {c: list(f) for c, f in alternatives},
-        "vary": {n: str(d) for n, d in dists}, "samples": samples, "seed": seed,
-        "engine": ({"scheduler": scheduler} if scheduler else
-                   {"local_workers": workers} if workers else {"in_process": True}),
-    }
-    client = _connect(scheduler, workers, connect_timeout) if (scheduler or workers) else None
-    header["fmus"] = {f"{c}={name}": path for (c, name), path in pins.items()}
-    out.mkdir(parents=True, exist_ok=True)
-    try:
-        rows = _execute(client, scenario, overrides, runs, out, keep_results, progress, pins,
-                        lambda rows: _write(out, header, param_names, rows))
-    finally:
-        if client is not None:
-            _close(client, own_cluster=scheduler is None)
-    return _write(out, header, param_names, rows)
+    return pins, runs
 
 
 def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> None:
@@ -178,6 +212,7 @@ def _swaps_for(run: RunSpec, pins: dict) -> list:
 
 def _execute(client, scenario, overrides, runs: list[RunSpec], out: Path, keep_results,
              progress, pins, checkpoint) -> list[dict]:
+    out.mkdir(parents=True, exist_ok=True)
     rows: dict[int, dict] = {}
     pending = []
     for run in runs:
