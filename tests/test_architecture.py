@@ -20,12 +20,14 @@ def modules(src: Path = SRC) -> dict[str, Path]:
     return found
 
 
-def module_level_imports(name: str, path: Path, known) -> set[str]:
-    """The ehst modules ``name`` imports at module level (``from pkg import sub`` counts as
-    ``pkg.sub`` when that is a module; the parents a dotted import runs are not counted)."""
+def module_level_imports(name: str, path: Path, known, everywhere: bool = False) -> set[str]:
+    """The ehst modules ``name`` imports at module level (``everywhere``: inside functions
+    too; ``from pkg import sub`` counts as ``pkg.sub`` when that is a module; the parents a
+    dotted import runs are not counted)."""
     package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     targets = set()
-    for node in ast.parse(path.read_text(encoding="utf-8")).body:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    for node in ast.walk(tree) if everywhere else tree.body:
         if isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
@@ -150,24 +152,6 @@ def layer_of(module: str, table) -> str | None:
     return next((layer for layer, (names, _) in table.items() if first in names), None)
 
 
-def all_imports(name: str, path: Path, known) -> set[str]:
-    """The ehst modules ``name`` imports anywhere (module level or inside a function)."""
-    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
-    targets = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                parts = package.split(".")
-                parts = parts[: len(parts) - node.level + 1]
-                base = ".".join(parts + ([base] if base else []))
-            targets |= {f"{base}.{a.name}" if f"{base}.{a.name}" in known else base
-                        for a in node.names}
-        elif isinstance(node, ast.Import):
-            targets |= {a.name for a in node.names}
-    return {t for t in targets if t in known and t != name and not name.startswith(t + ".")}
-
-
 def _allowed_text(may: dict) -> str:
     return ", ".join(f"{k} ({', '.join(sorted(v))})" if v else k for k, v in may.items()) or \
         "nothing"
@@ -183,7 +167,7 @@ def layer_violations(src: Path = SRC, text: str | None = None) -> list[str]:
             bad.append(f"{name}: in no layer of docs/architecture.md")
             continue
         may = table[layer][1]
-        for target in sorted(all_imports(name, path, known)):
+        for target in sorted(module_level_imports(name, path, known, everywhere=True)):
             other = layer_of(target, table)
             if other == layer or "*" in may:
                 continue

@@ -3,11 +3,17 @@ cli_kit) and the paper loop stepped by hand."""
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import subprocess
+import time
+
 from cli_kit import REPO, child_env, ehst_command, run_ehst
 from fmu_harness import FmuHarness
 
 __all__ = ["H", "PAPER_REFERENCE", "PAPER_SCENARIO", "REPO", "HandWiredLoop", "child_env",
-           "ehst_command", "run_ehst"]
+           "ehst_command", "latest_checkpoint_step", "reaped", "run_ehst",
+           "signal_after_checkpoint"]
 
 PAPER_SCENARIO = REPO / "scenarios" / "paper_random.toml"
 
@@ -73,3 +79,47 @@ class HandWiredLoop:
     def close(self) -> None:
         for fmu in self.fmus.values():
             fmu.close()
+
+
+def latest_checkpoint_step(folder) -> int:
+    """The step of the newest checkpoint file in ``folder`` (-1: none yet)."""
+    return max((int(p.stem.split("-")[1]) for p in folder.glob("checkpoint-*.npz")), default=-1)
+
+
+def signal_after_checkpoint(argv, out, number, after_step, while_writing=None,
+                            timeout: float = 300.0):
+    """Start ``ehst ARGV`` (writing ``out``), send it signal ``number`` once the checkpoint at
+    ``after_step`` (or a later one) exists; (exit code, stderr) once it has ended.
+
+    ``while_writing(pid)``, if given, is called once the first checkpoint exists, with the run
+    held still by SIGSTOP (it keeps its lock and its files), and the run then goes on.
+    """
+    child = subprocess.Popen(ehst_command(*argv), cwd=REPO, env=child_env(),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    with reaped(child):
+        deadline = time.monotonic() + timeout
+        while latest_checkpoint_step(out / "checkpoints") < after_step:
+            assert child.poll() is None, child.communicate()[1]
+            assert time.monotonic() < deadline, f"no checkpoint at step {after_step} in time"
+            if while_writing is not None and latest_checkpoint_step(out / "checkpoints") >= 0:
+                child.send_signal(signal.SIGSTOP)
+                try:
+                    while_writing(child.pid)
+                finally:
+                    child.send_signal(signal.SIGCONT)
+                while_writing = None
+            time.sleep(0.01)
+        child.send_signal(number)
+        _, stderr = child.communicate(timeout=120)
+    return child.returncode, stderr
+
+
+@contextlib.contextmanager
+def reaped(child: subprocess.Popen):
+    """Kill and reap ``child`` if it is still running when the block ends (a failed test)."""
+    try:
+        yield child
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.communicate()

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 import pytest
-from reliability_kit import PAPER_SCENARIO, REPO, child_env, ehst_command
+from reliability_kit import PAPER_SCENARIO, REPO, child_env, ehst_command, reaped
 
 STEP = 0.0005  # s, the scenario's step_size
 ROWS_BEFORE_SIGNAL = 3  # data rows seen in the CSV before signalling: the loop is running
@@ -46,14 +46,10 @@ def test_signal_stops_the_run_cleanly(tmp_path, number):
         ehst_command("run", str(PAPER_SCENARIO), "--out", str(out),
                      "--set", "simulation.stop_time=60.0"),
         cwd=REPO, env=child_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
+    with reaped(child):
         _wait_for_rows(out / "results.csv", child, ROWS_BEFORE_SIGNAL)
         child.send_signal(number)
         stdout, stderr = child.communicate(timeout=60)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.communicate()
     name = signal.Signals(number).name
 
     assert child.returncode == 128 + number, stderr  # 130 for SIGINT, 143 for SIGTERM

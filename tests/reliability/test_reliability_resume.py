@@ -27,11 +27,17 @@ import json
 import shutil
 import signal
 import subprocess
-import time
 import zipfile
 
 import pytest
-from reliability_kit import PAPER_SCENARIO, REPO, child_env, ehst_command, run_ehst
+from reliability_kit import (
+    PAPER_SCENARIO,
+    REPO,
+    child_env,
+    ehst_command,
+    run_ehst,
+    signal_after_checkpoint,
+)
 
 from ehst.cli import main
 from ehst.fmi.build import builtin_fmu
@@ -46,45 +52,17 @@ def _files(folder):
             if p.is_file()}
 
 
-def _latest_step(folder) -> int:
-    """The step of the newest checkpoint file in ``folder`` (-1: none yet)."""
-    return max((int(p.stem.split("-")[1]) for p in folder.glob("checkpoint-*.npz")), default=-1)
-
-
 def _interrupted_run(scenario, out, number, after_step=100, while_writing=None):
-    """Signal ``number`` once the checkpoint at ``after_step`` (or a later one) exists.
-
-    ``while_writing(pid)``, if given, is called once the first checkpoint exists, with the run
-    held still by SIGSTOP (it keeps its lock and its files), and the run then goes on.
-    """
-    child = subprocess.Popen(ehst_command("run", str(scenario), "--out", str(out), *STOP, *EVERY),
-                             cwd=REPO, env=child_env(), stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 120
-        while _latest_step(out / "checkpoints") < after_step:
-            assert child.poll() is None, child.communicate()[1]
-            assert time.monotonic() < deadline, "no checkpoint after 120 s"
-            if while_writing is not None and _latest_step(out / "checkpoints") >= 0:
-                child.send_signal(signal.SIGSTOP)
-                try:
-                    while_writing(child.pid)
-                finally:
-                    child.send_signal(signal.SIGCONT)
-                while_writing = None
-            time.sleep(0.01)
-        child.send_signal(number)
-        _, stderr = child.communicate(timeout=60)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.communicate()
+    """Signal ``number`` once the checkpoint at ``after_step`` (or a later one) exists."""
+    returncode, stderr = signal_after_checkpoint(
+        ("run", str(scenario), "--out", str(out), *STOP, *EVERY), out, number, after_step,
+        while_writing, timeout=120)
     status = json.loads((out / "run.json").read_text())["status"]
     if number == signal.SIGTERM:  # a clean stop at the next communication point
-        assert child.returncode == 128 + signal.SIGTERM, stderr
+        assert returncode == 128 + signal.SIGTERM, stderr
         assert status == "interrupted"
     else:  # killed at once: run.json still says what was started
-        assert child.returncode == -signal.SIGKILL, stderr
+        assert returncode == -signal.SIGKILL, stderr
         assert status == "running"
 
 

@@ -19,20 +19,15 @@ import json
 import shutil
 import signal
 import subprocess
-import time
 import zipfile
 
 import pytest
-from reliability_kit import REPO, child_env, ehst_command, run_ehst
+from reliability_kit import REPO, run_ehst, signal_after_checkpoint
 
 SCENARIO = REPO / "scenarios" / "faults" / "frozen_channel.toml"
 OPTIONS = ["--set", "interlocks.on_trip=hold", "--set", "simulation.stop_time=2.0"]
 EVERY = ["--checkpoint-every", "0.1"]
 CHECKPOINT_STEP = 1000  # 0.5 s of 0.5 ms steps
-
-
-def _latest_step(folder) -> int:
-    return max((int(p.stem.split("-")[1]) for p in folder.glob("checkpoint-*.npz")), default=-1)
 
 
 def _outcome(out) -> dict:
@@ -48,23 +43,10 @@ def held(tmp_path_factory):
     full, stopped = base / "full", base / "stopped"
     done = run_ehst("run", str(SCENARIO), "--out", str(full), *OPTIONS, *EVERY)
     assert done.returncode == 3, done.stderr  # the interlock's exit code
-    child = subprocess.Popen(ehst_command("run", str(SCENARIO), "--out", str(stopped),
-                                          *OPTIONS, *EVERY),
-                             cwd=REPO, env=child_env(), stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 300
-        while _latest_step(stopped / "checkpoints") < CHECKPOINT_STEP:
-            assert child.poll() is None, child.communicate()[1]
-            assert time.monotonic() < deadline, "no checkpoint at 0.5 s after 300 s"
-            time.sleep(0.01)
-        child.send_signal(signal.SIGTERM)
-        _, stderr = child.communicate(timeout=120)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.communicate()
-    assert child.returncode == 128 + signal.SIGTERM, stderr  # stopped inside the hold
+    code, stderr = signal_after_checkpoint(
+        ("run", str(SCENARIO), "--out", str(stopped), *OPTIONS, *EVERY), stopped,
+        signal.SIGTERM, CHECKPOINT_STEP)
+    assert code == 128 + signal.SIGTERM, stderr  # stopped inside the hold
     assert json.loads((stopped / "run.json").read_text())["status"] == "interrupted"
     return full, stopped
 

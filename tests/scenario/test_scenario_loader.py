@@ -224,18 +224,38 @@ def test_metrics_variables_must_be_6_vectors(scenario_file):
         check(scenario_file(BASE + "[metrics]\n"))
 
 
-def test_string_parameter_naming_a_file_next_to_the_scenario_resolves_to_it(tmp_path):
+def test_a_string_parameter_with_a_path_separator_is_relative_to_the_scenario(tmp_path):
     from ehst.scenario.loader import scenario_from_dict
 
     (tmp_path / "data").mkdir()
     record = tmp_path / "data" / "quake.AT2"
     record.write_text("header\n")
+    (tmp_path / "record").write_text("a file named like a plain value\n")
     raw = {"simulation": {"stop_time": 1.0, "step_size": 0.001},
            "components": {"reference": {"fmu": "Reference", "parameters": {
                "record_x": "data/quake.AT2", "record_y": "data/absent.AT2",
                "signal": "record"}}}}
     scenario = scenario_from_dict(raw, base_dir=tmp_path)
     parameters = scenario.components[0].parameters
-    assert parameters["record_x"] == str(record.resolve())  # found next to the scenario
-    assert parameters["record_y"] == "data/absent.AT2"  # no such file: left as written
+    assert parameters["record_x"] == str(record.resolve())  # next to the scenario
+    # a file name whether the file exists or not (the FMU reports a missing one, by its
+    # whole path), and a plain value whatever files exist: no guessing from the disk
+    assert parameters["record_y"] == str((tmp_path / "data" / "absent.AT2").resolve())
     assert parameters["signal"] == "record"
+
+
+def test_resolve_system_reports_an_fmu_it_cannot_load_and_no_other_error():
+    from pathlib import Path
+
+    paper = Path(__file__).resolve().parents[2] / "scenarios" / "paper_random.toml"
+    scenario = load_scenario(paper, swaps=[("controller", "NoSuchController")])
+    with pytest.raises(ScenarioError, match=r"components\.controller\.fmu: unknown built-in "
+                       r"FMU 'NoSuchController'"):
+        resolve_system(scenario)
+
+    def broken(spec):  # a resolver with a bug of its own: not a problem of the scenario
+        raise ValueError("a bug in the resolver")
+
+    with pytest.raises(ValueError, match="a bug in the resolver") as raised:
+        resolve_system(scenario, broken)
+    assert not isinstance(raised.value, ScenarioError)

@@ -19,7 +19,7 @@ from ..runs.compare import (
     run_controllers,
 )
 from ..runs.loading import load_any
-from ..scenario.loader import is_fmu_path
+from ..scenario.paths import is_fmu_path
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, UsageError
 from .progress import run_progress
 from .run import add_scenario_options, out_dir

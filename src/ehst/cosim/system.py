@@ -102,16 +102,20 @@ class System:
         return self.scalar_name(component, vr)
 
 
-FmuResolver = Callable[[ComponentSpec], Path]
+FmuResolver = Callable[[ComponentSpec], Path]  # FmuLoadError for an FMU it cannot give
 
 
 def builtin_or_file(spec: ComponentSpec) -> Path:
-    """The .fmu file of a component: its path, or the built-in FMU (built on demand)."""
+    """The .fmu file of a component: its path, or the built-in FMU (built on demand);
+    FmuLoadError for a built-in name that is unknown or whose build fails."""
     if spec.path is not None:
         return spec.path
-    from ..fmi.build import builtin_fmu
+    from ..fmi.build import BuildError, builtin_fmu
 
-    return builtin_fmu(spec.builtin)
+    try:
+        return builtin_fmu(spec.builtin)
+    except BuildError as error:
+        raise FmuLoadError(str(error)) from None
 
 
 def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) -> System:
@@ -148,10 +152,6 @@ def _interface(spec, resolver, cache, problems, scenario) -> FmuInterface | None
     origin = scenario.source_of(key)
     try:
         path = Path(resolver(spec))
-    except ValueError as error:  # ehst.fmi.build.BuildError: unknown name or broken build
-        problems.append(Problem(origin, key, str(error)))
-        return None
-    try:
         if path not in cache:
             cache[path] = FmuInterface.read(path)
     except FmuLoadError as error:

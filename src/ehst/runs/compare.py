@@ -13,7 +13,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import NamedTuple
 
-from ..cosim.interface import FmuInterface
+from ..cosim.interface import FmuInterface, FmuLoadError
 from ..cosim.plan import plan_order
 from ..cosim.result import RunResult
 from ..cosim.system import builtin_or_file, resolve_system
@@ -218,7 +218,7 @@ def _keep_declared_parameters(scenario, name: str):
     spec = scenario.component(name)
     try:
         interface = FmuInterface.read(builtin_or_file(spec))
-    except ValueError:
+    except FmuLoadError:
         return scenario, []  # resolve_system reports it with the key
     declared = {p.name for p in interface.ports_of("parameter")}
     kept = {k: v for k, v in spec.parameters.items() if k in declared}

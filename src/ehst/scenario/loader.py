@@ -29,11 +29,12 @@ from .model import (
     SimulationSettings,
     VariableRef,
 )
-from .overrides import apply_overrides, is_fmu_path, no_component, parse_override, parse_swap
+from .overrides import apply_overrides, no_component, parse_override, parse_swap
+from .paths import is_fmu_path, names_a_file, scenario_path
 from .sections import SectionChecks, kind_of, whole_steps
 from .size_limits import raw_problems, read_scenario_text, steps_problem
 
-__all__ = ["is_fmu_path", "load_scenario", "parse_override", "parse_swap",
+__all__ = ["load_scenario", "parse_override", "parse_swap",
            "scenario_from_dict"]
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -233,7 +234,7 @@ class _Checker(SectionChecks):
             return None
         builtin, path = fmu, None
         if is_fmu_path(fmu):
-            builtin, path = None, (base_dir / fmu).resolve()
+            builtin, path = None, scenario_path(fmu, base_dir)
             if not path.is_file():
                 self.problem(prefix + ".fmu", f"expected an FMU file, found none at '{path}'")
                 return None
@@ -246,7 +247,8 @@ class _Checker(SectionChecks):
         for key, value in parameters.items():
             checked = self.parameter_value(value, f"{prefix}.parameters.{key}")
             if checked is not None:
-                values[key] = _resolve_file(checked, base_dir)
+                values[key] = (str(scenario_path(checked, base_dir)) if isinstance(
+                    checked, str) and names_a_file(checked) else checked)
         return ComponentSpec(name, fmu, builtin, path, MappingProxyType(values))
 
     def parameter_value(self, value, key: str):
@@ -310,16 +312,3 @@ class _Checker(SectionChecks):
                              f"got {interval!r}")
                 interval = None
         return RecordSpec(tuple(refs), interval)
-
-
-def _resolve_file(value, base_dir: Path):
-    """A string naming an existing file relative to the scenario's folder -> its absolute path.
-
-    So a scenario can name its data (e.g. a Reference's ``record_x``) next to itself and run
-    from any working directory. Any other value is returned as it is.
-    """
-    if isinstance(value, str) and value and not Path(value).is_absolute():
-        candidate = base_dir / value
-        if candidate.is_file():
-            return str(candidate.resolve())
-    return value

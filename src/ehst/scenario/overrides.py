@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..files import tomllib
 from .errors import Problem, ScenarioError
+from .paths import is_fmu_path
 
 
 def parse_override(text: str) -> tuple[str, object]:
@@ -32,11 +33,6 @@ def parse_swap(text: str) -> tuple[str, str]:
         raise ScenarioError([Problem("--swap", text, "expected NAME=FMU, e.g. controller=Smc "
                                      "or controller=path/Other.fmu")])
     return name.strip(), fmu.strip()
-
-
-def is_fmu_path(text: str) -> bool:
-    """True if ``text`` names an .fmu file rather than a built-in model."""
-    return text.lower().endswith(".fmu") or "/" in text or "\\" in text
 
 
 def apply_overrides(raw: dict, overrides, swaps, problems: list, provenance: dict) -> None:

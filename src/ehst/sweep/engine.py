@@ -182,10 +182,11 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
 
 def pinned_fmus(scenario: Path, overrides, alternatives) -> dict:
     """``(component, built-in name) -> .fmu path`` of every built-in FMU a run may use."""
+    from ..cosim.interface import FmuLoadError
     from ..cosim.system import builtin_or_file
     from ..fmi.build import BuildError, builtin_fmu
     from ..runs.loading import load_any
-    from ..scenario.loader import is_fmu_path
+    from ..scenario.paths import is_fmu_path
 
     try:
         base = load_any(scenario, list(overrides))
@@ -195,7 +196,7 @@ def pinned_fmus(scenario: Path, overrides, alternatives) -> dict:
             for fmu in fmus:
                 if not is_fmu_path(fmu) and component in {c.name for c in base.components}:
                     pins[(component, fmu)] = str(builtin_fmu(fmu))
-    except (ScenarioError, BuildError) as error:
+    except (ScenarioError, BuildError, FmuLoadError) as error:
         raise SweepError(str(error)) from None
     return pins
 
@@ -307,7 +308,7 @@ def _close(client, own_cluster: bool) -> None:
 
 
 def _absolute_fmu(fmu: str) -> str:
-    from ..scenario.loader import is_fmu_path
+    from ..scenario.paths import is_fmu_path
 
     return str(Path(fmu).resolve()) if is_fmu_path(fmu) else fmu
 
