@@ -8,6 +8,7 @@ gauss-seidel a gain adds no delay; under jacobi every feedthrough link adds one 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -379,3 +380,25 @@ def test_hold_needs_a_reference_pose_output_of_six(scenario_file):
     with pytest.raises(ScenarioError, match="interlocks.on_trip: 'hold' brings the \\[metrics\\] "
                        "reference_pose to rest: expected it to name an output of 6"):
         resolve_system(load_scenario(path))
+
+
+def test_hold_rates_come_from_the_scenario(tmp_path):
+    # the paper loop's Reference outputs vel_ref, acc_ref and jerk_ref: held by default; a
+    # scenario that names other rates is checked against the model description
+    paper = Path(__file__).resolve().parents[2] / "scenarios" / "paper_random.toml"
+    hold = [("interlocks.limit", [{"variable": "plant.x_act", "max_abs": 1e-3}]),
+            ("interlocks.on_trip", "hold")]
+    default = load_scenario(paper, hold)
+    assert [str(r) for r in default.interlocks.hold_rates] == [
+        "reference.vel_ref", "reference.acc_ref", "reference.jerk_ref"]
+    watched = {w.ref for w in resolve_system(default).watched}
+    assert {"reference.vel_ref", "reference.acc_ref", "reference.jerk_ref"} <= watched
+    only_velocity = load_scenario(paper, hold + [("interlocks.hold_rates",
+                                                  ["reference.vel_ref"])])
+    watched = {w.ref for w in resolve_system(only_velocity).watched}
+    assert "reference.vel_ref" in watched and "reference.jerk_ref" not in watched
+    wrong = load_scenario(paper, hold + [("interlocks.hold_rates", ["mapping.vel"])])
+    with pytest.raises(ScenarioError, match=r"interlocks\.hold_rates\[0\]: 'mapping\.vel': "
+                       r"expected an output of 6 of the reference pose's component "
+                       r"'reference'"):
+        resolve_system(wrong)

@@ -13,10 +13,13 @@ values every FMU reported at ``t_k``, after the row there was recorded):
     A watched variable (an output, or an input driven by a connection) outside
     ``[min, max]`` (``max_abs``: ``[-max_abs, max_abs]``) on any element.
 
-A limit on a redundancy residual of a DofMapping (``stroke_residual``, ``velocity_residual``,
-``acceleration_residual``; docs/model.md, "Redundancy residual") also names the likely faulty
-channel in its trip message (:func:`ehst.physics.redundancy.likely_channel`), from the
-mapping's readings at the trip and where the residual first went beyond its limit.
+A limit on a redundancy residual also names the likely faulty channel in its trip message
+(:func:`ehst.physics.redundancy.likely_channel`), from the readings at the trip and where the
+residual first went beyond its limit. A residual is known by its model description, not its
+name: an output of 2 (scissor, twist) whose declared dependencies are, together, the 8
+elements of one input of its component, each driven by a connection (the DofMapping's
+``stroke_residual`` of ``x_act``, ``velocity_residual``, ``acceleration_residual``;
+docs/model.md, "Redundancy residual").
 
 A pose-error bound or a limit with ``hold_time`` trips only once its quantity has been beyond
 the limit at every communication point over at least ``hold_time`` (s): at the first ``t_k``
@@ -138,11 +141,6 @@ class _Bound:
     hold_time: float
     readings: tuple[int, ...] = ()  # slots of the 8 readings behind a redundancy residual
     pattern: int = 0  # its pattern: 0 scissor, 1 twist
-
-
-#: DofMapping's redundancy residual outputs and the readings (inputs) they are made of
-RESIDUAL_READINGS = {"stroke_residual": "x_act", "velocity_residual": "v_act",
-                     "acceleration_residual": "a_act"}
 
 
 class Interlocks:
@@ -311,17 +309,23 @@ def _bounds(system: System, plan: Plan):
 
 def _residual_readings(system: System, plan: Plan, watched: Watched,
                        i: int) -> tuple[tuple[int, ...], int]:
-    """(slots of the 8 connected readings, pattern) if element ``i`` of ``watched`` is a
-    DofMapping redundancy residual, else ((), 0)."""
-    comp = system.components[watched.component]
-    ports = comp.interface.ports
-    residual = next((p for p in ports.values() if p.vector and watched.vrs[i] in p.vrs), None)
-    reading = ports.get(RESIDUAL_READINGS.get(residual.name if residual else "", ""))
-    if (watched.causality != "output" or reading is None or reading.size != 8
-            or residual.size != 2):
+    """(slots of the 8 connected readings, pattern) if element ``i`` of ``watched`` is an
+    element of a redundancy residual (see the module docstring), else ((), 0)."""
+    interface = system.components[watched.component].interface
+    residual = next((p for p in interface.ports.values() if p.vector
+                     and watched.vrs[i] in p.vrs), None)
+    if watched.causality != "output" or residual is None or residual.size != 2:
         return (), 0
-    keys = [(watched.component, vr) for vr in reading.vrs]
-    if not all(key in plan.sources for key in keys):
+    depends: set[int] = set()
+    for vr in residual.vrs:
+        declared = interface.feedthrough(vr)
+        if declared is None:  # undeclared: depends on every input, no readings to name
+            return (), 0
+        depends |= set(declared)
+    reading = next((p for p in interface.ports_of("input") if p.size == 8
+                    and set(p.vrs) == depends), None)
+    keys = [] if reading is None else [(watched.component, vr) for vr in reading.vrs]
+    if not keys or not all(key in plan.sources for key in keys):
         return (), 0
     return (tuple(plan.slot[plan.sources[key]] for key in keys),
             residual.vrs.index(watched.vrs[i]))

@@ -357,14 +357,10 @@ def _watched(scenario, components, by_name, links, problems) -> list[Watched]:
     return list(result.values())
 
 
-#: the rates of a reference pose the hold after a trip brings to rest with it, if its
-#: component outputs them (the Reference FMU does)
-HOLD_RATES = ("vel_ref", "acc_ref", "jerk_ref")
-
-
 def _hold_signals(scenario, components, by_name, problems) -> list:
     """(ref, key) of what ``on_trip = "hold"`` overrides: the [metrics] reference pose (an
-    output of 6) and its component's HOLD_RATES outputs of 6."""
+    output of 6) and its ``[interlocks] hold_rates`` (outputs of 6 of the same component;
+    the default ones only where that component has them)."""
     source = scenario.source_of("interlocks.on_trip")
     ref = scenario.metrics.reference_pose if scenario.metrics.enabled else None
     port = None if ref is None else components[by_name[ref.component]].interface.port(
@@ -374,10 +370,16 @@ def _hold_signals(scenario, components, by_name, problems) -> list:
                                 "reference_pose to rest: expected it to name an output of 6 "
                                 f"(X Y Z Rx Ry Rz), got {str(ref) if ref else 'none'}"))
         return []
+    spec = scenario.interlocks
     interface = components[by_name[ref.component]].interface
     wanted = [(ref, "interlocks.on_trip")]
-    for name in HOLD_RATES:
-        rate = interface.port(name)
-        if rate is not None and rate.causality == "output" and rate.size == 6:
-            wanted.append((VariableRef(ref.component, name), "interlocks.on_trip"))
+    for index, rate in enumerate(spec.hold_rates):
+        port = interface.port(rate.variable) if rate.component == ref.component else None
+        if port is not None and port.causality == "output" and port.size == 6:
+            wanted.append((rate, "interlocks.on_trip"))
+        elif spec.hold_rates_given:
+            key = f"interlocks.hold_rates[{index}]"
+            problems.append(Problem(scenario.source_of(key), key, f"'{rate}': expected an "
+                                    "output of 6 of the reference pose's component "
+                                    f"'{ref.component}' ({_what(interface)})"))
     return wanted

@@ -2,10 +2,10 @@
 ``[interlocks] on_trip = "hold"``: like a lab's controller on a fault, it does not drop the
 table but brings its reference to rest.
 
-From the communication point ``t_trip`` of the trip, the [metrics] reference pose and the
-rates of it its component outputs (``vel_ref``, ``acc_ref`` and ``jerk_ref``, as the Reference
-FMU does) are replaced in the
-master's value buffer, after each read of that component, by the quintic of
+From the communication point ``t_trip`` of the trip, the [metrics] reference pose and its
+rates (``[interlocks] hold_rates``: velocity, acceleration, jerk; by default the Reference
+FMU's ``vel_ref``, ``acc_ref`` and ``jerk_ref`` where the component has them) are replaced in
+the master's value buffer, after each read of that component, by the quintic of
 :func:`ehst.control.rest_ramp.rest_ramp`: from the reference's pose, velocity and acceleration
 at ``t_trip`` to rest at its pose at ``t_trip``, over ``ramp_time``; then held there for
 ``settle_time``; then the run ends (with the trip as its outcome). The controller, the plant
@@ -30,7 +30,7 @@ from ..control.rest_ramp import rest_ramp
 from .interlocks import Interlocks, InterlockTrip
 from .participants import Participant
 from .plan import Plan
-from .system import HOLD_RATES, System
+from .system import System
 
 __all__ = ["TripHold"]
 
@@ -152,7 +152,7 @@ def _held_slots(system: System, plan: Plan) -> tuple[int, list[int], np.ndarray]
     3 jerk, the rows of rest_ramp; their value-buffer slots (kinds, 6))."""
     ref = system.scenario.metrics.reference_pose
     component = system.index(ref.component)
-    names = [str(ref)] + [f"{ref.component}.{n}" for n in HOLD_RATES]
+    names = [str(ref)] + [str(rate) for rate in system.scenario.interlocks.hold_rates]
     watched = {w.ref for w in system.watched}
     kinds = [kind for kind, name in enumerate(names) if name in watched]
     slots = np.array([[plan.slot[(component, vr)] for vr in system.watched_of(names[kind]).vrs]

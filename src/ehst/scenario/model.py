@@ -123,6 +123,11 @@ class LimitSpec:
     key: str = "interlocks.limit"
 
 
+#: the rates of the reference pose a hold brings to rest when ``[interlocks] hold_rates`` is
+#: not given: the built-in Reference's velocity, acceleration and jerk outputs
+DEFAULT_HOLD_RATES = ("vel_ref", "acc_ref", "jerk_ref")
+
+
 @dataclass(frozen=True)
 class InterlockSpec:
     """What stops a run like a lab's interlocks (see ``docs/scenarios.md``).
@@ -132,7 +137,11 @@ class InterlockSpec:
     ``hold_time`` (s) beyond it; ``limits`` bound other variables. A non-finite value on a
     connection always trips, whatever this says. ``on_trip``: ``"stop"`` ends the run at the
     trip; ``"hold"`` brings the reference to rest at its pose at the trip over ``ramp_time``
-    (s), holds it ``settle_time`` (s) more, then ends the run.
+    (s), holds it ``settle_time`` (s) more, then ends the run; ``hold_rates`` names the
+    velocity, acceleration and jerk of the reference pose it brings to rest with it (outputs
+    of 6 of the same component; fewer, or none), ``hold_rates_given`` whether the scenario
+    named them: by default they are :data:`DEFAULT_HOLD_RATES` of the reference pose's
+    component, each where that component outputs it.
     """
 
     enabled: bool = True
@@ -142,6 +151,8 @@ class InterlockSpec:
     on_trip: str = "stop"
     ramp_time: float = 0.5  # s
     settle_time: float = 0.5  # s
+    hold_rates: tuple[VariableRef, ...] = ()
+    hold_rates_given: bool = False
 
     @property
     def active(self) -> bool:

@@ -6,14 +6,14 @@ from __future__ import annotations
 import math
 
 from ..physics.kinematics import AXES
-from .model import InterlockSpec, LimitSpec, MetricsSpec
+from .model import DEFAULT_HOLD_RATES, InterlockSpec, LimitSpec, MetricsSpec, VariableRef
 from .overrides import no_component
 from .spectrum_keys import SPECTRUM_KEYS, spectrum_fields
 
 METRICS_KEYS = ("enabled", "reference_pose", "pose", "reference_acc", "acc", "band_hz",
                 "start_time") + SPECTRUM_KEYS
 INTERLOCK_KEYS = ("enabled", "pose_error_max", "hold_time", "limit", "on_trip", "ramp_time",
-                  "settle_time")
+                  "settle_time", "hold_rates")
 ON_TRIP = ("stop", "hold")
 LIMIT_KEYS = ("variable", "max_abs", "min", "max", "hold_time")
 GRID_TOLERANCE = 1e-9  # relative: a time that is a whole number of steps up to rounding
@@ -107,8 +107,25 @@ class SectionChecks:
                              f"0 (s), got {value!r}")
                 value = None
             times[key] = default if value is None else float(value)
+        rates, given = self.hold_rates(table, components, metrics)
         return InterlockSpec(enabled, bound, hold, tuple(limits), on_trip, times["ramp_time"],
-                             times["settle_time"])
+                             times["settle_time"], rates, given)
+
+    def hold_rates(self, table: dict, components: dict,
+                   metrics: MetricsSpec) -> tuple[tuple[VariableRef, ...], bool]:
+        """(velocity, acceleration, jerk refs the hold brings to rest, given or default)."""
+        if "hold_rates" not in table:
+            component = metrics.reference_pose.component
+            return tuple(VariableRef(component, name) for name in DEFAULT_HOLD_RATES), False
+        items = table["hold_rates"]
+        if not isinstance(items, list) or len(items) > 3:
+            self.problem("interlocks.hold_rates", "expected an array of up to 3 "
+                         "'component.variable' (velocity, acceleration, jerk of the reference "
+                         f"pose), got {kind_of(items)} {items!r}")
+            return (), True
+        refs = [self.ref(item, f"interlocks.hold_rates[{i}]", components)
+                for i, item in enumerate(items)]
+        return tuple(ref for ref in refs if ref is not None), True
 
     def pose_error_bound(self, value) -> tuple[float, ...] | None:
         key = "interlocks.pose_error_max"
