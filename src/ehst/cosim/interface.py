@@ -1,8 +1,10 @@
 """What the master knows about an FMU: its model description, grouped into ports.
 
 The master never imports an FMU's Python; everything comes from ``modelDescription.xml`` via
-``fmpy.read_model_description``. Structured scalars ``name[1]`` .. ``name[n]`` form one vector
-port ``name``; a single element stays addressable as ``name[k]``.
+``fmpy.read_model_description``, grouped into ports by the one rule of
+:mod:`ehst.fmi.model_ports` (which ``ehst info`` reads with too): structured scalars
+``name[1]`` .. ``name[n]`` form one vector port ``name``; a single element stays addressable
+as ``name[k]``.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from fmpy import read_model_description
 
 from ..archive import ArchiveError, check_fmu
 from ..files import file_sha256
-from ..fmi.ports import VECTOR_ELEMENT
+from ..fmi.model_ports import Port, group_ports, listed_ports, read_scalars
 from .errors import CosimError
 
 #: SHA-256 of an FMU's bytes -> the interface read from them in this process
@@ -34,46 +36,6 @@ class ParameterAssignment:
     type: str
     vrs: tuple[int, ...]
     values: tuple
-
-
-@dataclass(frozen=True)
-class Scalar:
-    """One FMI scalar variable."""
-
-    name: str
-    vr: int
-    type: str  # "Real", "Integer", "Boolean", "String", "Enumeration"
-    causality: str
-    variability: str
-    unit: str | None
-
-
-@dataclass(frozen=True)
-class Port:
-    """A scalar variable or a whole structured vector ``name[1..n]`` of one causality/type."""
-
-    name: str
-    causality: str
-    type: str
-    scalars: tuple[Scalar, ...]
-    vector: bool
-
-    @property
-    def size(self) -> int:
-        return len(self.scalars)
-
-    @property
-    def vrs(self) -> tuple[int, ...]:
-        return tuple(s.vr for s in self.scalars)
-
-    @property
-    def units(self) -> tuple[str | None, ...]:
-        return tuple(s.unit for s in self.scalars)
-
-    def describe(self) -> str:
-        """E.g. ``'output pose[6] (Real)'``."""
-        shape = f"[{self.size}]" if self.vector else ""
-        return f"{self.causality} {self.name}{shape} ({self.type})"
 
 
 @dataclass(frozen=True)
@@ -121,7 +83,7 @@ class FmuInterface:
         if not str(md.fmiVersion).startswith("2.") or md.coSimulation is None:
             raise FmuLoadError(f"'{path}' is not an FMI 2.0 co-simulation FMU "
                                f"(fmiVersion {md.fmiVersion!r})")
-        scalars = [_scalar(v) for v in md.modelVariables]
+        scalars = read_scalars(md)
         inputs = {s.vr for s in scalars if s.causality == "input"}
         dependencies = {}
         for unknown in md.outputs:
@@ -134,7 +96,7 @@ class FmuInterface:
                 dependencies.setdefault(s.vr, None)
         experiment = md.defaultExperiment
         return cls(path, md.modelName, md.coSimulation.modelIdentifier, md.guid,
-                   _group_ports(scalars), dependencies,
+                   group_ports(scalars), dependencies,
                    None if experiment is None or experiment.stepSize is None
                    else float(experiment.stepSize), md.generationTool or "",
                    bool(md.coSimulation.canGetAndSetFMUstate
@@ -146,39 +108,8 @@ class FmuInterface:
 
     def ports_of(self, causality: str) -> list[Port]:
         """Top-level ports of a causality (vectors whole, not their elements), in vr order."""
-        elements = {s for p in self.ports.values() if p.vector for s in p.scalars}
-        result = [p for p in self.ports.values() if p.causality == causality
-                  and (p.vector or p.scalars[0] not in elements)]
-        return sorted(result, key=lambda p: p.scalars[0].vr)
+        return [p for p in listed_ports(self.ports) if p.causality == causality]
 
     def feedthrough(self, output_vr: int) -> tuple[int, ...] | None:
         """Input vrs that output ``output_vr`` depends on directly (None: every input)."""
         return self.dependencies.get(output_vr)
-
-
-def _scalar(variable) -> Scalar:
-    unit = getattr(variable, "unit", None)
-    declared = getattr(variable, "declaredType", None)
-    if unit is None and declared is not None:
-        unit = getattr(declared, "unit", None)
-    return Scalar(variable.name, int(variable.valueReference), variable.type,
-                  variable.causality or "local", variable.variability or "continuous", unit)
-
-
-def _group_ports(scalars: list[Scalar]) -> dict:
-    ports: dict[str, Port] = {}
-    groups: dict[str, list[tuple[int, Scalar]]] = {}
-    for s in scalars:
-        ports[s.name] = Port(s.name, s.causality, s.type, (s,), vector=False)
-        match = VECTOR_ELEMENT.match(s.name)
-        if match:
-            groups.setdefault(match.group(1), []).append((int(match.group(2)), s))
-    for base, members in groups.items():
-        members.sort()
-        indices = [k for k, _ in members]
-        kinds = {(s.causality, s.type) for _, s in members}
-        if base in ports or indices != list(range(1, len(members) + 1)) or len(kinds) != 1:
-            continue  # not a clean vector: its elements stay addressable one by one
-        causality, kind = kinds.pop()
-        ports[base] = Port(base, causality, kind, tuple(s for _, s in members), vector=True)
-    return ports

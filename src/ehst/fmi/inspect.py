@@ -19,14 +19,13 @@ Any file that is not an FMU gives :class:`NotAnFmuError`, with a one-line messag
 
 from __future__ import annotations
 
-import re
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..archive import ArchiveError, check_fmu
 from ..errors import EhstError
-from .ports import VECTOR_ELEMENT
+from .model_ports import Port, group_ports, listed_ports, read_scalars
 from .units import fmu_unit_definitions, unit_definition
 from .units import pose_units as _pose
 
@@ -66,34 +65,6 @@ class NotAnFmuError(ValueError, EhstError):
     """A file that is not an FMU (the one-line message says why)."""
 
 
-@dataclass(frozen=True)
-class PortInfo:
-    """A scalar variable or a structured vector ``name[1..n]`` of one causality and type."""
-
-    name: str
-    causality: str
-    type: str
-    size: int | None  # None for a scalar
-    units: tuple[str | None, ...]
-    starts: tuple
-    description: str
-    depends_on: tuple[str, ...] | None = None  # outputs: input ports; None: undeclared
-
-    @property
-    def label(self) -> str:
-        return self.name if self.size is None else f"{self.name}[1..{self.size}]"
-
-    @property
-    def unit_text(self) -> str:
-        units = [u or "-" for u in self.units]
-        return units[0] if len(set(units)) == 1 else " ".join(units)
-
-    @property
-    def start_text(self) -> str:
-        starts = ["" if s is None else _text(s) for s in self.starts]
-        return starts[0] if len(set(starts)) == 1 else " ".join(starts)
-
-
 @dataclass
 class FmuInfo:
     """The model description of one FMU, grouped into ports."""
@@ -106,11 +77,25 @@ class FmuInfo:
     guid: str
     step_size: float | None
     stop_time: float | None
-    ports: list[PortInfo] = field(default_factory=list)
+    ports: list[Port] = field(default_factory=list)  # top-level ports, in vr order
     model_description: object = None
+    #: output port name -> the input ports it feeds through from (None: undeclared, every one)
+    depends_on: dict = field(default_factory=dict)
 
-    def ports_of(self, causality: str) -> list[PortInfo]:
+    def ports_of(self, causality: str) -> list[Port]:
         return [p for p in self.ports if p.causality == causality]
+
+
+def unit_text(port: Port) -> str:
+    """The port's unit, or its elements' units if they differ ('-': none)."""
+    units = [u or "-" for u in port.units]
+    return units[0] if len(set(units)) == 1 else " ".join(units)
+
+
+def start_text(port: Port) -> str:
+    """The port's start value, or its elements' if they differ."""
+    starts = ["" if s is None else _text(s) for s in port.starts]
+    return starts[0] if len(set(starts)) == 1 else " ".join(starts)
 
 
 def _text(value) -> str:
@@ -152,80 +137,14 @@ def read_info(path) -> FmuInfo:
                    else float(experiment.stepSize),
                    None if experiment is None or experiment.stopTime is None
                    else float(experiment.stopTime), model_description=md)
-    dependencies = {u.variable.name: u.dependencies for u in md.outputs}
-    groups: dict[tuple, list] = {}
-    order: list[tuple] = []
-    for variable in md.modelVariables:
-        match = VECTOR_ELEMENT.match(variable.name)
-        base = match.group(1) if match else variable.name
-        key = (base, variable.causality or "local", variable.type) if match else (
-            variable.name, None, None)
-        if key not in groups:
-            groups[key] = []
-            order.append(key)
-        groups[key].append((int(match.group(2)) if match else None, variable))
-    input_port = {}
-    for key in order:
-        members = groups[key]
-        if key[1] is not None and [k for k, _ in members] != list(range(1, len(members) + 1)):
-            for _k, variable in members:  # not a clean vector: list its elements one by one
-                info.ports.append(_port(variable.name, None, [variable]))
-            continue
-        variables = [v for _, v in members]
-        size = len(variables) if key[1] is not None else None
-        info.ports.append(_port(key[0], size, variables))
-        for v in variables:
-            input_port[v.name] = key[0]
-    for index, port in enumerate(info.ports):
-        if port.causality != "output":
-            continue
-        names = [port.name] if port.size is None else [f"{port.name}[{k}]" for k in
-                                                       range(1, port.size + 1)]
-        declared = [dependencies.get(n) for n in names]
-        if any(d is None for d in declared):
-            continue  # undeclared: depends on every input
-        inputs = {input_port.get(d.name, d.name) for deps in declared for d in deps
-                  if d.causality == "input"}
-        info.ports[index] = _replace(port, depends_on=tuple(sorted(inputs)))
+    info.ports = listed_ports(group_ports(read_scalars(md)))
+    owner = {s.name: port.name for port in info.ports for s in port.scalars}
+    declared = {u.variable.name: u.dependencies for u in md.outputs}
+    for port in info.ports_of("output"):
+        deps = [declared.get(s.name) for s in port.scalars]
+        info.depends_on[port.name] = None if any(d is None for d in deps) else tuple(sorted(
+            {owner.get(d.name, d.name) for ds in deps for d in ds if d.causality == "input"}))
     return info
-
-
-def _port(name: str, size: int | None, variables) -> PortInfo:
-    units = tuple(_unit(v) for v in variables)
-    description = variables[0].description or ""
-    if size is not None:
-        description = re.sub(r"\s*\[1\]$", "", description)
-    return PortInfo(name, variables[0].causality or "local", variables[0].type, size, units,
-                    tuple(_typed(v.start, v.type) for v in variables), description)
-
-
-def _typed(start, kind: str):
-    """A start value as its FMI type (fmpy keeps the attribute text)."""
-    if start is None or not isinstance(start, str):
-        return start
-    try:
-        if kind == "Real":
-            return float(start)
-        if kind in ("Integer", "Enumeration"):
-            return int(start)
-    except ValueError:
-        return start
-    if kind == "Boolean":
-        return start in ("true", "1")
-    return start
-
-
-def _replace(port: PortInfo, **changes) -> PortInfo:
-    from dataclasses import replace
-
-    return replace(port, **changes)
-
-
-def _unit(variable) -> str | None:
-    unit = getattr(variable, "unit", None)
-    if unit is None and variable.declaredType is not None:
-        unit = getattr(variable.declaredType, "unit", None)
-    return unit
 
 
 _SECTIONS = (("input", "inputs"), ("output", "outputs"), ("parameter", "parameters"),
@@ -250,10 +169,11 @@ def format_info(info: FmuInfo) -> str:
         for p in ports:
             extra = ""
             if causality == "output":
-                extra = ("  [feedthrough from: every input (undeclared)]" if p.depends_on is None
-                         else f"  [feedthrough from: {', '.join(p.depends_on) or 'none'}]")
-            start = f"= {p.start_text}" if causality != "output" and p.start_text else ""
-            rows.append((p.label, p.type, p.unit_text, start, p.description + extra))
+                depends = info.depends_on.get(p.name)
+                extra = ("  [feedthrough from: every input (undeclared)]" if depends is None
+                         else f"  [feedthrough from: {', '.join(depends) or 'none'}]")
+            start = f"= {start_text(p)}" if causality != "output" and start_text(p) else ""
+            rows.append((p.label, p.type, unit_text(p), start, p.description + extra))
         widths = [max(len(r[i]) for r in rows) for i in range(4)]
         for row in rows:
             cells = [c.ljust(w) for c, w in zip(row[:4], widths, strict=True)] + [row[4]]
@@ -268,10 +188,17 @@ def info_dict(info: FmuInfo) -> dict:
             "guid": info.guid, "default_step_size": info.step_size,
             "default_stop_time": info.stop_time,
             "ports": [{"name": p.name, "causality": p.causality, "type": p.type,
-                       "size": p.size, "units": list(p.units), "start": list(p.starts),
-                       "description": p.description,
-                       "depends_on": None if p.depends_on is None else list(p.depends_on)}
+                       "size": p.size if p.vector else None, "units": list(p.units),
+                       "start": list(p.starts), "description": p.description,
+                       "depends_on": _depends_json(info, p)}
                       for p in info.ports]}
+
+
+def _depends_json(info: FmuInfo, port: Port) -> list | None:
+    if port.causality != "output":
+        return None
+    depends = info.depends_on.get(port.name)
+    return None if depends is None else list(depends)
 
 
 def validation_problems(path, role: str | None = None) -> list[str]:
@@ -356,8 +283,9 @@ def contract_problems(info: FmuInfo, role: str) -> list[str]:
                                 f"expected {' '.join(units)}")
     if role in NO_FEEDTHROUGH:
         for port in info.ports_of("output"):
-            if port.depends_on != ():
-                inputs = "every input" if port.depends_on is None else ", ".join(port.depends_on)
+            depends = info.depends_on.get(port.name)
+            if depends != ():
+                inputs = "every input" if depends is None else ", ".join(depends)
                 problems.append(f"contract ({role}): output '{port.label}' must not depend "
                                 f"directly on inputs, declares: {inputs}")
     return problems
