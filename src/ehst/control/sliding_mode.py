@@ -35,7 +35,22 @@ from ..physics.parameters import PlantParameters
 from .compensation import friction_feedforward_current, valve_inverse_biquad
 from .nominal import nominal_model
 from .predictor import DelayCompensator, DelaySettings
-from .sliding_mode_kernel import equivalent_current, update_law
+from .sliding_mode_kernel import (
+    INTEGRAL,
+    K_HAT,
+    LAW_MODEL,
+    LAW_SETTINGS,
+    LAW_SIZE,
+    PRIMED,
+    SATURATED,
+    U_LINEAR,
+    Z1,
+    Z2,
+    S,
+    U,
+    equivalent_current,
+    update_law,
+)
 from .validation import ControlParameterError, check_range
 
 SWITCHING_LAWS = ("boundary", "sign")  # K sat(s/eps), and the discontinuous K sign(s)
@@ -118,10 +133,13 @@ class SlidingModeController:
     (add it at the valves: ``J u_dof + internal_current`` is the per-valve inverse).
     """
 
-    LAW_SIZE = 49
-    _SLICES = {"integral": slice(0, 6), "k_hat": slice(6, 12), "z1": slice(12, 18),
-               "z2": slice(18, 24), "saturated": slice(24, 30), "s": slice(30, 36),
-               "u": slice(36, 42), "primed": slice(42, 43), "u_linear": slice(43, 49)}
+    LAW_SIZE = LAW_SIZE
+    #: the parts of the law's state (the kernel's offsets, :mod:`.sliding_mode_kernel`)
+    _SLICES = {"integral": slice(INTEGRAL, INTEGRAL + 6), "k_hat": slice(K_HAT, K_HAT + 6),
+               "z1": slice(Z1, Z1 + 6), "z2": slice(Z2, Z2 + 6),
+               "saturated": slice(SATURATED, SATURATED + 6), "s": slice(S, S + 6),
+               "u": slice(U, U + 6), "primed": slice(PRIMED, PRIMED + 1),
+               "u_linear": slice(U_LINEAR, U_LINEAR + 6)}
 
     def __init__(self, params: PlantParameters | None = None,
                  gains: SlidingModeGains | None = None, *, adaptive: bool = False,
@@ -147,11 +165,25 @@ class SlidingModeController:
         # the part of the bias the dead band lets through
         self._effective_bias = np.sign(bias) * np.maximum(np.abs(bias) - self._dead_zone, 0.0)
         dead_zone = self._dead_zone if g.dead_zone_compensation else 0.0
-        # the law's scalar constants, as the kernel takes them (fixed: the gains are frozen)
-        self._law_constants = tuple(float(v) for v in (
-            g.c1, g.c2, self._c3, g.gamma, g.eps, g.adapt_rate, g.adapt_exponent, g.leakage,
-            g.k_floor, g.k_max, dead_zone, g.dead_zone_smoothing * dead_zone, self._limit))
-        self._sign_law = g.switching == "sign"
+        # the law's settings and model, as the kernel takes them (fixed: the gains are frozen)
+        self._settings = np.zeros(1, LAW_SETTINGS)
+        for name, value in (("c1", g.c1), ("c2", g.c2), ("c3", self._c3), ("gamma", g.gamma),
+                            ("eps", g.eps), ("adapt_rate", g.adapt_rate),
+                            ("adapt_exponent", g.adapt_exponent), ("leakage", g.leakage),
+                            ("k_floor", g.k_floor), ("k_max", g.k_max),
+                            ("dead_zone", dead_zone),
+                            ("width", g.dead_zone_smoothing * dead_zone),
+                            ("limit", self._limit), ("integral", self.integral),
+                            ("adaptive", self.adaptive), ("valve", g.valve_compensation),
+                            ("sign_law", g.switching == "sign")):
+            self._settings[0][name] = value
+        self._model = np.zeros(1, LAW_MODEL)
+        for name, value in (("scaling", self._scale), ("a2", model.a2), ("a3", model.a3),
+                            ("g0_inv", self._g0_inv), ("bias", self._bias),
+                            ("effective_bias", self._effective_bias),
+                            ("decomposition", PAPER_DECOMPOSITION),
+                            ("synthesis", PAPER_SYNTHESIS)):
+            self._model[0][name] = value
         self._filter_h = None
         self._b = self._a = None
         self._state = np.zeros(self.LAW_SIZE)
@@ -223,6 +255,8 @@ class SlidingModeController:
             self._b, self._a = valve_inverse_biquad(
                 self.params.valve_omega, self.params.valve_damping,
                 2.0 * math.pi * g.lead_frequency, g.lead_damping, h, prewarp)
+            self._model[0]["filter_b"] = self._b
+            self._model[0]["filter_a"] = self._a
             self._filter_h = h
 
     def equivalent_current(self, e, e_d, e_dd, ref_jerk, vel, acc, s, k_hat) -> np.ndarray:
@@ -277,7 +311,7 @@ class SlidingModeController:
         law runs on the state predicted over the loop delay and on the reference at the time
         the command acts (:class:`~ehst.control.predictor.DelayCompensator`).
         """
-        g, m = self.gains, self.model
+        g = self.gains
         ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc = self.delay.prepare(
             h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)
         valve = bool(g.valve_compensation)
@@ -287,16 +321,13 @@ class SlidingModeController:
             self._coefficients(h)
         inputs = [np.ascontiguousarray(v, dtype=float)
                   for v in (ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc)]
-        u = update_law(self._state, float(h), *inputs, self._scale, m.a2, m.a3, self._g0_inv,
-                       self._b if valve else _NO_FILTER, self._a if valve else _NO_FILTER,
-                       self._bias, self._effective_bias, PAPER_DECOMPOSITION, PAPER_SYNTHESIS,
-                       self._law_constants, self.integral, self.adaptive, valve, friction,
-                       self._sign_law, self._internal)
+        u = update_law(self._state, float(h), *inputs, self._model, self._settings, friction,
+                       self._internal)
         self.delay.record(self._state[self._SLICES["u_linear"]])
         return u
 
 
-_NO_FILTER, _NO_FRICTION = np.zeros(3), np.zeros(6)
+_NO_FRICTION = np.zeros(6)
 
 
 class Smc(SlidingModeController):

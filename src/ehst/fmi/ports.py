@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -35,6 +36,16 @@ class Port:
         if self.size is None:
             return [self.name]
         return [f"{self.name}[{k + 1}]" for k in range(self.size)]
+
+
+class RealSlot(NamedTuple):
+    """Where the value of one Real scalar of a slave lives: ``values[index]`` of a pool
+    array, of port ``port``; ``is_input``: a write may go there."""
+
+    values: np.ndarray
+    index: int
+    port: str
+    is_input: bool
 
 
 class Pool:

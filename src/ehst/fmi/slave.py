@@ -33,7 +33,7 @@ from ..errors import EhstError
 from ..physics.parameters import PARAMETER_SPECS, PlantParameters, validate
 from .description import complete_model_description
 from .feedthrough import FeedthroughGroups
-from .ports import Pool, Port
+from .ports import Pool, Port, RealSlot
 
 
 class SlaveParameterError(ValueError, EhstError):
@@ -61,8 +61,7 @@ class EhstSlave(FeedthroughGroups, Fmi2Slave):
         # feedthrough outputs): consecutive ports of one pool are consecutive slices of one
         # array, so a request for several ports is one slice and a finite check is one call.
         self._pools = {"input": Pool(), "output": Pool(), "feedthrough": Pool()}
-        # value reference -> (pool array, index in it, is an input, is a feedthrough output)
-        self._real_slots: dict[int, tuple] = {}
+        self._real_slots: dict[int, RealSlot] = {}  # value reference -> where its value is
         self._get_plans: dict[tuple, tuple | None] = {}
         self._set_plans: dict[tuple, tuple | None] = {}
         self.default_experiment = DefaultExperiment(
@@ -154,8 +153,8 @@ class EhstSlave(FeedthroughGroups, Fmi2Slave):
                             variability=Fmi2Variability.continuous, description=text,
                             getter=getter, setter=setter)
             self.register_variable(variable)
-            self._real_slots[variable.value_reference] = (store, offset + k, name,
-                                                          causality == "input")
+            self._real_slots[variable.value_reference] = RealSlot(store, offset + k, name,
+                                                                  causality == "input")
         self._get_plans.clear()
         self._set_plans.clear()
         return port
@@ -219,11 +218,11 @@ class EhstSlave(FeedthroughGroups, Fmi2Slave):
         segments, names = [], set()
         for vr in key:
             slot = self._real_slots.get(vr)
-            if slot is None or (inputs_only and not slot[3]):
+            if slot is None or (inputs_only and not slot.is_input):
                 plans[key] = None  # not all ports (or a write to a non-input): pythonfmu's
                 return None
-            values, k, name, _ = slot
-            names.add(name)
+            values, k = slot.values, slot.index
+            names.add(slot.port)
             if segments and segments[-1][0] is values and segments[-1][2] == k:
                 segments[-1][2] = k + 1
             else:
