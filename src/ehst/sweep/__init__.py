@@ -24,7 +24,8 @@ __all__ = ["Distribution", "RunSpec", "SweepError", "SweepTable", "check_runs",
 
 
 class _CallableModule(_types.ModuleType):
-    """Lets ``ehst.sweep(...)`` call :func:`sweep` while ``ehst.sweep`` stays this package."""
+    """Lets ``ehst.sweep(...)`` (after ``import ehst.sweep``) call :func:`sweep` while
+    ``ehst.sweep`` stays this package."""
 
     def __call__(self, *args, **kwargs):
         return sweep(*args, **kwargs)
