@@ -9,3 +9,17 @@ from __future__ import annotations
 
 class EhstError(Exception):
     """An error ehst reports with a message that names what was wrong and what was expected."""
+
+
+def closest_names(name: str, names, shown: int = 5) -> str:
+    """``names`` for a message about the unknown ``name``: all of them if at most ``shown``,
+    else the ``shown`` closest (``difflib``; in their own order) and how many more there are
+    ("(none)" if there are none)."""
+    import difflib
+
+    names = list(names)
+    if len(names) <= shown:
+        return ", ".join(names) or "(none)"
+    close = set(difflib.get_close_matches(name, names, n=shown, cutoff=0.0))
+    kept = [n for n in names if n in close]
+    return f"{', '.join(kept)} (and {len(names) - len(kept)} more)"

@@ -20,6 +20,14 @@ All values in SI units (m, rad, m/s2, rad/s2, s). Definitions, per axis X Y Z Rx
   Y, Z the pseudo-acceleration response spectra of the reference (RRS) and the response
   (TRS) at twelfth-octave frequencies and their band check, see :mod:`.response_spectrum`; ``None``
   for an idle axis.
+* alignment (``run_metrics(..., alignment=...)``): where the measured pose or acceleration is
+  older than its reference by ``pose_rows``/``acc_rows`` > 0 recorded rows (a jacobi run: each
+  direct-feedthrough FMU after the plant adds a step), ``pose_error``/``acc_error`` compare the
+  reference at t_k with the measurement of the plant at t_k, the row that many later
+  (``ref[k] - res[k + rows]``, the last rows of the reference dropped): the error at the
+  plant's own time. ``pose_error_as_received``/``acc_error_as_received`` then keep the
+  row-by-row figures and ``settings.alignment`` the alignment used. Without an alignment
+  (gauss-seidel) neither key is written.
 """
 
 from __future__ import annotations
@@ -117,18 +125,20 @@ def tracking_metrics(time: np.ndarray, reference_pose: np.ndarray, pose: np.ndar
     return _axis_by_axis(time, lambda which, i: signals[which][:, i], band_hz, start_time)
 
 
-def run_metrics(result, spec) -> dict:
+def run_metrics(result, spec, alignment: dict | None = None) -> dict:
     """:func:`tracking_metrics` of a :class:`~ehst.cosim.result.RunResult` per a
     :class:`~ehst.scenario.model.MetricsSpec`, loading two recorded columns at a time (the
     memory needed does not grow with the number of axes; a 600-s run at 2 kHz needs a few
-    columns of 9.6 MB each)."""
+    columns of 9.6 MB each). ``alignment``: ``{"pose_rows": int, "acc_rows": int, ...}``
+    (rows the measurement lags its reference; written into ``settings.alignment`` as given)
+    or None (no alignment)."""
     names = [result.columns_of(str(v)) for v in spec.variables()]
     for which, found in enumerate(names):
         if len(found) < len(AXES):
             raise ValueError(f"'{spec.variables()[which]}' has {len(found)} recorded elements, "
                            f"expected {len(AXES)}")
     out = _axis_by_axis(result.time, lambda which, i: result.column(names[which][i]),
-                        spec.band_hz, spec.start_time)
+                        spec.band_hz, spec.start_time, alignment)
     if spec.response_spectrum:
         out["response_spectrum"] = axis_response_spectra(
             result.time, lambda which, i: result.column(names[which][i]), spec,
@@ -157,10 +167,10 @@ def axis_response_spectra(time, load, spec, active_axes) -> dict:
     return out
 
 
-def _axis_by_axis(time, load, band_hz, start_time) -> dict:
+def _axis_by_axis(time, load, band_hz, start_time, alignment=None) -> dict:
     """The metrics from ``load(which, axis)``: one column (samples,) of signal ``which``
     (0 reference pose, 1 pose, 2 reference acc, 3 acc) for ``axis`` 0..5. At most two
-    columns (and their difference) are held at a time."""
+    columns (and their difference) are held at a time. ``alignment``: see :func:`run_metrics`."""
     time = np.asarray(time, dtype=float)
     keep = time >= start_time - 1e-12
     samples = int(keep.sum())
@@ -170,15 +180,19 @@ def _axis_by_axis(time, load, band_hz, start_time) -> dict:
     del time
     excitation = np.array([np.sqrt(np.mean(load(0, i)[keep] ** 2)) for i in range(len(AXES))])
     active = excitation > _QUIET * max(float(excitation.max()), np.finfo(float).tiny)
+    shifts = _shifts(alignment, samples)
     out = {name: {} for name in ("reference_pose", "pose", "pose_error", "reference_acc",
                                  "acc", "acc_error", "frf", "acc_psd_deviation_db")}
+    out.update({f"{name}_error_as_received": {} for name, rows in shifts.items() if rows})
     for i, axis in enumerate(AXES):
         for ref_name, name, error_name, which in (("reference_pose", "pose", "pose_error", 0),
                                                   ("reference_acc", "acc", "acc_error", 2)):
             ref, res = load(which, i)[keep], load(which + 1, i)[keep]
             out[ref_name][axis] = _peak_and_rms(ref)
             out[name][axis] = _peak_and_rms(res)
-            out[error_name][axis] = _peak_and_rms(ref - res)
+            out[error_name][axis] = _aligned_error(ref, res, shifts[name])
+            if shifts[name]:
+                out[f"{error_name}_as_received"][axis] = _peak_and_rms(ref - res)
             if which == 0:
                 out["frf"][axis] = frf_in_band(ref, res, fs, band_hz) if active[i] else None
             else:
@@ -189,7 +203,25 @@ def _axis_by_axis(time, load, band_hz, start_time) -> dict:
                        "sample_rate_hz": fs, "nperseg": segment_length(samples),
                        "samples": samples,
                        "active_axes": [a for a, on in zip(AXES, active, strict=True) if on]}
+    if any(shifts.values()):
+        out["settings"]["alignment"] = dict(alignment)
     return out
+
+
+def _shifts(alignment: dict | None, samples: int) -> dict:
+    """``{"pose": rows, "acc": rows}`` the measurement is shifted back by (0: none)."""
+    shifts = {name: int((alignment or {}).get(f"{name}_rows", 0)) for name in ("pose", "acc")}
+    for name, rows in shifts.items():
+        if not 0 <= rows < samples - 1:
+            raise ValueError(f"alignment of {rows} rows for '{name}' with {samples} samples")
+    return shifts
+
+
+def _aligned_error(ref: np.ndarray, res: np.ndarray, rows: int) -> dict:
+    """Peak and RMS of ``ref[k] - res[k + rows]`` (the reference's last ``rows`` dropped)."""
+    if rows == 0:
+        return _peak_and_rms(ref - res)
+    return _peak_and_rms(ref[:len(ref) - rows] - res[rows:])
 
 
 def _peak_and_rms(values: np.ndarray) -> dict:

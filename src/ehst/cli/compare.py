@@ -60,11 +60,10 @@ def _check_and_compare(args, names: list[str], pool) -> int:
         name = Path(given).stem if is_fmu_path(given) else given
         if name in controllers:
             raise UsageError(f"--controllers: '{given}' appears twice")
-        system, dropped = controller_system(args.scenario, args.overrides, given)
+        system, notes = controller_system(args.scenario, args.overrides, given)
         label = system.components[system.index("controller")].interface.model_name
-        if dropped:
-            print(f"ehst: note: {label} does not declare controller parameter(s) "
-                  f"{', '.join(dropped)}: not applied", file=sys.stderr)
+        for note in notes:
+            print(f"ehst: warning: {label}: {note}", file=sys.stderr)
         controllers[name] = Controller(given, system, label)
     out = out_dir(args)
     out.mkdir(parents=True, exist_ok=True)

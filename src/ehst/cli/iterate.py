@@ -14,9 +14,8 @@ from pathlib import Path
 
 from ..files import write_json
 from ..folder_lock import folder_lock
-from ..runs.compare import keep_declared_parameters
-from ..runs.loading import load_any
 from ..runs.specimen_check import check_specimens
+from ..runs.swapping import swapped_scenario
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
 from .run import add_scenario_options, check_record
@@ -47,13 +46,9 @@ def _checked_options(args) -> None:
 def load_iterated(path: Path, overrides, swaps):
     """The scenario with ``swaps`` applied and each swapped component's undeclared
     parameters dropped (listed on stderr)."""
-    scenario = load_any(path, overrides, swaps)
-    for item in swaps:
-        name = item.partition("=")[0].strip()
-        scenario, dropped = keep_declared_parameters(scenario, name)
-        if dropped:
-            print(f"ehst: note: {name}: parameters the swapped-in FMU lacks: "
-                  f"{', '.join(dropped)}: not applied", file=sys.stderr)
+    scenario, notes = swapped_scenario(path, overrides, swaps)
+    for note in notes:
+        print(f"ehst: warning: {note}", file=sys.stderr)
     return scenario
 
 

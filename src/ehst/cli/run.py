@@ -16,9 +16,9 @@ from ..cosim.system import resolve_system
 from ..files import write_json
 from ..folder_lock import folder_lock
 from ..process import print_error
-from ..runs.loading import load_any
 from ..runs.single import run_into
 from ..runs.specimen_check import check_specimens
+from ..runs.swapping import swapped_scenario
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
 
@@ -59,9 +59,18 @@ def out_dir(args) -> Path:
 
 
 def prepare(path: Path, overrides, swaps):
-    """Load and check everything a run needs (algebraic loops too); nothing is written yet."""
-    system = resolve_system(load_any(path, overrides, swaps))
+    """Load and check everything a run needs (algebraic loops too); nothing is written yet.
+    The warnings of a swap (:mod:`ehst.runs.swapping`) and of the resolution go to stderr."""
+    scenario, notes = swapped_scenario(path, overrides, swaps)
+    return _resolved(scenario, notes)
+
+
+def _resolved(scenario, notes: list[str]):
+    """The checked system of ``scenario``; ``notes`` and the resolution's warnings printed."""
+    system = resolve_system(scenario)
     plan_order(system)
+    for note in [*notes, *system.notes]:
+        print(f"ehst: warning: {note}", file=sys.stderr)
     return system
 
 
@@ -71,11 +80,10 @@ def run_command(args) -> int:
         return _resume(args)
     if args.scenario is None:
         raise UsageError("expected a SCENARIO file (or --resume DIR) (see 'ehst run --help')")
-    scenario = load_any(args.scenario, args.overrides, args.swap)
+    scenario, notes = swapped_scenario(args.scenario, args.overrides, args.swap)
     check_record(scenario)
     check_specimens(scenario)
-    system = resolve_system(scenario)
-    plan_order(system)
+    system = _resolved(scenario, notes)
     out = out_dir(args)
     options = {"scenario": str(args.scenario.resolve()), "overrides": list(args.overrides),
                "swaps": list(args.swap), "checkpoint_every": args.checkpoint_every,
@@ -205,9 +213,9 @@ def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: b
     written = [out / "results.csv", out / "run.json"]
     spec = system.scenario.metrics
     if spec.enabled:
-        from ..analysis.metrics import run_metrics
+        from ..runs.scoring import scored_metrics
 
-        metrics = run_metrics(result, spec)
+        metrics = scored_metrics(system, result)
         write_json(out / "metrics.json", metrics)
         written.append(out / "metrics.json")
         if plot:

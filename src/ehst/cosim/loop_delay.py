@@ -165,24 +165,51 @@ def _reference_hops(system, controller: int, hops: list[dict], measured: set) ->
     """Jacobi steps between a state and the controller's other (reference) inputs: the
     direct-feedthrough hops back from each to an output that depends on its FMU's state or
     on nothing; the largest (0 when a stateful source drives them directly)."""
+    drivers = _drivers(system)
+    references = [s.vr for s in _scalars(system.components[controller], "input")
+                  if s.vr not in measured]
+    return max((_input_age(drivers, hops, controller, vr, frozenset()) for vr in references),
+               default=0)
+
+
+def output_age(system, component: str, port: str) -> int:
+    """Jacobi steps by which the output ``component.port`` is older than the last state it
+    comes from (the largest over a vector's elements): 0 under gauss-seidel, for an output of
+    a state, and for one of an FMU that drives nothing through; the metrics' alignment."""
+    if system.scenario.simulation.algorithm != "jacobi":
+        return 0
+    index = system.index(component)
+    found = system.components[index].interface.port(port)
+    if found is None:
+        return 0
+    hops, drivers = _hops(system, -1, 0), _drivers(system)
+    return max(_out_age(drivers, hops, index, s.vr, frozenset()) for s in found.scalars)
+
+
+def _drivers(system) -> dict:
+    """(component, input vr) -> (component, output vr) of the link that drives it."""
     drivers = {}
     for link in system.links:
         for s, t in zip(link.source_vrs, link.target_vrs, strict=True):
             drivers[(link.target, t)] = (link.source, s)
+    return drivers
 
-    def age(component: int, vr: int, seen: frozenset) -> int:
-        source = drivers.get((component, vr))
-        if source is None or source in seen:
-            return 0
-        c, out = source
-        through = [(i, w) for (i, o), w in hops[c].items() if o == out]
-        if not through or any(w == 0 for _, w in through):
-            return 0
-        return 1 + max(age(c, i, seen | {source}) for i, _ in through)
 
-    references = [s.vr for s in _scalars(system.components[controller], "input")
-                  if s.vr not in measured]
-    return max((age(controller, vr, frozenset()) for vr in references), default=0)
+def _input_age(drivers, hops, component: int, vr: int, seen: frozenset) -> int:
+    """Jacobi steps between a state and what drives input ``vr`` (0 when nothing does)."""
+    source = drivers.get((component, vr))
+    if source is None or source in seen:
+        return 0
+    return _out_age(drivers, hops, *source, seen | {source})
+
+
+def _out_age(drivers, hops, component: int, out: int, seen: frozenset) -> int:
+    """Jacobi steps between a state and output ``out``: 0 through a state, else one more
+    than the oldest input it depends on."""
+    through = [(i, w) for (i, o), w in hops[component].items() if o == out]
+    if not through or any(w == 0 for _, w in through):
+        return 0
+    return 1 + max(_input_age(drivers, hops, component, i, seen) for i, _ in through)
 
 
 def _scalars(comp, causality: str):

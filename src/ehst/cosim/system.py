@@ -14,11 +14,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import closest_names
 from ..scenario.errors import Problem, ScenarioError
 from ..scenario.model import ComponentSpec, Scenario, VariableRef
 from ..scenario.size_limits import record_size_problem
 from .interface import FmuInterface, FmuLoadError, ParameterAssignment, Port
 from .loop_delay import with_loop_delays
+from .port_units import note_unitless, unit_message, unitless_notes, units_clash
 
 
 @dataclass(frozen=True)
@@ -76,6 +78,7 @@ class System:
     recorded: tuple[Recorded, ...]
     watched: tuple[Watched, ...] = ()
     loop_delays: tuple = ()  # LoopDelay of every controller with loop_delay_steps
+    notes: tuple[str, ...] = ()  # warnings of the resolution (ports without a unit)
 
     def watched_of(self, ref) -> Watched:
         """The resolved :class:`Watched` of ``ref`` (a VariableRef or its string)."""
@@ -133,7 +136,8 @@ def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) 
     if problems:  # ports cannot be checked without every FMU
         raise ScenarioError(problems)
     by_name = {c.name: i for i, c in enumerate(components)}
-    links = _links(scenario, components, by_name, problems, scenario.source)
+    unitless: dict[str, list[str]] = {}
+    links = _links(scenario, components, by_name, problems, scenario.source, unitless)
     recorded = _recorded(scenario, components, by_name, problems, scenario.source)
     too_big = record_size_problem(scenario, recorded)
     if too_big:
@@ -144,7 +148,7 @@ def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) 
     if problems:
         raise ScenarioError(problems)
     return with_loop_delays(System(scenario, tuple(components), tuple(links), tuple(recorded),
-                                   tuple(watched)))
+                                   tuple(watched), notes=unitless_notes(components, unitless)))
 
 
 def _interface(spec, resolver, cache, problems, scenario) -> FmuInterface | None:
@@ -174,7 +178,7 @@ def _parameters(spec, interface, problems, scenario) -> list[ParameterAssignment
         if port is None or port.causality != "parameter":
             actual = f"'{name}' is an {port.causality}" if port is not None else f"no '{name}'"
             problems.append(Problem(source, key, f"{_what(interface)} has {actual}: expected a "
-                                    f"parameter, one of {', '.join(known) or '(none)'}"))
+                                    f"parameter, one of {closest_names(name, known)}"))
             continue
         values = list(value) if isinstance(value, tuple) else [value]
         if port.vector != isinstance(value, tuple) or len(values) != port.size:
@@ -212,7 +216,7 @@ def _end(ref: VariableRef, causality: str, components, by_name, key, problems, s
     comp = components[by_name[ref.component]]
     port = comp.interface.port(ref.variable)
     if port is None or port.causality != causality:
-        names = ", ".join(p.name for p in comp.interface.ports_of(causality)) or "(none)"
+        names = closest_names(ref.variable, [p.name for p in comp.interface.ports_of(causality)])
         actual = "none" if port is None else f"one is an {port.causality}"
         problems.append(Problem(source, key, f"'{ref}': {_what(comp.interface)} has no "
                                 f"{causality} '{ref.variable}' ({actual}); its {causality}s: "
@@ -225,7 +229,9 @@ def _end(ref: VariableRef, causality: str, components, by_name, key, problems, s
     return port
 
 
-def _links(scenario, components, by_name, problems, source) -> list[Link]:
+def _links(scenario, components, by_name, problems, source, unitless) -> list[Link]:
+    """The connections as links; ``unitless`` collects component -> its connected ports that
+    declare no unit where the other end declares one (accepted: :mod:`.port_units`)."""
     links = []
     driven: dict[tuple[int, int], str] = {}
     for index, conn in enumerate(scenario.connections):
@@ -241,9 +247,11 @@ def _links(scenario, components, by_name, problems, source) -> list[Link]:
                                     f"{out.size} element(s), '{conn.target}' has {inp.size}: "
                                     "expected equal sizes"))
             continue
-        if conn.check_units and out.units != inp.units:
-            problems.append(Problem(source, prefix, _unit_message(conn, out, inp)))
+        if conn.check_units and units_clash(out, inp):
+            problems.append(Problem(source, prefix, unit_message(conn, out, inp)))
             continue
+        if conn.check_units:
+            note_unitless(conn, out, inp, unitless)
         target = by_name[conn.target.component]
         clash = [s.name for s in inp.scalars if (target, s.vr) in driven]
         if clash:
@@ -257,16 +265,6 @@ def _links(scenario, components, by_name, problems, source) -> list[Link]:
             driven[(target, s.vr)] = f"{prefix} ({label})"
         links.append(Link(by_name[conn.source.component], out.vrs, target, inp.vrs, label))
     return links
-
-
-def _unit_message(conn, out: Port, inp: Port) -> str:
-    for k, (a, b) in enumerate(zip(out.units, inp.units, strict=True)):
-        if a != b:
-            element = f" element {k + 1}" if out.vector else ""
-            return (f"unit mismatch{element}: '{conn.source}' is in {a or '(no unit)'!s}, "
-                    f"'{conn.target}' expects {b or '(no unit)'!s}: expected equal units "
-                    "(or check_units = false)")
-    return "unit mismatch"
 
 
 def _columns(component: str, port: Port) -> tuple[str, ...]:

@@ -8,19 +8,16 @@ A signal stops every run at its next communication point (each keeps its files) 
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
-from types import MappingProxyType
 from typing import NamedTuple
 
-from ..cosim.interface import FmuInterface, FmuLoadError
 from ..cosim.plan import plan_order
 from ..cosim.result import RunResult
-from ..cosim.system import builtin_or_file, resolve_system
+from ..cosim.system import resolve_system
 from ..files import write_json
 from ..scenario.errors import Problem, ScenarioError
-from .loading import load_any
 from .single import InterlockTripped, RunInterrupted, run_into
+from .swapping import swapped_scenario
 
 __all__ = ["Controller", "ControllerRun", "WorkerPool", "check_comparable",
            "controller_system", "run_controllers"]
@@ -58,13 +55,12 @@ def check_comparable(scenario) -> None:
 
 
 def controller_system(scenario_path: Path, overrides, given: str):
-    """The scenario with ``given`` swapped into 'controller', checked; and the controller
-    parameters the swapped-in FMU does not declare (dropped)."""
-    scenario = load_any(scenario_path, overrides, [("controller", given)])
-    scenario, dropped = keep_declared_parameters(scenario, "controller")
+    """The scenario with ``given`` swapped into 'controller' (:func:`.swapping.swapped_scenario`),
+    checked; and the warnings of the swap and the resolution."""
+    scenario, notes = swapped_scenario(scenario_path, overrides, [("controller", given)])
     system = resolve_system(scenario)
     plan_order(system)
-    return system, dropped
+    return system, [*notes, *system.notes]
 
 
 def run_controllers(scenario_path: Path, overrides, controllers: dict[str, Controller],
@@ -206,25 +202,8 @@ def _score(system, result: RunResult, out: Path) -> ControllerRun:
     """The run's status and metrics; metrics.json written for a completed run."""
     if not result.ok:
         return ControllerRun("failed", result.failure.describe(), None)
-    from ..analysis.metrics import run_metrics
+    from .scoring import scored_metrics
 
-    metrics = run_metrics(result, system.scenario.metrics)
+    metrics = scored_metrics(system, result)
     write_json(out / "metrics.json", metrics)
     return ControllerRun("completed", "", metrics)
-
-
-def keep_declared_parameters(scenario, name: str):
-    """Drop the parameters of component ``name`` its (swapped-in) FMU does not declare."""
-    spec = scenario.component(name)
-    try:
-        interface = FmuInterface.read(builtin_or_file(spec))
-    except FmuLoadError:
-        return scenario, []  # resolve_system reports it with the key
-    declared = {p.name for p in interface.ports_of("parameter")}
-    kept = {k: v for k, v in spec.parameters.items() if k in declared}
-    dropped = sorted(set(spec.parameters) - set(kept))
-    if not dropped:
-        return scenario, []
-    spec = dataclasses.replace(spec, parameters=MappingProxyType(kept))
-    components = tuple(spec if c.name == name else c for c in scenario.components)
-    return dataclasses.replace(scenario, components=components), dropped

@@ -95,13 +95,13 @@ def _write_incomplete_metrics(system, result: RunResult, out: Path) -> str:
     spec = system.scenario.metrics
     if not spec.enabled:
         return ""
-    from ..analysis.metrics import run_metrics
+    from .scoring import scored_metrics
 
     marks = {"complete": False, "stopped_at": stopped_at(system, result),
              "stopped_by": result.stopped_by, "rows": result.row_count,
              "interlock": _trip_json(result)}
     try:
-        metrics = run_metrics(result, spec) if result.row_count > 1 else {}
+        metrics = scored_metrics(system, result) if result.row_count > 1 else {}
     except (ValueError, IndexError):  # too few rows for the spectral estimates
         metrics = {}
     write_json(out / "metrics.json", {**marks, **metrics})

@@ -17,6 +17,7 @@ import re
 from pathlib import Path
 from types import MappingProxyType
 
+from ..errors import closest_names
 from ..files import tomllib
 from .errors import Problem, ScenarioError
 from .model import (
@@ -121,7 +122,7 @@ class _Checker(SectionChecks):
         for key in table:
             if key not in allowed:
                 self.problem(f"{prefix}{key}" if prefix else key,
-                             f"unknown key: expected one of {', '.join(allowed)}")
+                             f"unknown key: expected one of {closest_names(key, allowed)}")
 
     def number(self, table: dict, prefix: str, key: str, default=None, required=True):
         full = f"{prefix}.{key}"

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..errors import closest_names
 from ..files import tomllib
 from .errors import Problem, ScenarioError
 from .paths import is_fmu_path
@@ -68,5 +69,5 @@ def apply_overrides(raw: dict, overrides, swaps, problems: list, provenance: dic
 
 def no_component(name: str, components) -> str:
     """The message for a name that is no component of ``components``."""
-    known = ", ".join(components) or "none"
+    known = closest_names(name, components)
     return f"no component '{name}' in the scenario (components: {known})"

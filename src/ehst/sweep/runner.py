@@ -60,8 +60,8 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
         ``metrics`` (nested dict of :func:`ehst.analysis.metrics.run_metrics` or None).
         It never raises for a failing run: a failed run is a row with its error.
     """
-    from ..analysis.metrics import run_metrics
     from ..cosim.master import simulate
+    from ..runs.scoring import scored_metrics
 
     out = Path(run_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -80,7 +80,7 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
                             else result.interlock.describe())
         else:
             if system.scenario.metrics.enabled:
-                row["metrics"] = run_metrics(result, system.scenario.metrics)
+                row["metrics"] = scored_metrics(system, result)
                 write_json(out / "metrics.json", row["metrics"])
             row["status"] = "completed"
     except Exception as error:  # noqa: BLE001 - see the comment above the try
