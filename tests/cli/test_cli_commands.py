@@ -58,15 +58,14 @@ def test_set_and_swap(scenario_file, tmp_path, test_fmus, ehst_cli):
     _, data = read_results_csv(out / "results.csv")
     assert len(data) == 51
     assert_allclose(data[:, 1], 0.25 * SCALE * np.arange(51), rtol=1e-15)
-    # --swap keeps the scenario's parameters: a delay has no 'k', which is named
+    # --swap drops the scenario's parameters the new FMU lacks: a delay has no 'k', named in
+    # one warning
     out = tmp_path / "swap"
     swap = f"controller={test_fmus['CosimDelay']}"
-    refused = ehst_cli("run", path, "--out", out, "--swap", swap)
-    assert refused.code == 2
-    assert "components.controller.parameters.k: CosimDelay ('CosimDelay.fmu') has no 'k'" in (
-        refused.err)
-    path = scenario_file("reference_loop", name="nok.toml")
-    assert ehst_cli("run", path, "--out", out, "--swap", swap).code == 0
+    swapped = ehst_cli("run", path, "--out", out, "--swap", swap)
+    assert swapped.code == 0
+    assert swapped.lines == ["ehst: warning: controller: the swapped-in FMU declares no "
+                             "parameter(s) k: not applied"]
     _, data = read_results_csv(out / "results.csv")
     # the delay passes the reference one step late (rtol 1e-15: 15 digits in the CSV)
     assert_allclose(data[:, 1], SCALE * np.maximum(np.arange(N + 1) - 1, 0), rtol=1e-15)

@@ -29,10 +29,12 @@ _TRANSLATION = {"pose": ("mm", 1e3), "acc": ("m/s$^2$", 1.0)}
 _ROTATION = {"pose": ("mrad", 1e3), "acc": ("rad/s$^2$", 1.0)}
 
 
-def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec, jobs: int = 1
-                   ) -> list[Path]:
+def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec, jobs: int = 1,
+                   alignments: Mapping[str, dict | None] | None = None) -> list[Path]:
     """Write the figures of one or more runs (label -> RunResult) into ``out_dir``, in
-    ``jobs`` processes (forked, where the platform can) when more than 1.
+    ``jobs`` processes (forked, where the platform can) when more than 1. ``alignments``:
+    label -> the alignment of :func:`ehst.analysis.metrics.run_metrics` (or None): the error
+    figures show ``ref[k] - response[k + rows]``, as metrics.json scores them.
 
     The reference is taken from the first run; axes without reference motion are skipped.
     Returns the paths written.
@@ -57,7 +59,8 @@ def save_run_plots(out_dir: Path, runs: Mapping[str, object], spec, jobs: int = 
                 _time_plot, out_dir / f"{quantity}_{axis}.png", f"{name} tracking, {axis}",
                 f"{name} ({unit})", first.time, scale * ref[:, i],
                 {k: (times[k], scale * v) for k, v in responses.items()}))
-            errors = {k: (times[k], scale * (_aligned(first.time, ref[:, i], times[k]) - v))
+            errors = {k: _error_curve(times[k], _aligned(first.time, ref[:, i], times[k]), v,
+                                      _rows(alignments, k, quantity), scale)
                       for k, v in responses.items()}
             figures.append(partial(
                 _time_plot, out_dir / f"{quantity}_error_{axis}.png", f"{name} error, {axis}",
@@ -103,6 +106,18 @@ def draw_all(figures: list, jobs: int = 1) -> None:
 
 class PlotError(RuntimeError, EhstError):
     """A figure could not be written."""
+
+
+def _rows(alignments, label: str, quantity: str) -> int:
+    """Rows the response of run ``label`` lags its reference in ``quantity`` (0: none)."""
+    alignment = (alignments or {}).get(label) or {}
+    return int(alignment.get(f"{quantity}_rows", 0))
+
+
+def _error_curve(time, ref, response, rows: int, scale: float):
+    """(time, scale * (ref[k] - response[k + rows])) over the rows both have."""
+    n = len(response) - rows
+    return time[:n], scale * (ref[:n] - response[rows:])
 
 
 def _aligned(time, values, other_time):

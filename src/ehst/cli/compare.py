@@ -90,7 +90,8 @@ def _compare_into(args, controllers: dict[str, Controller], out: Path, pool) -> 
         from ..analysis.plots import save_run_plots, save_spectrum_plots
 
         spec = next(iter(controllers.values())).system.scenario.metrics
-        paths = save_run_plots(out, results, spec, jobs=args.jobs)
+        alignments = {labels[k]: v["settings"].get("alignment") for k, v in comparison.items()}
+        paths = save_run_plots(out, results, spec, jobs=args.jobs, alignments=alignments)
         if spec.response_spectrum:
             paths += save_spectrum_plots(
                 out, {labels[k]: v.get("response_spectrum") for k, v in comparison.items()},

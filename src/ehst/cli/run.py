@@ -221,7 +221,8 @@ def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: b
         if plot:
             from ..analysis.plots import save_run_plots, save_spectrum_plots
 
-            written += save_run_plots(out, {"Response": result}, spec)
+            written += save_run_plots(out, {"Response": result}, spec,
+                                      alignments={"Response": metrics["settings"].get("alignment")})
             if metrics.get("response_spectrum"):
                 written += save_spectrum_plots(out, {"Response": metrics["response_spectrum"]},
                                                spec.response_spectrum_band,

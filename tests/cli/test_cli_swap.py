@@ -1,0 +1,77 @@
+"""``--swap`` as a user meets it: a controller built with plain pythonfmu (no units, no
+acc_ref/jerk_ref/acc inputs, none of the ehst controllers' parameters) swaps into the paper
+scenario with warnings only; a controller lacking the scenario's controller parameters runs
+without them; lists of names in errors are cut to the closest few."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+PD_SCRIPT = Path(__file__).resolve().parent / "plain_fmus" / "cli_plain_pd.py"
+
+
+@pytest.fixture(scope="module")
+def pd_controller(tmp_path_factory) -> Path:
+    """PdController.fmu, built by plain pythonfmu (not by ehst)."""
+    from pythonfmu.builder import FmuBuilder
+
+    out = tmp_path_factory.mktemp("plain_pd")
+    return Path(FmuBuilder.build_FMU(PD_SCRIPT, dest=out, needsExecutionTool=False,
+                                     canHandleVariableCommunicationStepSize=False))
+
+
+def test_a_plain_pythonfmu_controller_swaps_into_the_paper_scenario(tmp_path, pd_controller,
+                                                                   ehst_cli):
+    out = tmp_path / "pd"
+    done = ehst_cli("run", ROOT / "scenarios" / "paper_random.toml", "--swap",
+                    f"controller={pd_controller}", "--set", "simulation.stop_time=0.25",
+                    "--out", out)
+    assert done.code == 0, done.err
+    assert done.lines == [
+        "ehst: warning: controller: the swapped-in FMU has no input(s) acc_ref, jerk_ref, "
+        "acc: their connections are dropped",
+        "ehst: warning: controller: PdController ('PdController.fmu') declares no unit on 5 "
+        "connected port(s) (pose_ref, vel_ref, pose, vel, u_dof): taken as the connected "
+        "ends' units"]
+    assert json.loads((out / "run.json").read_text())["status"] == "completed"
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["pose"]["X"]["rms"] > 0.0  # the controller drives the table
+
+
+def test_a_declared_different_unit_stays_an_error(tmp_path, ehst_cli):
+    text = (ROOT / "scenarios" / "paper_random.toml").read_text()
+    text = text.replace('from = "mapping.vel"\nto = "controller.vel"',
+                        'from = "mapping.acc"\nto = "controller.vel"')
+    text = text.replace('from = "mapping.acc"\nto = "controller.acc"',
+                        'from = "mapping.vel"\nto = "controller.acc"')
+    path = tmp_path / "crossed.toml"
+    path.write_text(text)
+    done = ehst_cli("run", path, "--out", tmp_path / "out")
+    assert done.code == 2
+    assert any("unit mismatch element 1: 'mapping.acc' is in m/s2, 'controller.vel' expects "
+               "m/s" in line for line in done.lines), done.err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_controller_without_the_scenarios_parameters_runs_without_them(tmp_path, ehst_cli):
+    out = tmp_path / "three_state"
+    done = ehst_cli("run", ROOT / "scenarios" / "elcentro.toml", "--swap",
+                    "controller=ThreeState", "--set", "simulation.stop_time=0.01",
+                    "--out", out)
+    assert done.code == 0, done.err
+    warnings = [line for line in done.lines if "warning" in line]
+    assert warnings == ["ehst: warning: controller: the swapped-in FMU declares no "
+                        "parameter(s) dead_zone_smoothing, friction_compensation: not applied"]
+
+
+def test_an_unknown_parameter_lists_the_closest_names(tmp_path, ehst_cli):
+    done = ehst_cli("run", ROOT / "scenarios" / "paper_random.toml", "--set",
+                    "controller.loop_delay=2", "--out", tmp_path / "out")
+    assert done.code == 2
+    line = next(line for line in done.lines if "loop_delay" in line)
+    assert "expected a parameter, one of" in line and "loop_delay_steps" in line
+    assert line.endswith("more)") and len(line) < 300, line
