@@ -39,3 +39,44 @@ def test_plant_parameters_of_the_scenario_set_the_limits():
 
 def test_no_record_no_check():
     assert record_check(load_scenario(SCENARIOS / "paper_random.toml")) is None
+
+
+def with_stroke_interlock(tmp_path, max_abs: float, scale: float) -> Path:
+    """elcentro.toml at ``scale`` with a stroke interlock on every actuator (m), as
+    lab_random.toml has, written into ``tmp_path`` (the record paths made absolute)."""
+    text = (SCENARIOS / "elcentro.toml").read_text()
+    text = text.replace('"records/', f'"{SCENARIOS.as_posix()}/records/')
+    text = text.replace("scale = 0.3,", f"scale = {scale},")
+    text += (f'\n[interlocks]\n[[interlocks.limit]]\nvariable = "plant.x_act"\n'
+             f"max_abs = {max_abs}\n")
+    path = tmp_path / "interlocked.toml"
+    path.write_text(text)
+    return path
+
+
+def test_a_stroke_interlock_tighter_than_the_end_stops_sets_the_limit(tmp_path):
+    # 0.31 of El Centro needs 46.3 mm on y1: inside the 50 mm end stops, beyond a 45 mm
+    # interlock (90 % of the stroke) that would stop the run
+    demand = record_check(load_scenario(with_stroke_interlock(tmp_path, 0.045, 0.31)))
+    stroke = demand.demands[0]
+    assert (stroke.limit, stroke.source) == (0.045, "interlocks.limit[0]")
+    assert demand.largest_scale == pytest.approx(0.31 * 0.045 / stroke.peak)
+    assert "(stroke, interlocks.limit[0])" in demand_lines(demand)[-1]
+    assert "interlock interlocks.limit[0] at +-45 mm" in demand_lines(demand)[1]
+    # one looser than the end stops changes nothing
+    loose = record_check(load_scenario(with_stroke_interlock(tmp_path, 0.06, 0.31)))
+    assert (loose.demands[0].limit, loose.demands[0].source) == (0.05, "")
+
+
+@pytest.mark.parametrize("command", ["run", "compare"])
+def test_run_and_compare_refuse_a_record_the_interlock_would_stop(tmp_path, ehst_cli, command):
+    path = with_stroke_interlock(tmp_path, 0.045, 0.31)
+    out = tmp_path / "out"
+    extra = ["--controllers", "aismc"] if command == "compare" else []
+    done = ehst_cli(command, path, "--out", out, *extra)
+    assert done.code == 2
+    assert done.lines[-1].startswith(
+        "ehst: error: the record at scale 0.31 needs 46.3 mm of stroke on y1, beyond the "
+        "interlock interlocks.limit[0]'s 45 mm: the largest scale that fits is 0.301"), (
+        done.err)
+    assert not out.exists()

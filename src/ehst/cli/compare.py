@@ -22,7 +22,7 @@ from ..runs.loading import load_any
 from ..scenario.paths import is_fmu_path
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, UsageError
 from .progress import run_progress
-from .run import add_scenario_options, out_dir
+from .run import add_scenario_options, check_record, out_dir
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
 
@@ -47,7 +47,9 @@ def compare_command(args) -> int:
                          + ",".join(PAPER_CONTROLLERS))
     if args.jobs < 1:
         raise UsageError(f"--jobs: expected a positive number of processes, got {args.jobs}")
-    check_comparable(load_any(args.scenario, args.overrides))
+    scenario = load_any(args.scenario, args.overrides)
+    check_comparable(scenario)
+    check_record(scenario)  # the record against the table and its interlocks, as ehst run
     jobs = min(args.jobs, len(names))
     with WorkerPool(jobs) if jobs > 1 else nullcontext() as pool:  # they start meanwhile
         return _check_and_compare(args, names, pool)

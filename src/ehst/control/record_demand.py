@@ -42,6 +42,7 @@ class Demand:
     peak: float
     limit: float
     actuator: str
+    source: str = ""  # what sets the limit: "" the plant, else e.g. an interlock's key
 
     @property
     def fits(self) -> bool:
@@ -84,11 +85,13 @@ class _Motion:
 
 
 def record_demand(reference, params: PlantParameters | None = None,
-                  sample_dt: float | None = None) -> RecordDemand:
+                  sample_dt: float | None = None, tighter: dict | None = None) -> RecordDemand:
     """The :class:`RecordDemand` of ``reference`` (a record ReferenceSignal) on ``params``.
 
     ``sample_dt``: the step (s) the motion is sampled at; default the record's own step
-    (``reference.record_step``), on which the shaped displacement is smooth.
+    (``reference.record_step``), on which the shaped displacement is smooth. ``tighter``:
+    demand name ("stroke", "velocity", "force") -> (limit in SI, its source), limits that
+    replace the plant's where they are lower (a scenario's interlocks).
     """
     p = params if params is not None else PlantParameters()
     motion = _Motion(reference, p, sample_dt if sample_dt is not None else
@@ -96,7 +99,7 @@ def record_demand(reference, params: PlantParameters | None = None,
     scale = float(reference.params.scale)
 
     def demands_at(factor: float) -> tuple[Demand, ...]:
-        return _demands(motion, p, factor)
+        return _tightened(_demands(motion, p, factor), tighter or {})
 
     current = demands_at(1.0)
     # every demand grows monotonically with the factor: bisect the largest that fits
@@ -108,8 +111,18 @@ def record_demand(reference, params: PlantParameters | None = None,
     for _ in range(60):
         mid = 0.5 * (low + high)
         low, high = (mid, high) if all(d.fits for d in demands_at(mid)) else (low, mid)
-    limiting = next((d.name for d in demands_at(high) if not d.fits), "")
+    limiting = next((d.name + (f", {d.source}" if d.source else "") for d in demands_at(high)
+                     if not d.fits), "")
     return RecordDemand(scale, current, motion.acc_peak, scale * low, limiting)
+
+
+def _tightened(demands: tuple[Demand, ...], tighter: dict) -> tuple[Demand, ...]:
+    """``demands`` with each limit of ``tighter`` (name -> (limit, source)) where lower."""
+    out = []
+    for d in demands:
+        limit, source = tighter.get(d.name, (math.inf, ""))
+        out.append(Demand(d.name, d.peak, limit, d.actuator, source) if limit < d.limit else d)
+    return tuple(out)
 
 
 def _demands(motion: _Motion, p: PlantParameters, factor: float) -> tuple[Demand, ...]:

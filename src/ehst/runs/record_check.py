@@ -3,8 +3,11 @@
 :func:`record_check` finds the scenario's built-in ``Reference`` component playing a record
 and the built-in ``EhstPlant`` it drives, builds the same drive signal the FMU will (from
 the component parameters, defaults as the FMU's) and the plant's parameters, and returns
-the :class:`~ehst.control.record_demand.RecordDemand`. :func:`demand_lines` words it for
-the terminal; :func:`refusal` is the one-line reason not to start, or None.
+the :class:`~ehst.control.record_demand.RecordDemand`. The scenario's ``[interlocks]``
+limits on the plant's ``x_act``, ``v_act`` or ``f_act`` (a whole vector, every actuator)
+replace the plant's stroke, velocity or force limit where they are tighter: a record the
+interlock would stop is refused before it starts. :func:`demand_lines` words it for the
+terminal; :func:`refusal` is the one-line reason not to start, or None.
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ from ..physics.parameters import PlantParameters
 
 _UNITS = {"stroke": ("mm", 1e3), "velocity": ("m/s", 1.0), "force": ("kN", 1e-3),
           "valve flow": ("L/min", 6e4)}
+#: plant output -> the demand an interlock limit on it tightens
+_INTERLOCKED = {"x_act": "stroke", "v_act": "velocity", "f_act": "force"}
 _LIMIT_TEXT = {"stroke": "end stops at +-{limit}",
                "velocity": "no-load valve limit {limit}",
                "force": "stall force A Ps {limit}",
@@ -53,7 +58,25 @@ def record_check(scenario) -> RecordDemand | None:
     fields = {f.name for f in dataclasses.fields(PlantParameters)}
     params = PlantParameters().with_values(**{
         k: float(v) for k, v in (plant.parameters.items() if plant else ()) if k in fields})
-    return record_demand(ReferenceSignal(reference_parameters(reference.parameters)), params)
+    tighter = interlock_limits(scenario, plant.name) if plant is not None else {}
+    return record_demand(ReferenceSignal(reference_parameters(reference.parameters)), params,
+                         tighter=tighter)
+
+
+def interlock_limits(scenario, plant: str) -> dict:
+    """Demand name -> (the tightest |limit| in SI, the interlock's key) of the scenario's
+    enabled ``[interlocks]`` limits on component ``plant``'s x_act, v_act or f_act."""
+    found: dict = {}
+    if not scenario.interlocks.enabled:
+        return found
+    for limit in scenario.interlocks.limits:
+        name = _INTERLOCKED.get(limit.variable.variable)
+        if limit.variable.component != plant or name is None:
+            continue
+        bound = max(0.0, min(-limit.low, limit.high))
+        if bound < found.get(name, (float("inf"), ""))[0]:
+            found[name] = (bound, limit.key)
+    return found
 
 
 def demand_lines(demand: RecordDemand) -> list[str]:
@@ -61,7 +84,8 @@ def demand_lines(demand: RecordDemand) -> list[str]:
     lines = [f"record at scale {demand.scale:g} needs (limits from the plant parameters):"]
     for d in demand.demands:
         unit, k = _UNITS[d.name]
-        limit = _LIMIT_TEXT[d.name].format(limit=f"{k * d.limit:.4g} {unit}")
+        limit = (f"interlock {d.source} at +-{k * d.limit:.4g} {unit}" if d.source else
+                 _LIMIT_TEXT[d.name].format(limit=f"{k * d.limit:.4g} {unit}"))
         verdict = "ok" if d.fits else "TOO MUCH"
         lines.append(f"  {d.name:11s} {k * d.peak:10.4g} {unit:6s} on {d.actuator}  "
                      f"({limit}: {100 * d.peak / d.limit:.0f} %, {verdict})")
@@ -78,7 +102,8 @@ def refusal(demand: RecordDemand) -> str | None:
     if worst is None:
         return None
     unit, k = _UNITS[worst.name]
+    beyond = (f"the interlock {worst.source}'s" if worst.source else "the table's")
     return (f"the record at scale {demand.scale:g} needs {k * worst.peak:.4g} {unit} of "
-            f"{worst.name} on {worst.actuator}, beyond the table's {k * worst.limit:.4g} "
+            f"{worst.name} on {worst.actuator}, beyond {beyond} {k * worst.limit:.4g} "
             f"{unit}: the largest scale that fits is {demand.largest_scale:.4g} "
             f"(set reference.scale)")
