@@ -20,6 +20,7 @@ from ..scenario.model import ComponentSpec, Scenario, VariableRef
 from ..scenario.size_limits import record_size_problem
 from .interface import FmuInterface, FmuLoadError, ParameterAssignment, Port
 from .loop_delay import with_loop_delays
+from .parameter_ranges import range_problem
 from .port_units import note_unitless, unit_message, unitless_notes, units_clash
 
 
@@ -190,6 +191,10 @@ def _parameters(spec, interface, problems, scenario) -> list[ParameterAssignment
         if any(c is None for c in converted):
             problems.append(Problem(source, key, f"expected {_TYPE_TEXT[port.type]} for "
                                     f"{port.type} parameter '{name}', got {value!r}"))
+            continue
+        out_of_range = range_problem(name, port, converted)
+        if out_of_range:
+            problems.append(Problem(source, key, out_of_range))
             continue
         result.append(ParameterAssignment(name, port.type, port.vrs, tuple(converted)))
     return result

@@ -1,6 +1,7 @@
 """The model description of an ehst FMU slave: pythonfmu's ``modelDescription.xml`` completed
-with units and their UnitDefinitions, ModelStructure outputs with their true
-``dependencies``, and InitialUnknowns."""
+with units and their UnitDefinitions, ``min``/``max`` of the Real and Integer parameters whose
+range the slave enforces (:attr:`ehst.fmi.ports.Port.low`/``high``), ModelStructure outputs
+with their true ``dependencies``, and InitialUnknowns."""
 
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ def complete_model_description(root: Element, ports: dict, output_ports: list) -
             if unit_by_scalar[name] not in used_units:
                 used_units.append(unit_by_scalar[name])
     _insert_unit_definitions(root, used_units)
+    _set_ranges(variables, ports)
     structure = root.find("ModelStructure")
     for child in list(structure):
         structure.remove(child)
@@ -49,6 +51,24 @@ def complete_model_description(root: Element, ports: dict, output_ports: list) -
         structure.remove(outputs)
         structure.remove(initial)
     return root
+
+
+def _set_ranges(variables: Element, ports: dict) -> None:
+    """``min``/``max`` on the Real and Integer parameters whose port declares a range."""
+    ranges = {}
+    for port in ports.values():
+        if port.causality == "parameter" and (port.low is not None or port.high is not None):
+            ranges.update({name: (port.low, port.high) for name in port.scalar_names()})
+    for scalar_variable in variables:
+        bounds = ranges.get(scalar_variable.get("name"))
+        for kind in ("Real", "Integer"):
+            typed = scalar_variable.find(kind)
+            if bounds is None or typed is None:
+                continue
+            for attribute, bound in zip(("min", "max"), bounds, strict=True):
+                if bound is not None:
+                    typed.set(attribute, repr(int(bound)) if kind == "Integer" else
+                              repr(float(bound)))
 
 
 def _insert_unit_definitions(root: Element, units: list[str]) -> None:

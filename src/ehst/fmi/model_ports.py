@@ -30,6 +30,8 @@ class Scalar:
     unit: str | None
     start: object = None  # the start value as its FMI type (None: none)
     description: str = ""
+    low: float | None = None  # the declared min (Real, Integer), None: none
+    high: float | None = None  # the declared max
 
 
 @dataclass(frozen=True)
@@ -114,7 +116,16 @@ def _scalar(variable) -> Scalar:
         unit = getattr(declared, "unit", None)
     return Scalar(variable.name, int(variable.valueReference), variable.type,
                   variable.causality or "local", variable.variability or "continuous", unit,
-                  _typed(variable.start, variable.type), variable.description or "")
+                  _typed(variable.start, variable.type), variable.description or "",
+                  _bound(getattr(variable, "min", None)), _bound(getattr(variable, "max", None)))
+
+
+def _bound(text) -> float | None:
+    """A min/max attribute as a number (None where absent or unreadable)."""
+    try:
+        return None if text is None else float(text)
+    except ValueError:
+        return None
 
 
 def _typed(start, kind: str):
