@@ -1,9 +1,10 @@
 """Tracking error of a recorded run with the measurement re-aligned to the plant's time.
 
 Under jacobi every direct-feedthrough FMU delays what passes through it by one step, so
-the row at t_k holds the DofMapping's ``pose`` of the plant at t_{k-1}: the run's
-metrics.json then scores ref(t_k) - q(t_{k-1}), which adds about h times the reference
-velocity (~18 um RMS at 0.5 ms on the paper's random test) to a perfect tracker. This
+the row at t_k holds the DofMapping's ``pose`` of the plant at t_{k-1}: row by row,
+ref(t_k) - q(t_{k-1}) adds about h times the reference velocity (~18 um RMS at 0.5 ms on
+the paper's random test) to a perfect tracker (metrics.json aligns by the steps it counts
+from the wiring and keeps this as ``pose_error_as_received``). This
 prints the pose- and acceleration-error RMS (X, Y, Z) with the measurement shifted back by
 ``--shift`` rows (every step recorded), the true tracking error at shift 1 under jacobi.
 
