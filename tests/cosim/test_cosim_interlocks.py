@@ -261,8 +261,9 @@ def test_the_hold_counters_restore_from_their_state_and_refuse_another_shape(sce
 # ---------------------------------------------------------------------------- scenario errors
 @pytest.mark.parametrize("override,expected", [
     ("interlocks.pose_max=1.0",
-     "interlocks.pose_max: unknown key: expected one of enabled, pose_error_max, hold_time, "
-     "limit"),
+     # the allowed keys cut to the five closest to the one given, with the count of the rest
+     "interlocks.pose_max: unknown key: expected one of pose_error_max, hold_time, on_trip, "
+     "settle_time, hold_rates (and 3 more)"),
     ("interlocks.pose_error_max='big'",
      "interlocks.pose_error_max: expected a positive number (m for X Y Z, rad for Rx Ry Rz) or "
      "an array of 6 (X Y Z Rx Ry Rz), got a string 'big'"),

@@ -6,6 +6,7 @@ integers, so most comparisons are exact (rtol 0); where a tolerance appears it s
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import tempfile
 import time
@@ -270,12 +271,29 @@ def test_initialization_propagates_feedthrough_values(run_scenario):
     assert_array_equal(result.column("g.y"), [10.0, 10.0])  # jacobi: one step behind at t_1
 
 
-def test_refusal_at_initialization_is_reported_and_the_process_survives(run_scenario):
+def _with_value(system, component: str, name: str, value):
+    """``system`` with parameter ``name`` of ``component`` set to ``value`` after its
+    resolution (as a host that checks no min/max would pass it)."""
+    index = system.index(component)
+    comp = system.components[index]
+    parameters = tuple(dataclasses.replace(p, values=(value,)) if p.name == name else p
+                       for p in comp.parameters)
+    components = list(system.components)
+    components[index] = dataclasses.replace(comp, parameters=parameters)
+    return dataclasses.replace(system, components=tuple(components))
+
+
+def test_refusal_at_initialization_is_reported_and_the_process_survives(scenario_file):
     # an EhstSlave refuses a bad parameter by logging at fmi2Error level while initializing
     # (never by raising: pythonfmu 0.7's fmi2Fatal path corrupts the heap); the master stops
-    # the run at initialization with that message
+    # the run at initialization with that message. The master itself refuses a value outside
+    # the declared min/max at resolution (tests/cli/test_cli_parameter_ranges.py): here the
+    # value is put in after it, as a host that does not check would pass it.
+    with pytest.raises(ScenarioError, match=r"'margin' = -1.0 is out of range"):
+        resolve_system(load_scenario(scenario_file("failing", ["bad.margin=-1.0"])))
     for _ in range(2):  # a second run in the same process, then a full garbage collection
-        result = run_scenario("failing", ["bad.margin=-1.0"])
+        system = resolve_system(load_scenario(scenario_file("failing", ["bad.margin=1.0"])))
+        result = simulate(_with_value(system, "bad", "margin", -1.0))
         failure = result.failure
         assert (failure.component, failure.status) == ("bad", "fmi2Error")
         assert failure.function == "fmi2ExitInitializationMode"

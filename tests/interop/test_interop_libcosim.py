@@ -86,7 +86,9 @@ def test_paper_loop_in_libcosim_agrees_with_ehst_jacobi(paper_runs):
     assert lib.rows.shape[0] == round(STOP / 0.0005) + 1
     error = lib.vector("reference.pose_ref")[:, :3] - lib.vector("mapping.pose")[:, :3]
     rms = np.sqrt(np.mean(error ** 2, axis=0))
-    ours = [metrics["pose_error"][axis]["rms"] for axis in AXES]
+    # row by row, as libcosim's rows are compared here: metrics.json's aligned pose_error is
+    # at the plant's own time, its as-received figures are the row-by-row ones
+    ours = [metrics["pose_error_as_received"][axis]["rms"] for axis in AXES]
     # pose-error RMS on X, Y, Z as ehst's jacobi run. Not to 1 %: the compensated loop with
     # the paper's gains is chaotic at the micrometre level (measured: ehst's own jacobi run
     # with the payload mass changed by 4e-16 relative moves it by 0.5 / 0.7 / 3.4 % over
