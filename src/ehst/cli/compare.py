@@ -23,7 +23,7 @@ from ..scenario.paths import is_fmu_path
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, UsageError
 from .progress import run_progress
 from .report import add_report_option, report_after_run
-from .run import add_scenario_options, out_dir
+from .run import add_scenario_options, check_record, out_dir
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
 
@@ -49,7 +49,9 @@ def compare_command(args) -> int:
                          + ",".join(PAPER_CONTROLLERS))
     if args.jobs < 1:
         raise UsageError(f"--jobs: expected a positive number of processes, got {args.jobs}")
-    check_comparable(load_any(args.scenario, args.overrides))
+    scenario = load_any(args.scenario, args.overrides)
+    check_comparable(scenario)
+    check_record(scenario)  # the record against the table and its interlocks, as ehst run
     jobs = min(args.jobs, len(names))
     with WorkerPool(jobs) if jobs > 1 else nullcontext() as pool:  # they start meanwhile
         return _check_and_compare(args, names, pool)
@@ -62,11 +64,10 @@ def _check_and_compare(args, names: list[str], pool) -> int:
         name = Path(given).stem if is_fmu_path(given) else given
         if name in controllers:
             raise UsageError(f"--controllers: '{given}' appears twice")
-        system, dropped = controller_system(args.scenario, args.overrides, given)
+        system, notes = controller_system(args.scenario, args.overrides, given)
         label = system.components[system.index("controller")].interface.model_name
-        if dropped:
-            print(f"ehst: note: {label} does not declare controller parameter(s) "
-                  f"{', '.join(dropped)}: not applied", file=sys.stderr)
+        for note in notes:
+            print(f"ehst: warning: {label}: {note}", file=sys.stderr)
         controllers[name] = Controller(given, system, label)
     out = out_dir(args)
     out.mkdir(parents=True, exist_ok=True)
@@ -93,7 +94,8 @@ def _compare_into(args, controllers: dict[str, Controller], out: Path, pool) -> 
         from ..analysis.plots import save_run_plots, save_spectrum_plots
 
         spec = next(iter(controllers.values())).system.scenario.metrics
-        paths = save_run_plots(out, results, spec, jobs=args.jobs)
+        alignments = {labels[k]: v["settings"].get("alignment") for k, v in comparison.items()}
+        paths = save_run_plots(out, results, spec, jobs=args.jobs, alignments=alignments)
         if spec.response_spectrum:
             paths += save_spectrum_plots(
                 out, {labels[k]: v.get("response_spectrum") for k, v in comparison.items()},
