@@ -119,6 +119,9 @@ def bogus_pythons(tmp_path) -> dict[str, tuple[str, str]]:
     """setting -> (its value, what the logged message must say)."""
     bare = tmp_path / "bare"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(bare)], check=True)
+    endless = tmp_path / "endless"  # a program that never stops printing
+    endless.write_text("#!/bin/sh\nwhile :; do echo y; done\n")
+    endless.chmod(0o755)
     return {
         "missing file": ("/nonexistent/python3", "cannot run the Python interpreter "
                          "'/nonexistent/python3' (from EHST_FMU_PYTHON): No such file"),
@@ -126,6 +129,8 @@ def bogus_pythons(tmp_path) -> dict[str, tuple[str, str]]:
                          "as a Python 3.10+ does"),
         "no packages": (str(bare / "bin" / "python"), "(from EHST_FMU_PYTHON) has no numpy, "
                         "scipy, numba"),
+        "endless output": (str(endless), "printed more than 1048576 bytes instead of "
+                           "answering"),
     }
 
 

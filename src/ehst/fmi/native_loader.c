@@ -26,7 +26,10 @@
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
 #include <pthread.h>
+#include <signal.h>
 #include <spawn.h>
 #include <stdarg.h>
 #include <limits.h>
@@ -43,6 +46,8 @@
 extern char **environ;
 
 #define MESSAGE_SIZE 2048
+#define PROBE_SECONDS 60              /* the probe's answer, at most (a cold start is ~0.1 s) */
+#define PROBE_OUTPUT_LIMIT (1 << 20)  /* bytes: more is no Python answering */
 #define FIX "set EHST_FMU_PYTHON to a Python 3.10+ executable whose environment has " \
             EHST_REQUIRED " (docs/external-tools.md, 'Native hosts')"
 
@@ -99,17 +104,17 @@ static int read_value(const char *output, const char *key, char *out, size_t siz
 /* Run `python -c PROBE` once and read its facts; -1 (failure set) if that is impossible. */
 static int probe(const char *python, const char *setting, facts_t *facts)
 {
-    char output[8192] = "";
+    char output[8192] = "", spill[4096];
     int pipe_fds[2];
-    if (pipe(pipe_fds) != 0) return fail("cannot make a pipe: %s", strerror(errno));
+    if (pipe2(pipe_fds, O_CLOEXEC) != 0) return fail("cannot make a pipe: %s", strerror(errno));
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 1);
     posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 2);
-    posix_spawn_file_actions_addclose(&actions, pipe_fds[0]);
     char *argv[] = {(char *)python, "-c", (char *)EHST_PROBE, NULL};
     pid_t pid;
-    int error = posix_spawn(&pid, python, &actions, NULL, argv, environ);
+    int error = posix_spawnp(&pid, python, &actions, NULL, argv, environ);
     posix_spawn_file_actions_destroy(&actions);
     close(pipe_fds[1]);
     if (error != 0) {
@@ -117,14 +122,34 @@ static int probe(const char *python, const char *setting, facts_t *facts)
         return fail("cannot run the Python interpreter '%s' (%s): %s", python, setting,
                     strerror(error));
     }
-    size_t used = 0;
-    ssize_t got;
-    while ((got = read(pipe_fds[0], output + used, sizeof output - 1 - used)) > 0) used += got;
+    /* read to the end (what does not fit is drained), for PROBE_SECONDS at most */
+    size_t used = 0, total = 0;
+    int timed_out = 0;
+    struct pollfd readable = {pipe_fds[0], POLLIN, 0};
+    for (int waited_ms = 0;;) {
+        int ready = poll(&readable, 1, 100);
+        if (ready < 0 && errno == EINTR) continue;
+        if (ready == 0 && (waited_ms += 100) >= PROBE_SECONDS * 1000) { timed_out = 1; break; }
+        if (ready == 0) continue;
+        char *into = used < sizeof output - 1 ? output + used : spill;
+        size_t room = used < sizeof output - 1 ? sizeof output - 1 - used : sizeof spill;
+        ssize_t got = read(pipe_fds[0], into, room);
+        if (got <= 0) break;
+        if (into == output + used) used += (size_t)got;
+        if ((total += (size_t)got) > PROBE_OUTPUT_LIMIT) { timed_out = 2; break; }
+    }
     output[used] = '\0';
     close(pipe_fds[0]);
+    if (timed_out) kill(pid, SIGKILL);
     int status = 0;
     pid_t waited;
     do waited = waitpid(pid, &status, 0); while (waited < 0 && errno == EINTR);
+    if (timed_out == 1)
+        return fail("the Python interpreter '%s' (%s) did not answer within %d s", python,
+                    setting, PROBE_SECONDS);
+    if (timed_out == 2)
+        return fail("the Python interpreter '%s' (%s) printed more than %d bytes instead of "
+                    "answering", python, setting, PROBE_OUTPUT_LIMIT);
     int exited_ok = waited < 0 ? 1 : WIFEXITED(status) && WEXITSTATUS(status) == 0; /* ECHILD */
     if (!exited_ok || !read_value(output, "executable", facts->executable, sizeof facts->executable)
         || !read_value(output, "libpython", facts->libpython, sizeof facts->libpython)
