@@ -26,8 +26,6 @@ from ..errors import EhstError
 LOADER_SOURCE = Path(__file__).with_name("native_loader.c")
 #: the name of pythonfmu's library beside the loader: ``<model>`` + this
 INNER_SUFFIX = "_pythonfmu.so"
-#: the setting that points the FMUs at another interpreter
-PYTHON_SETTING = "EHST_FMU_PYTHON"
 
 #: run by the interpreter (``python -c PROBE``) before it is embedded: its shared libpython,
 #: its executable, and which of the FMU's packages it lacks ({required}: a Python list)
