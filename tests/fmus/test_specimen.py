@@ -81,6 +81,7 @@ def test_save_step_restore_step_repeats_the_wrench(harness):
     fmu.step(100 * H, H)
     assert_allclose(fmu.get("wrench"), first, rtol=0, atol=0)
     assert np.abs(first).max() > 1.0
+    fmu.fmu.freeFMUstate(saved)
 
 
 @pytest.mark.parametrize("values, name", [({"mass_2": -5.0}, "mass_2"),
