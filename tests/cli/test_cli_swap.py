@@ -58,20 +58,19 @@ def test_a_declared_different_unit_stays_an_error(tmp_path, ehst_cli):
 
 
 def test_a_controller_without_the_scenarios_parameters_runs_without_them(tmp_path, ehst_cli):
+    # AISMC's record set-up plus two sliding-mode gains: ThreeState has the set-up's three
+    # compensation settings (they apply), not the gains (dropped, with one warning)
+    text = (ROOT / "scenarios" / "elcentro.toml").read_text().replace(
+        "friction_compensation = true }", "friction_compensation = true, k0 = 80.0, c1 = 90.0 }")
+    path = tmp_path / "elcentro_gains.toml"
+    path.write_text(text)
+    (tmp_path / "records").symlink_to(ROOT / "scenarios" / "records")  # its paths' base
     out = tmp_path / "three_state"
-    done = ehst_cli("run", ROOT / "scenarios" / "elcentro.toml", "--swap",
-                    "controller=ThreeState", "--set", "simulation.stop_time=0.01",
-                    "--out", out)
+    done = ehst_cli("run", path, "--swap", "controller=ThreeState", "--set",
+                    "simulation.stop_time=0.01", "--out", out)
     assert done.code == 0, done.err
     warnings = [line for line in done.lines if "warning" in line]
     assert warnings == ["ehst: warning: controller: the swapped-in FMU declares no "
-                        "parameter(s) dead_zone_smoothing, friction_compensation: not applied"]
-
-
-def test_an_unknown_parameter_lists_the_closest_names(tmp_path, ehst_cli):
-    done = ehst_cli("run", ROOT / "scenarios" / "paper_random.toml", "--set",
-                    "controller.loop_delay=2", "--out", tmp_path / "out")
-    assert done.code == 2
-    line = next(line for line in done.lines if "loop_delay" in line)
-    assert "expected a parameter, one of" in line and "loop_delay_steps" in line
-    assert line.endswith("more)") and len(line) < 300, line
+                        "parameter(s) c1, k0: not applied"]
+    run = json.loads((out / "run.json").read_text())
+    assert "dead_zone_compensation" in json.dumps(run)

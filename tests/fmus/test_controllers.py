@@ -174,3 +174,41 @@ def test_u_internal_is_the_controllers_internal_current_and_zero_for_three_state
         for f in (fmu, three):
             f.step(k * H, H)
     assert seen > 1e-6  # the internal part was exercised (the dead band is 50 uA)
+
+
+def test_three_states_compensations_are_the_laws_and_off_by_default(harness):
+    # ThreeState with its dead-zone inverse and friction feedforward set as FMU parameters
+    # publishes u_dof and u_internal of its Python twin with the same compensation, step by
+    # step (to the bit's neighbourhood: the same code, the FMU's copies); by default the
+    # FMU is the paper's law (u_internal zero, u_dof the plain twin's)
+    from ehst.control.three_state import ThreeState, ThreeStateCompensation
+
+    compensated = harness("ThreeState")
+    compensated.initialize(dead_zone_compensation=True, dead_zone_smoothing=0.01,
+                           friction_compensation=True)
+    plain = harness("ThreeState", "plain")
+    plain.initialize()
+    twin = ThreeState(compensation=ThreeStateCompensation(
+        dead_zone_compensation=True, dead_zone_smoothing=0.01, friction_compensation=True))
+    bare = ThreeState()
+    rng = np.random.default_rng(4)
+    zeros = np.zeros(6)
+    seen = 0.0
+    for k in range(30):
+        ref = rng.normal(0.0, [3e-4, 3e-4, 3e-5, 5e-4, 5e-4, 3e-4])
+        vel = rng.normal(0.0, 1e-2, 6)
+        for f in (compensated, plain):
+            f.set("pose_ref", ref)
+            f.set("vel_ref", vel)
+        expected = twin.update(H, ref, vel, zeros, zeros, zeros, zeros, zeros)
+        assert_allclose(compensated.get("u_dof"), expected, rtol=1e-12, atol=1e-18)
+        assert_allclose(compensated.get("u_internal"), twin.internal_current, rtol=1e-12,
+                        atol=1e-18)
+        assert_allclose(plain.get("u_dof"),
+                        bare.update(H, ref, vel, zeros, zeros, zeros, zeros, zeros),
+                        rtol=1e-12, atol=1e-18)
+        assert np.all(plain.get("u_internal") == 0.0)
+        seen = max(seen, float(np.abs(twin.internal_current).max()))
+        for f in (compensated, plain):
+            f.step(k * H, H)
+    assert seen > 1e-6  # the internal part was exercised (the dead band is 50 uA)

@@ -42,6 +42,7 @@ import math
 import numpy as np
 
 from ..physics.jit import kernel
+from ..physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS
 
 
 def bilinear_biquad(num: tuple[float, float, float], den: tuple[float, float, float],
@@ -144,3 +145,29 @@ def friction_feedforward_current(v_start: np.ndarray, v_mid: np.ndarray, v_end: 
 
     rate = (force(v_end) - force(v_start)) / h
     return (compliance * rate + leakage * force(v_mid)) / (area * flow_gain)
+
+
+def friction_dof_current(params, scaling: np.ndarray, lead: float, h: float, ref_vel,
+                         ref_acc, ref_jerk) -> np.ndarray:
+    """DOF current (6,) A held over the step ``h`` (s) that feeds the nominal friction forward.
+
+    The reference (SI, (6,)) is put in paper units by ``scaling``, mapped to actuator motion
+    by J and extrapolated (Taylor, to the jerk) to the start, middle and end of
+    [t + lead, t + lead + h], ``lead`` (s) being the lag the spool still has behind the
+    command; the per-actuator current of :func:`friction_feedforward_current` goes back
+    through J's pseudo-inverse (the internal-force part, which J u cannot make, is dropped).
+    ``params`` is the nominal :class:`~ehst.physics.parameters.PlantParameters`.
+    """
+    p = params
+    vel, acc, jerk = (PAPER_DECOMPOSITION @ (scaling * np.asarray(x, dtype=float))
+                      for x in (ref_vel, ref_acc, ref_jerk))
+
+    def at(dt):
+        return vel + acc * dt + 0.5 * jerk * dt * dt
+
+    i_act = friction_feedforward_current(
+        at(lead), at(lead + 0.5 * h), at(lead + h), h, coulomb=p.coulomb_friction,
+        stribeck=p.stribeck_friction, stribeck_velocity=p.stribeck_velocity,
+        friction_velocity=p.friction_velocity, area=p.area, flow_gain=p.no_load_flow_gain,
+        leakage=p.leakage_coefficient, compliance=p.total_volume / (4.0 * p.bulk_modulus))
+    return PAPER_SYNTHESIS @ i_act

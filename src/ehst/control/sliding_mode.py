@@ -32,7 +32,7 @@ import numpy as np
 
 from ..physics.kinematics import PAPER_DECOMPOSITION, PAPER_SYNTHESIS
 from ..physics.parameters import PlantParameters
-from .compensation import friction_feedforward_current, valve_inverse_biquad
+from .compensation import friction_dof_current, valve_inverse_biquad
 from .nominal import nominal_model
 from .predictor import DelayCompensator, DelaySettings
 from .sliding_mode_kernel import (
@@ -281,28 +281,10 @@ class SlidingModeController:
         return 2.0 * p.valve_damping / p.valve_omega
 
     def friction_current(self, h, ref_vel, ref_acc, ref_jerk) -> np.ndarray:
-        """DOF current (6,) A held over the step ``h`` (s) that feeds the nominal friction.
-
-        The reference (SI, (6,)) is mapped to actuator motion by J and extrapolated (Taylor,
-        to the jerk) to the start, middle and end of [t + lead, t + lead + h] with
-        :meth:`friction_lead`; the per-actuator current of
-        :func:`friction_feedforward_current` goes back through J's pseudo-inverse (the
-        internal-force part, which J u cannot make, is dropped).
-        """
-        p, sc = self.params, self._scale
-        vel, acc, jerk = (PAPER_DECOMPOSITION @ (sc * np.asarray(x, dtype=float))
-                          for x in (ref_vel, ref_acc, ref_jerk))
-        lead = self.friction_lead()
-
-        def at(dt):
-            return vel + acc * dt + 0.5 * jerk * dt * dt
-
-        i_act = friction_feedforward_current(
-            at(lead), at(lead + 0.5 * h), at(lead + h), h, coulomb=p.coulomb_friction,
-            stribeck=p.stribeck_friction, stribeck_velocity=p.stribeck_velocity,
-            friction_velocity=p.friction_velocity, area=p.area, flow_gain=p.no_load_flow_gain,
-            leakage=p.leakage_coefficient, compliance=p.total_volume / (4.0 * p.bulk_modulus))
-        return PAPER_SYNTHESIS @ i_act
+        """DOF current (6,) A held over the step ``h`` (s) that feeds the nominal friction,
+        led by :meth:`friction_lead` (:func:`~.compensation.friction_dof_current`)."""
+        return friction_dof_current(self.params, self._scale, self.friction_lead(), h,
+                                    ref_vel, ref_acc, ref_jerk)
 
     def update(self, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc) -> np.ndarray:
         """Advance one control step of ``h`` (s); return u_dof (6,) A.

@@ -11,6 +11,13 @@ Asking it to equal G'(s) = 1/P(s), P(s) = (s/w_b + 1)(s^2/w_h^2 + 2 xi_h s/w_h +
 means D + K F = P Q and K N = Q for a quadratic Q = q0 + q1 s + q2 s^2 (its roots are closed-
 loop poles cancelled by the feedforward zeros). Matching the s^5, s^4, s^3 coefficients
 (which F cannot change) fixes Q; the s^2, s^1, s^0 ones give F.
+
+The paper's law has no compensation; two can be switched on (:class:`ThreeStateCompensation`,
+both off by default), as a lab runs a three-variable controller on valves with a dead band:
+the per-valve dead-zone inverse (:mod:`.actuator_compensation`), and the nominal friction fed
+forward at the velocity the designed loop gives the table (the
+reference through 1/P(s), :mod:`.designed_response`; the table lags the reference by some
+14 ms, and Coulomb friction reverses with the table, not with the reference).
 """
 
 from __future__ import annotations
@@ -21,6 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..physics.parameters import PlantParameters
+from .actuator_compensation import DeadZoneInverse
+from .compensation import friction_dof_current
+from .designed_response import DesignedResponse
 from .nominal import nominal_model
 from .predictor import DelayCompensator, DelaySettings
 from .validation import check_range
@@ -36,6 +46,15 @@ class ThreeStateGains:
     k_df: np.ndarray  # feedback displacement (= k_dr)
     k_vf: np.ndarray  # feedback velocity
     k_af: np.ndarray  # feedback acceleration
+
+
+@dataclass(frozen=True)
+class ThreeStateCompensation:
+    """Which compensations ThreeState applies to its command (all off: the paper's law)."""
+
+    dead_zone_compensation: bool = False  # the per-valve dead-zone inverse
+    dead_zone_smoothing: float = 0.1  # its smoothing width over the dead band (-)
+    friction_compensation: bool = False  # the nominal friction fed forward (designed response)
 
 
 def open_loop_coefficients(omega_v, xi_v, omega_n, xi_n):
@@ -84,13 +103,17 @@ class ThreeState:
     xi_h : desired second-order damping (-), default 0.6 (paper).
     delay : :class:`~ehst.control.predictor.DelaySettings` (default: no delay, identification
         on); the predictor's spool follows the command through the valve (no valve inverse).
+    compensation : :class:`ThreeStateCompensation` (default: none).
 
-    ``update(...)`` returns u_dof (6,) in A (valve current per DOF through the paper's J).
+    ``update(...)`` returns u_dof (6,) in A (valve current per DOF through the paper's J);
+    after it ``internal_current`` (8,) A holds the dead-zone inverse's part that J u_dof
+    cannot carry (zeros without it).
     """
 
     def __init__(self, params: PlantParameters | None = None, omega_b: float = 2 * math.pi * 20,
                  omega_h: float = 2 * math.pi * 30, xi_h: float = 0.6,
-                 delay: DelaySettings | None = None) -> None:
+                 delay: DelaySettings | None = None,
+                 compensation: ThreeStateCompensation | None = None) -> None:
         self.params = params if params is not None else PlantParameters()
         check_range("omega_b", omega_b, 0.0, unit="rad/s")
         check_range("omega_h", omega_h, 0.0, unit="rad/s")
@@ -104,6 +127,16 @@ class ThreeState:
             self.omega_b, self.omega_h, self.xi_h)
         self.delay = DelayCompensator(model, self.params.valve_omega,
                                       self.params.valve_damping, delay)
+        c = compensation if compensation is not None else ThreeStateCompensation()
+        self.compensation = c
+        self._inverse = DeadZoneInverse(self.params.dead_zone * self.params.rated_current,
+                                        c.dead_zone_smoothing)
+        self.valves_compensated = bool(c.dead_zone_compensation and self.params.dead_zone > 0)
+        # the spool follows the command through the valve itself: 2 xi_v / w_v behind it
+        self._friction_lead = 2.0 * self.params.valve_damping / self.params.valve_omega
+        # the table's velocity, acceleration and jerk as the design has them (18 channels)
+        self._response = (DesignedResponse(self.omega_b, self.omega_h, self.xi_h, 18)
+                          if c.friction_compensation else None)
 
     def update(self, h, ref_pose, ref_vel, ref_acc, ref_jerk, pose, vel, acc) -> np.ndarray:
         """u_dof (6,) A from references and measurements (SI: m, rad and derivatives).
@@ -118,17 +151,39 @@ class ThreeState:
         feedback = g.k_df * pose + g.k_vf * vel + g.k_af * acc
         u = sc * (feedforward - feedback)
         self.delay.record(u)
+        if self._response is not None:
+            motion = self._response.step(h, np.concatenate((ref_vel, ref_acc, ref_jerk)))
+            u = u + friction_dof_current(self.params, sc, self._friction_lead, h,
+                                         motion[:6], motion[6:12], motion[12:])
+        if self.valves_compensated:
+            u = self._inverse.apply(u)
         return u
 
+    @property
+    def internal_current(self) -> np.ndarray:
+        """Valve currents (8,) A of the last update along the internal-force patterns (the
+        dead-zone inverse's part J u_dof cannot make; zeros without it)."""
+        return self._inverse.internal
     def get_state(self) -> np.ndarray:
-        """The internal state: the delay compensation's (the law itself is static)."""
-        return self.delay.get_state()
+        """The internal state: the delay compensation's, then the designed response's (with
+        the friction feedforward; the law itself is static)."""
+        if self._response is None:
+            return self.delay.get_state()
+        return np.concatenate((self.delay.get_state(), self._response.get_state()))
 
     def set_state(self, state: np.ndarray) -> None:
         """Restore a state from :meth:`get_state`; raises ControlParameterError on a wrong
         size."""
-        self.delay.set_state(state)
+        if self._response is None:
+            self.delay.set_state(state)
+            return
+        arr = np.asarray(state, dtype=float).ravel()
+        split = arr.size - self._response.STATE_SIZE
+        self.delay.set_state(arr[:max(split, 0)])
+        self._response.set_state(arr[split:])
 
     def reset(self) -> None:
-        """Empty the delay history."""
+        """Empty the delay history; the designed response starts again at rest."""
         self.delay.reset()
+        if self._response is not None:
+            self._response.reset()
