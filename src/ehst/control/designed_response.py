@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .compensation import biquad_rest_state, biquad_step, bilinear_biquad
+from .compensation import bilinear_biquad, biquad_rest_state, biquad_step
 from .validation import ControlParameterError, check_range
 
 
