@@ -14,7 +14,6 @@ from pathlib import Path
 
 from ..files import write_json
 from ..folder_lock import folder_lock
-from ..runs.specimen_check import check_specimens
 from ..runs.swapping import swapped_scenario
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
@@ -70,7 +69,6 @@ def iterate_command(args) -> int:
     out = args.out if args.out is not None else Path("out") / f"{args.scenario.stem}_iterate"
     passes = ScenarioPasses(scenario, out, progress_for=run_progress)  # checks the reference
     check_record(scenario)
-    check_specimens(scenario)
     spec = scenario.metrics
     settings = IterationSettings(axes=passes.axes, dt=passes.dt, gain=args.gain,
                                  damping=spec.response_spectrum_damping,

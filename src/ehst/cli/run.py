@@ -18,7 +18,6 @@ from ..files import write_json
 from ..folder_lock import folder_lock
 from ..process import print_error
 from ..runs.single import InterlockTripped, run_into
-from ..runs.specimen_check import check_specimens
 from ..runs.swapping import swapped_scenario
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
@@ -85,7 +84,6 @@ def run_command(args) -> int:
         raise UsageError("expected a SCENARIO file (or --resume DIR) (see 'ehst run --help')")
     scenario, notes = swapped_scenario(args.scenario, args.overrides, args.swap)
     check_record(scenario)
-    check_specimens(scenario)
     system = _resolved(scenario, notes)
     out = out_dir(args)
     options = {"scenario": str(args.scenario.resolve()), "overrides": list(args.overrides),
