@@ -73,6 +73,15 @@ def table_acc_x(path: Path) -> np.ndarray:
     return result.column("mapping.acc[1]")
 
 
+def test_a_plain_pythonfmu_specimen_keeps_the_specimen_role(plain_specimen):
+    """The ports of ``ehst validate --role specimen``: pose, vel in, wrench out; the plain FMU
+    declares no units, which the contract accepts as the master does (the units check of
+    ``ehst validate`` still reports them)."""
+    from ehst.fmi.inspect import contract_problems, read_info
+
+    assert contract_problems(read_info(plain_specimen), "specimen") == []
+
+
 def test_a_plain_pythonfmu_specimen_loads_the_table_as_the_ehst_one(tmp_path, plain_specimen):
     ehst_specimen = (f'fmu = "Specimen"\nparameters = {{ storeys = 1, mass_1 = {MASS}, '
                      f'height_1 = {HEIGHT}, base_height = 0.0, stiffness_x_1 = {STIFFNESS}, '

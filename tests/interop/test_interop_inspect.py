@@ -10,6 +10,7 @@ import sys
 import zipfile
 
 import pytest
+from interop_helpers import edit_model_description
 
 from ehst.cli.interop import register
 from ehst.fmi.build import builtin_fmu, fmu_scripts
@@ -90,7 +91,42 @@ def test_contract_names_a_wrong_unit(test_fmus):
     problems = contract_problems(info, "controller")
     assert "contract (controller): input 'pose[6]' is missing (none)" in problems
     assert set(CONTRACTS) == {"plant", "mapping", "reference", "controller", "stabilizer",
-                              "sensor", "estimator"}
+                              "sensor", "estimator", "specimen"}
+
+
+def test_validate_role_specimen_passes_the_builtin_specimen(capsys):
+    path = builtin_fmu("Specimen")
+    assert run(["validate", "--role", "specimen", str(path)]) == 0
+    assert capsys.readouterr().out.splitlines() == [f"{path}: OK"]
+    # the contract's units are the ones the built-in declares (read by the same reader)
+    ports = {p.name: p for p in read_info(path).ports}
+    for causality, expected in CONTRACTS["specimen"].items():
+        for name, units in expected.items():
+            assert (ports[name].causality, ports[name].units) == (causality, units)
+
+
+def _unit_of_wrench_4_in_newton(text: str) -> str:
+    start = text.index('name="wrench[4]"')
+    end = text.index("</ScalarVariable>", start)
+    assert text[start:end].count('unit="N.m"') == 1
+    return text[:start] + text[start:end].replace('unit="N.m"', 'unit="N"') + text[end:]
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda text: text.replace('name="wrench[', 'name="reaction['),
+     "contract (specimen): output 'wrench[6]' is missing (none)"),
+    (_unit_of_wrench_4_in_newton,
+     "contract (specimen): output 'wrench[6]': units N N N N N.m N.m, "
+     "expected N N N N.m N.m N.m"),
+], ids=["no-wrench", "moment-in-newton"])
+def test_validate_role_specimen_names_the_port_a_specimen_gets_wrong(tmp_path, capsys, edit,
+                                                                      message):
+    path = tmp_path / "OtherSpecimen.fmu"
+    path.write_bytes(builtin_fmu("Specimen").read_bytes())
+    edit_model_description(path, edit)
+    assert run(["validate", "--role", "specimen", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert f"  {message}" in out.splitlines(), out
 
 
 @pytest.mark.parametrize("command", ["info", "validate"], ids=["info", "validate"])

@@ -39,6 +39,8 @@ def add_export_overrides(parser) -> None:
 def register(subparsers) -> None:
     """Add ``export-ssp``, ``export-fmu``, ``info`` and ``validate`` to an argparse
     subparsers object."""
+    from ..fmi.inspect import CONTRACTS
+
     export = subparsers.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive")
     export.add_argument("scenario", type=Path, help="scenario TOML file (or .ssp/.ssd)")
     export.add_argument("-o", "--output", type=Path, default=None,
@@ -63,9 +65,7 @@ def register(subparsers) -> None:
     validate = subparsers.add_parser("validate", help="check FMUs (fmpy and ehst checks)")
     validate.add_argument("fmus", type=Path, nargs="*",
                           help=".fmu files (default: every built-in FMU)")
-    validate.add_argument("--role", default=None,
-                          choices=("plant", "mapping", "reference", "controller",
-                                   "stabilizer"),
+    validate.add_argument("--role", default=None, choices=tuple(CONTRACTS),
                           help="check this port contract (default: the built-in model's own)")
     validate.set_defaults(handler=validate_command)
 

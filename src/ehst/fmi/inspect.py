@@ -11,8 +11,10 @@ start values, units) and ehst's own checks:
   given (an absent attribute means "every input": a master that trusts it sees false
   algebraic loops) and in InitialUnknowns;
 * port contract (docs/architecture.md): the ports of the model's role (plant, mapping,
-  reference, controller, stabilizer, sensor, estimator) with their sizes, causalities and
-  units; a plant and a reference have no direct feedthrough.
+  reference, controller, stabilizer, sensor, estimator, specimen) with their sizes,
+  causalities and units (a port that declares no unit is accepted, as the master connects
+  it; the units check above reports it); a plant and a reference have no direct
+  feedthrough.
 
 Any file that is not an FMU gives :class:`NotAnFmuError`, with a one-line message.
 """
@@ -26,7 +28,7 @@ from pathlib import Path
 from ..archive import ArchiveError, check_fmu
 from ..errors import EhstError
 from .model_ports import Port, group_ports, listed_ports, read_scalars
-from .units import fmu_unit_definitions, unit_definition
+from .units import WRENCH_UNITS, fmu_unit_definitions, unit_definition
 from .units import pose_units as _pose
 
 _CONTROLLER_INPUTS = {"pose_ref": _pose(), "vel_ref": _pose("/s"), "acc_ref": _pose("/s2"),
@@ -51,6 +53,10 @@ CONTRACTS = {
                           "a_meas": ("m/s2",) * 8}},
     "estimator": {"input": {"x_meas": ("m",) * 8, "a_meas": ("m/s2",) * 8},
                   "output": {"x_est": ("m",) * 8, "v_est": ("m/s",) * 8}},
+    # what takes the built-in Specimen's place: the table's motion in, the wrench on it out
+    # (to EhstPlant.f_ext); the floors' responses are the built-in's own diagnostics
+    "specimen": {"input": {"pose": _pose(), "vel": _pose("/s")},
+                 "output": {"wrench": WRENCH_UNITS}},
 }
 #: roles whose outputs must not depend directly on any input
 NO_FEEDTHROUGH = ("plant", "reference")
@@ -58,7 +64,7 @@ NO_FEEDTHROUGH = ("plant", "reference")
 ROLES = {"EhstPlant": "plant", "DofMapping": "mapping", "Reference": "reference",
          "ThreeState": "controller", "Smc": "controller", "Asmc": "controller",
          "Ismc": "controller", "Aismc": "controller", "PressureStabilizer": "stabilizer",
-         "Sensor": "sensor", "VelocityEstimator": "estimator"}
+         "Sensor": "sensor", "VelocityEstimator": "estimator", "Specimen": "specimen"}
 
 
 class NotAnFmuError(ValueError, EhstError):
@@ -278,7 +284,8 @@ def contract_problems(info: FmuInfo, role: str) -> list[str]:
                 continue
             if port.type != "Real" or port.size != len(units):
                 problems.append(f"{what}: found {port.type} {port.label}")
-            elif port.units != units:
+            elif any(found and found != unit for found, unit in zip(port.units, units,
+                                                                    strict=True)):
                 problems.append(f"{what}: units {' '.join(u or '-' for u in port.units)}, "
                                 f"expected {' '.join(units)}")
     if role in NO_FEEDTHROUGH:
