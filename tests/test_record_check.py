@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ehst.runs.record_check import demand_lines, record_check, refusal
@@ -80,3 +81,33 @@ def test_run_and_compare_refuse_a_record_the_interlock_would_stop(tmp_path, ehst
         "interlock interlocks.limit[0]'s 45 mm: the largest scale that fits is 0.301"), (
         done.err)
     assert not out.exists()
+
+
+def test_the_specimen_on_the_table_adds_its_reaction_to_the_force_demand_only():
+    scenario = load_scenario(SCENARIOS / "elcentro_specimen.toml")
+    loaded, bare = record_check(scenario), record_check(scenario, specimen=False)
+    by_name = {d.name: d for d in loaded.demands}
+    bare_by_name = {d.name: d for d in bare.demands}
+    for name in ("stroke", "velocity"):  # the table's motion is the record's either way
+        assert by_name[name] == bare_by_name[name]
+    assert np.array_equal(loaded.peak_acceleration, bare.peak_acceleration)
+    # 300 kg at 0.3 of El Centro (0.5-0.8 m/s2 peaks, modes at 3 and 9 Hz amplified ~10x on
+    # 2 % damping): hundreds of N on an actuator, well above the solver's rounding
+    assert by_name["force"].peak - bare_by_name["force"].peak > 100.0
+    assert by_name["valve flow"].limit != bare_by_name["valve flow"].limit  # flow at the load
+    line = next(x for x in demand_lines(loaded, bare) if x.split()[0] == "force")
+    change = 1e-3 * (by_name["force"].peak - bare_by_name["force"].peak)
+    assert line.endswith(f"(specimen included: {change:+.1f} kN)")
+
+
+
+@pytest.mark.parametrize("name, included", [("elcentro_specimen", True), ("elcentro", False)],
+                         ids=["with-specimen", "without"])
+def test_ehst_run_says_when_the_specimen_is_in_the_force_line(tmp_path, ehst_cli, name,
+                                                               included):
+    done = ehst_cli("run", SCENARIOS / f"{name}.toml", "--set", "simulation.stop_time=0.002",
+                    "--out", tmp_path / "out")
+    assert done.code == 0, done.err
+    force = next(x for x in done.lines if x.split()[1:2] == ["force"])
+    assert ("(specimen included: +" in force) is included, force
+    assert ("specimen" in done.err) is included

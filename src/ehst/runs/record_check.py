@@ -8,15 +8,28 @@ limits on the plant's ``x_act``, ``v_act`` or ``f_act`` (a whole vector, every a
 replace the plant's stroke, velocity or force limit where they are tighter: a record the
 interlock would stop is refused before it starts. :func:`demand_lines` words it for the
 terminal; :func:`refusal` is the one-line reason not to start, or None.
+
+A built-in ``Specimen`` whose ``wrench`` drives the plant's ``f_ext`` adds its reaction to
+the actuator forces: with M q'' = J^T f + Q_g + f_ext the actuators supply M q'' - f_ext, so
+the force and flow demand are those of the record's table acceleration less M^-1 f_ext, with
+f_ext the specimen's wrench for the record's table motion
+(:func:`~ehst.physics.specimen_spectrum.wrench_history`; linear, so it scales with the
+record as the inertia does). Stroke, velocity and the reported acceleration are the
+record's own.
 """
 
 from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from ..control.record_demand import RecordDemand, record_demand
 from ..control.reference import ReferenceParameters, ReferenceSignal
 from ..physics.parameters import PlantParameters
+from ..physics.rigid_body import mass_matrix
+from ..physics.specimen import parameters_from_settings
+from ..physics.specimen_spectrum import wrench_history
 
 _UNITS = {"stroke": ("mm", 1e3), "velocity": ("m/s", 1.0), "force": ("kN", 1e-3),
           "valve flow": ("L/min", 6e4)}
@@ -44,8 +57,10 @@ def reference_parameters(values) -> ReferenceParameters:
     return ReferenceParameters(**kwargs)
 
 
-def record_check(scenario) -> RecordDemand | None:
-    """The demand of the scenario's record on its plant, or None without a played record.
+def record_check(scenario, specimen: bool = True) -> RecordDemand | None:
+    """The demand of the scenario's record on its plant, or None without a played record;
+    with the reaction of the specimen on the table (:func:`specimen_on_table`) unless
+    ``specimen`` is false.
 
     Raises the reference's or the plant's ValueError (a bad parameter, an unreadable record)
     as the FMU would.
@@ -59,8 +74,47 @@ def record_check(scenario) -> RecordDemand | None:
     params = PlantParameters().with_values(**{
         k: float(v) for k, v in (plant.parameters.items() if plant else ()) if k in fields})
     tighter = interlock_limits(scenario, plant.name) if plant is not None else {}
-    return record_demand(ReferenceSignal(reference_parameters(reference.parameters)), params,
-                         tighter=tighter)
+    signal = ReferenceSignal(reference_parameters(reference.parameters))
+    bare = record_demand(signal, params, tighter=tighter)
+    on_table = specimen_on_table(scenario, plant.name) if specimen and plant else None
+    if on_table is None:
+        return bare
+    loaded = record_demand(_LoadedReference(signal, on_table, params), params, tighter=tighter)
+    return dataclasses.replace(loaded, peak_acceleration=bare.peak_acceleration)
+
+
+def specimen_on_table(scenario, plant: str):
+    """The built-in ``Specimen`` component whose ``wrench`` drives ``plant``'s ``f_ext``,
+    or None."""
+    specimens = {c.name: c for c in scenario.components
+                 if (c.builtin or "").lower() == "specimen"}
+    for conn in scenario.connections:
+        if (conn.source.component in specimens and conn.target.component == plant
+                and conn.source.variable.split("[")[0] == "wrench"
+                and conn.target.variable.split("[")[0] == "f_ext"):
+            return specimens[conn.source.component]
+    return None
+
+
+class _LoadedReference:
+    """The record's reference as the actuator forces see it with the specimen on the table:
+    its acceleration less M^-1 f_ext(t) (m/s^2, rad/s^2), f_ext the specimen's wrench for the
+    reference's motion sampled at the record's step (linear between the samples)."""
+
+    def __init__(self, reference, specimen, params: PlantParameters):
+        self.params, self.duration = reference.params, reference.duration
+        self.record_step = dt = reference.record_step
+        self._reference = reference
+        self._times = np.arange(0.0, reference.duration + 0.5 * dt, dt)
+        samples = np.array([reference.at(t)[:3] for t in self._times])  # (n, 3, 6)
+        wrench = wrench_history(parameters_from_settings(dict(specimen.parameters)),
+                                samples[:, 0], samples[:, 2], dt)
+        self._load = wrench @ np.linalg.inv(mass_matrix(params)).T  # (n, 6): M^-1 f_ext
+
+    def at(self, t: float):
+        pose, vel, acc, *rest = self._reference.at(t)
+        load = [np.interp(t, self._times, self._load[:, j]) for j in range(6)]
+        return (pose, vel, acc - np.array(load), *rest)
 
 
 def interlock_limits(scenario, plant: str) -> dict:
@@ -79,8 +133,10 @@ def interlock_limits(scenario, plant: str) -> dict:
     return found
 
 
-def demand_lines(demand: RecordDemand) -> list[str]:
-    """What the record needs at its scale against each limit, and the largest scale."""
+def demand_lines(demand: RecordDemand, bare: RecordDemand | None = None) -> list[str]:
+    """What the record needs at its scale against each limit, and the largest scale;
+    ``bare``: the demand without the specimen on the table, whose force peak the force
+    line compares (``(specimen included: +x kN)``)."""
     lines = [f"record at scale {demand.scale:g} needs (limits from the plant parameters):"]
     for d in demand.demands:
         unit, k = _UNITS[d.name]
@@ -88,12 +144,21 @@ def demand_lines(demand: RecordDemand) -> list[str]:
                  _LIMIT_TEXT[d.name].format(limit=f"{k * d.limit:.4g} {unit}"))
         verdict = "ok" if d.fits else "TOO MUCH"
         lines.append(f"  {d.name:11s} {k * d.peak:10.4g} {unit:6s} on {d.actuator}  "
-                     f"({limit}: {100 * d.peak / d.limit:.0f} %, {verdict})")
+                     f"({limit}: {100 * d.peak / d.limit:.0f} %, {verdict})"
+                     + _specimen_share(d, bare))
     acc = ", ".join(f"{a} {v:.3g}" for a, v in zip("XYZ", demand.peak_acceleration[:3],
                                                    strict=True))
     lines.append(f"  acceleration {acc} m/s2 peak (limited by the force)")
     lines.append(f"  largest scale that fits: {demand.largest_scale:.4g} ({demand.limiting})")
     return lines
+
+
+def _specimen_share(d, bare: RecordDemand | None) -> str:
+    """`` (specimen included: +x kN)`` on the force line when ``bare`` is given."""
+    if bare is None or d.name != "force":
+        return ""
+    without = next(b for b in bare.demands if b.name == "force")
+    return f" (specimen included: {1e-3 * (d.peak - without.peak):+.1f} kN)"
 
 
 def refusal(demand: RecordDemand) -> str | None:
