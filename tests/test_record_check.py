@@ -111,3 +111,28 @@ def test_ehst_run_says_when_the_specimen_is_in_the_force_line(tmp_path, ehst_cli
     force = next(x for x in done.lines if x.split()[1:2] == ["force"])
     assert ("(specimen included: +" in force) is included, force
     assert ("specimen" in done.err) is included
+
+
+def test_the_specimen_force_is_the_plants_equation_solved_for_the_actuators():
+    # J^T f = M q'' - f_ext - Q_g: the peak |f| over the record, computed here from the
+    # reference's samples and the specimen's wrench, is the force demand (1e-9: the same sums)
+    from ehst.control.nominal import paper_scaling
+    from ehst.control.reference import ReferenceSignal
+    from ehst.physics.kinematics import PAPER_DECOMPOSITION
+    from ehst.physics.parameters import PlantParameters
+    from ehst.physics.plant import PlantModel
+    from ehst.physics.rigid_body import mass_matrix
+    from ehst.physics.specimen import SpecimenParameters
+    from ehst.physics.specimen_spectrum import wrench_history
+    from ehst.runs.record_check import reference_parameters
+
+    scenario = load_scenario(SCENARIOS / "elcentro_specimen.toml")
+    signal = ReferenceSignal(reference_parameters(scenario.component("reference").parameters))
+    dt, p = signal.record_step, PlantParameters()
+    samples = np.array([signal.at(t)[:3] for t in np.arange(0.0, signal.duration + dt / 2, dt)])
+    wrench = wrench_history(SpecimenParameters(), samples[:, 0], samples[:, 2], dt)
+    jac = PAPER_DECOMPOSITION @ np.diag(paper_scaling(p.rotation_scale))
+    force = ((samples[:, 2] @ mass_matrix(p).T - wrench) @ np.linalg.pinv(jac.T).T
+             + PlantModel(p).static_forces)
+    assert record_check(scenario).demands[2].peak == pytest.approx(np.abs(force).max(),
+                                                                   rel=1e-9)
