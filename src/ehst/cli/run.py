@@ -18,7 +18,6 @@ from ..files import write_json
 from ..folder_lock import folder_lock
 from ..process import print_error
 from ..runs.single import InterlockTripped, run_into
-from ..runs.specimen_check import check_specimens
 from ..runs.swapping import swapped_scenario
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
 from .progress import run_progress
@@ -85,7 +84,6 @@ def run_command(args) -> int:
         raise UsageError("expected a SCENARIO file (or --resume DIR) (see 'ehst run --help')")
     scenario, notes = swapped_scenario(args.scenario, args.overrides, args.swap)
     check_record(scenario)
-    check_specimens(scenario)
     system = _resolved(scenario, notes)
     out = out_dir(args)
     options = {"scenario": str(args.scenario.resolve()), "overrides": list(args.overrides),
@@ -121,15 +119,18 @@ def _reporting(report: bool, out: Path):
 def check_record(scenario) -> None:
     """Before a record is played: print what it needs of the table against the table's
     limits (stderr) and refuse, with one line naming the limit, one the table cannot play."""
-    from ..runs.record_check import demand_lines, record_check, refusal
+    from ..runs.record_check import demand_lines, record_check, refusal, specimen_on_table
 
     try:
         demand = record_check(scenario)
+        plant = next((c.name for c in scenario.components if c.builtin == "EhstPlant"), "")
+        bare = (record_check(scenario, specimen=False)
+                if demand is not None and specimen_on_table(scenario, plant) else None)
     except ValueError as error:  # an unreadable record or a bad reference parameter
         raise UsageError(f"reference: {error}") from None
     if demand is None:
         return
-    for line in demand_lines(demand):
+    for line in demand_lines(demand, bare):
         print(f"ehst: {line}", file=sys.stderr)
     line = refusal(demand)
     if line is not None:
