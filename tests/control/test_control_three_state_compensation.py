@@ -103,7 +103,7 @@ def test_the_friction_is_fed_forward_at_the_designed_motion_of_the_table():
     # peak after 0.5 s (the response's start has decayed; the bilinear response is within
     # 2e-4 of 1/P(j w) at 1 Hz, and the friction is steep: 250 N per mm/s at reversal).
     # Feeding the reference's own motion forward, as the sliding-mode laws do, is 14 ms
-    # early: 60 % of the peak off
+    # early: 54 % of the peak off
     params = PlantParameters()
     on = ThreeState(params, compensation=ThreeStateCompensation(friction_compensation=True))
     off = ThreeState(params)
