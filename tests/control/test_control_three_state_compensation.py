@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from ehst.control.actuator_compensation import static_opening
 from ehst.control.compensation import dead_zone_inverse, friction_dof_current
 from ehst.control.designed_response import DesignedResponse
 from ehst.control.three_state import ThreeState, ThreeStateCompensation
 from ehst.control.validation import ControlParameterError
 from ehst.physics.kinematics import PAPER_DECOMPOSITION as J
 from ehst.physics.parameters import PlantParameters
+from ehst.physics.plant import PlantModel
 from ehst.physics.valve import valve_command
 
 H = 0.0005
@@ -70,21 +72,22 @@ def test_the_designed_response_starts_at_rest_on_its_first_input_and_restores_it
 
 def test_j_u_plus_internal_current_is_the_per_valve_dead_zone_inverse():
     # ThreeState with and without its dead-zone inverse on the same inputs: J u + internal of
-    # the first is the per-valve inverse of the second's valve currents, also where the
-    # vertical valves want currents of mixed sign; and the plant's dead band turns those
-    # currents back into the wanted ones (|i| >> w, to 1e-9 of the rated current: the tanh
-    # is within e^-40 of its limit at 40 w)
+    # the first is the per-valve inverse of the second's valve currents about the valves'
+    # static opening b, also where the vertical valves want currents of mixed sign; and the
+    # plant's dead band turns those currents back into b + the wanted ones (|i| >> w, to
+    # 1e-9 of the rated current: the tanh is within e^-40 of its limit at 40 w)
     params = PlantParameters()
     d = params.dead_zone * params.rated_current
     on = ThreeState(params, compensation=ThreeStateCompensation(
         dead_zone_compensation=True, dead_zone_smoothing=0.01))
     off = ThreeState(params)
+    opening = static_opening(params)
     rng = np.random.default_rng(3)
     mixed = 0
     for _ in range(40):
         ref = rng.normal(0.0, [3e-4, 3e-4, 3e-5, 5e-4, 5e-4, 3e-4])
         args = (H, ref, Z6, Z6, Z6, Z6, Z6, Z6)
-        wanted = J @ off.update(*args)
+        wanted = opening + J @ off.update(*args)
         valves = J @ on.update(*args) + on.internal_current
         mixed += int(len(set(np.sign(wanted[4:]))) > 1)
         assert_allclose(valves, dead_zone_inverse(wanted, d, 0.01 * d), rtol=1e-12,
@@ -94,6 +97,21 @@ def test_j_u_plus_internal_current_is_the_per_valve_dead_zone_inverse():
         assert_allclose(passed[far], wanted[far] / params.rated_current, atol=1e-9)
     assert mixed > 5  # the case the internal current exists for was exercised
     assert np.abs(off.internal_current).max() == 0.0
+
+
+def test_at_rest_the_inverse_commands_the_plants_holding_current():
+    # reference, table and measurements at rest: the compensated law's valve currents are
+    # the plant's own holding current (the static opening past the dead band on the four
+    # vertical valves, zero on the horizontal ones), to 1e-12 A (the opening is 13 smoothing
+    # widths past zero: tanh within 1e-11 of 1), so the table does not sag at the start;
+    # the paper's law commands none
+    params = PlantParameters()
+    on = ThreeState(params, compensation=ThreeStateCompensation(
+        dead_zone_compensation=True, dead_zone_smoothing=0.01))
+    held = PlantModel(params).holding_current()
+    assert np.abs(held[4:]).min() > params.dead_zone * params.rated_current  # vertical: open
+    assert_allclose(J @ on.update(H, *[Z6] * 7) + on.internal_current, held, atol=1e-12)
+    assert_allclose(J @ ThreeState(params).update(H, *[Z6] * 7), np.zeros(8), atol=0)
 
 
 def test_the_friction_is_fed_forward_at_the_designed_motion_of_the_table():

@@ -168,3 +168,45 @@ def test_measures_of_a_scaled_response(factor, passed):
     assert m["pga_ratio"] == pytest.approx(factor, rel=1e-12)
     assert m["passed"] is passed
     assert m["trs_outside_pct"] == (0.0 if passed else 100.0)
+
+
+def test_the_window_weights_each_correction_and_leaves_the_drive_alone_where_it_is_zero():
+    # the same LTI plant with and without a window that is 0 over the first and last 2 s, 1
+    # over 5-15 s and ramps between: the windowed drive of pass 2 equals the first drive
+    # where the window is 0 (to the bit: nothing added there), and drive_1 + the unwindowed
+    # correction where it is 1 (to 1e-12 of the target's RMS: the same numbers multiplied by 1)
+    b, a = second_order(25.0, 0.5)
+    t = np.arange(N) * DT
+    window = np.clip((t - 2.0) / 3.0, 0, 1) * np.clip((t[-1] - 2.0 - t) / 3.0, 0, 1)
+    asked = []
+    settings = IterationSettings(axes=("X",), dt=DT, tolerance_pct=NEVER_PASSES)
+    drives = [iterate(linear_plant(b, a), 2, settings, window=w).drives[1][:, 0]
+              for w in (lambda n: (asked.append(n), window[:n])[1], None)]
+    first = target_signal()[:, 0]
+    assert asked == [N]  # called with the pass's sample count
+    zero, one = window == 0.0, window == 1.0
+    assert np.all(drives[0][zero] == first[zero])
+    np.testing.assert_allclose(drives[0][one], drives[1][one], rtol=0, atol=1e-12)
+    assert np.abs(drives[1][zero] - first[zero]).max() > 1e-3  # the window did something
+
+
+def test_a_scenarios_correction_window_is_its_references_fade(tmp_path):
+    # El Centro with the specimen: a 0.5-s fade at both ends of the 20-s record, so the
+    # window is 0 at t = 0 and at 20 s, 1 from 0.5 s to 19.5 s, and in between the
+    # degree-7 smoothstep S(x) = x^4 (35 - 84 x + 70 x^2 - 20 x^3) of the fade (at 0.25 s: 1/2)
+    from pathlib import Path
+
+    from ehst.drive_iteration.scenario_passes import ScenarioPasses
+    from ehst.runs.loading import load_any
+
+    root = Path(__file__).resolve().parents[2]
+    passes = ScenarioPasses(load_any(root / "scenarios" / "elcentro_specimen.toml"), tmp_path)
+    n = 40001  # 20 s at 0.5 ms, both ends included
+    window = passes.correction_window(n)
+    t = np.arange(n) * passes.dt
+    assert window[0] == 0.0 and window[-1] == 0.0
+    assert np.all(window[(t >= 0.5) & (t <= 19.5)] == 1.0)
+    np.testing.assert_allclose(window[500], 0.5, rtol=1e-9)  # t = 0.25 s
+    x = t[(t > 0) & (t < 0.5)] / 0.5
+    np.testing.assert_allclose(window[(t > 0) & (t < 0.5)],
+                               x**4 * (35 - 84 * x + 70 * x**2 - 20 * x**3), rtol=1e-9)

@@ -77,7 +77,8 @@ def iterate_command(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
         record = iterate(passes, args.iterations, settings,
-                         on_pass=lambda k, m: print(_progress_line(k, m), flush=True))
+                         on_pass=lambda k, m: print(_progress_line(k, m), flush=True),
+                         window=passes.correction_window)
         if not record.passes:
             raise UsageError(record.stopped)
         write_json(out / "iteration.json", record.iteration_json())

@@ -14,10 +14,11 @@ loop poles cancelled by the feedforward zeros). Matching the s^5, s^4, s^3 coeff
 
 The paper's law has no compensation; two can be switched on (:class:`ThreeStateCompensation`,
 both off by default), as a lab runs a three-variable controller on valves with a dead band:
-the per-valve dead-zone inverse (:mod:`.actuator_compensation`), and the nominal friction fed
-forward at the velocity the designed loop gives the table (the
-reference through 1/P(s), :mod:`.designed_response`; the table lags the reference by some
-14 ms, and Coulomb friction reverses with the table, not with the reference).
+the per-valve dead-zone inverse about the valves' static opening
+(:mod:`.actuator_compensation`), and the nominal friction fed forward at the velocity the
+designed loop gives the table (the reference through 1/P(s), :mod:`.designed_response`; the
+table lags the reference by some 14 ms, and Coulomb friction reverses with the table, not
+with the reference).
 """
 
 from __future__ import annotations
@@ -129,9 +130,9 @@ class ThreeState:
                                       self.params.valve_damping, delay)
         c = compensation if compensation is not None else ThreeStateCompensation()
         self.compensation = c
-        self._inverse = DeadZoneInverse(self.params.dead_zone * self.params.rated_current,
-                                        c.dead_zone_smoothing)
         self.valves_compensated = bool(c.dead_zone_compensation and self.params.dead_zone > 0)
+        self._inverse = (DeadZoneInverse(self.params, c.dead_zone_smoothing)
+                         if self.valves_compensated else None)
         # the spool follows the command through the valve itself: 2 xi_v / w_v behind it
         self._friction_lead = 2.0 * self.params.valve_damping / self.params.valve_omega
         # the table's velocity, acceleration and jerk as the design has them (18 channels)
@@ -163,7 +164,7 @@ class ThreeState:
     def internal_current(self) -> np.ndarray:
         """Valve currents (8,) A of the last update along the internal-force patterns (the
         dead-zone inverse's part J u_dof cannot make; zeros without it)."""
-        return self._inverse.internal
+        return self._inverse.internal if self._inverse is not None else _NO_INTERNAL
     def get_state(self) -> np.ndarray:
         """The internal state: the delay compensation's, then the designed response's (with
         the friction feedforward; the law itself is static)."""
@@ -187,3 +188,6 @@ class ThreeState:
         self.delay.reset()
         if self._response is not None:
             self._response.reset()
+
+
+_NO_INTERNAL = np.zeros(8)

@@ -72,9 +72,14 @@ def measure_pass(target, achieved, settings: IterationSettings) -> dict:
 
 def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: int,
             settings: IterationSettings, on_pass=None,
-            target: np.ndarray | None = None) -> IterationRecord:
+            target: np.ndarray | None = None,
+            window: Callable[[int], np.ndarray] | None = None) -> IterationRecord:
     """Up to ``iterations`` passes; the target is the first pass's played reference unless
-    given. ``on_pass(k, measures)`` is called after each pass (progress)."""
+    given. ``on_pass(k, measures)`` is called after each pass (progress). ``window(n)``, an
+    array (n,) of 0..1 for a pass of n samples: each correction is multiplied by it before it
+    joins the drive (the
+    Reference's fade window: no correction is asked where the test fades in or out, and the
+    inverse's non-causal response cut at the record's ends does not pile up there)."""
     record, frf, drive = IterationRecord(), None, None
     for k in range(1, iterations + 1):
         try:
@@ -100,7 +105,8 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
             frf = FrfEstimate(settings.dt, played.shape[1])
         frf.add(played, achieved)
         inverse = regularised_inverse(frf.response(), frf.coherence(), settings.floor)
-        drive = drive + correction(target - achieved, settings.dt, frf.frequencies, inverse,
-                                   settings.gain, settings.band_hz)
+        step = correction(target - achieved, settings.dt, frf.frequencies, inverse,
+                          settings.gain, settings.band_hz)
+        drive = drive + (step if window is None else window(step.shape[0])[:, None] * step)
     record.stopped = f"{iterations} iterations done, not every axis passed"
     return record

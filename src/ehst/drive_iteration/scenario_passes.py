@@ -14,12 +14,13 @@ from types import MappingProxyType
 
 import numpy as np
 
+from ..control.reference import ReferenceSignal
 from ..cosim.plan import plan_order
 from ..cosim.system import resolve_system
 from ..errors import EhstError
 from ..files import write_json
 from ..physics.kinematics import AXES
-from ..runs.record_check import record_check, refusal
+from ..runs.record_check import record_check, reference_parameters, refusal
 from ..runs.single import run_into
 from .drive_files import RECORD_KEYS, write_drive, write_first_drive
 from .passes import IterationStopped, PassRun
@@ -55,6 +56,12 @@ class ScenarioPasses:
         self.achieved_columns = [f"{spec.acc}[{c}]" for c in columns]
         sim = scenario.simulation
         self.dt = scenario.record.interval or sim.step_size
+
+    def correction_window(self, samples: int) -> np.ndarray:
+        """The Reference's fade window (0..1) at the first ``samples`` sample times of a pass:
+        what :func:`passes.iterate` multiplies each correction by."""
+        signal = ReferenceSignal(reference_parameters(self.reference.parameters))
+        return signal.window_values(np.arange(samples) * self.dt)
 
     def _with_reference(self, parameters: dict):
         spec = dataclasses.replace(self.reference, parameters=MappingProxyType(parameters))
