@@ -72,30 +72,38 @@ class RecordDemand:
 class _Motion:
     """Actuator stroke, velocity and inertia force of the unscaled motion, and the weight."""
 
-    def __init__(self, reference, params: PlantParameters, dt: float) -> None:
+    def __init__(self, reference, params: PlantParameters, dt: float, wrench=None) -> None:
         times = np.arange(0.0, reference.duration + 0.5 * dt, dt)
         samples = np.array([reference.at(t)[:3] for t in times])  # (n, 3, 6)
         jac = PAPER_DECOMPOSITION @ np.diag(paper_scaling(params.rotation_scale))  # (8, 6)
         self.stroke = samples[:, 0] @ jac.T
         self.velocity = samples[:, 1] @ jac.T
-        # minimum-norm actuator forces whose generalised force J^T f is M q''
-        self.inertia = samples[:, 2] @ mass_matrix(params).T @ np.linalg.pinv(jac.T).T
+        # minimum-norm actuator forces whose generalised force J^T f is M q'' - f_ext
+        load = samples[:, 2] @ mass_matrix(params).T
+        if wrench is not None:
+            load = load - wrench(samples[:, 0], samples[:, 2], dt)
+        self.inertia = load @ np.linalg.pinv(jac.T).T
         self.acc_peak = np.max(np.abs(samples[:, 2]), axis=0)
         self.static = PlantModel(params).static_forces  # (8,) N, holding the weight
 
 
 def record_demand(reference, params: PlantParameters | None = None,
-                  sample_dt: float | None = None, tighter: dict | None = None) -> RecordDemand:
+                  sample_dt: float | None = None, tighter: dict | None = None,
+                  wrench=None) -> RecordDemand:
     """The :class:`RecordDemand` of ``reference`` (a record ReferenceSignal) on ``params``.
 
     ``sample_dt``: the step (s) the motion is sampled at; default the record's own step
     (``reference.record_step``), on which the shaped displacement is smooth. ``tighter``:
     demand name ("stroke", "velocity", "force") -> (limit in SI, its source), limits that
-    replace the plant's where they are lower (a scenario's interlocks).
+    replace the plant's where they are lower (a scenario's interlocks). ``wrench(pose, acc,
+    dt)``: what rides on the table besides the payload (a specimen) exerts on it, (n, 6) N
+    and N m for the table's pose and acceleration (n, 6) sampled every dt s (linear in the
+    motion, so it scales with the record as the inertia does); the actuators supply the
+    rest of M q'' (the plant's f_ext).
     """
     p = params if params is not None else PlantParameters()
     motion = _Motion(reference, p, sample_dt if sample_dt is not None else
-                     reference.record_step)
+                     reference.record_step, wrench)
     scale = float(reference.params.scale)
 
     def demands_at(factor: float) -> tuple[Demand, ...]:

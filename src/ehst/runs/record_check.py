@@ -10,24 +10,20 @@ interlock would stop is refused before it starts. :func:`demand_lines` words it 
 terminal; :func:`refusal` is the one-line reason not to start, or None.
 
 A built-in ``Specimen`` whose ``wrench`` drives the plant's ``f_ext`` adds its reaction to
-the actuator forces: with M q'' = J^T f + Q_g + f_ext the actuators supply M q'' - f_ext, so
-the force and flow demand are those of the record's table acceleration less M^-1 f_ext, with
+the actuator forces: with M q'' = J^T f + Q_g + f_ext the actuators supply M q'' - f_ext,
 f_ext the specimen's wrench for the record's table motion
-(:func:`~ehst.physics.specimen_spectrum.wrench_history`; linear, so it scales with the
-record as the inertia does). Stroke, velocity and the reported acceleration are the
-record's own.
+(:func:`~ehst.physics.specimen_spectrum.wrench_history`, given to
+:func:`~ehst.control.record_demand.record_demand`). Stroke, velocity and the reported
+acceleration are the record's own.
 """
 
 from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
-
 from ..control.record_demand import RecordDemand, record_demand
 from ..control.reference import ReferenceParameters, ReferenceSignal
 from ..physics.parameters import PlantParameters
-from ..physics.rigid_body import mass_matrix
 from ..physics.specimen import parameters_from_settings
 from ..physics.specimen_spectrum import wrench_history
 
@@ -75,12 +71,12 @@ def record_check(scenario, specimen: bool = True) -> RecordDemand | None:
         k: float(v) for k, v in (plant.parameters.items() if plant else ()) if k in fields})
     tighter = interlock_limits(scenario, plant.name) if plant is not None else {}
     signal = ReferenceSignal(reference_parameters(reference.parameters))
-    bare = record_demand(signal, params, tighter=tighter)
     on_table = specimen_on_table(scenario, plant.name) if specimen and plant else None
     if on_table is None:
-        return bare
-    loaded = record_demand(_LoadedReference(signal, on_table, params), params, tighter=tighter)
-    return dataclasses.replace(loaded, peak_acceleration=bare.peak_acceleration)
+        return record_demand(signal, params, tighter=tighter)
+    structure = parameters_from_settings(dict(on_table.parameters))
+    return record_demand(signal, params, tighter=tighter,
+                         wrench=lambda pose, acc, dt: wrench_history(structure, pose, acc, dt))
 
 
 def specimen_on_table(scenario, plant: str):
@@ -94,27 +90,6 @@ def specimen_on_table(scenario, plant: str):
                 and conn.target.variable.split("[")[0] == "f_ext"):
             return specimens[conn.source.component]
     return None
-
-
-class _LoadedReference:
-    """The record's reference as the actuator forces see it with the specimen on the table:
-    its acceleration less M^-1 f_ext(t) (m/s^2, rad/s^2), f_ext the specimen's wrench for the
-    reference's motion sampled at the record's step (linear between the samples)."""
-
-    def __init__(self, reference, specimen, params: PlantParameters):
-        self.params, self.duration = reference.params, reference.duration
-        self.record_step = dt = reference.record_step
-        self._reference = reference
-        self._times = np.arange(0.0, reference.duration + 0.5 * dt, dt)
-        samples = np.array([reference.at(t)[:3] for t in self._times])  # (n, 3, 6)
-        wrench = wrench_history(parameters_from_settings(dict(specimen.parameters)),
-                                samples[:, 0], samples[:, 2], dt)
-        self._load = wrench @ np.linalg.inv(mass_matrix(params)).T  # (n, 6): M^-1 f_ext
-
-    def at(self, t: float):
-        pose, vel, acc, *rest = self._reference.at(t)
-        load = [np.interp(t, self._times, self._load[:, j]) for j in range(6)]
-        return (pose, vel, acc - np.array(load), *rest)
 
 
 def interlock_limits(scenario, plant: str) -> dict:
