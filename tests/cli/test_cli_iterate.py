@@ -68,6 +68,12 @@ def test_two_passes_write_drives_runs_and_iteration_json(tmp_path, ehst_cli):
     assert reference["record_x"] == "x.csv" and reference["scale"] == 1.0
     drive = np.loadtxt(out / "drive_2" / "x.csv", delimiter=",")
     assert drive.shape == (8001, 2)  # every 0.5 ms over the 4-s run
+    # the correction is weighted by the Reference's fade window, 0 at both ends of the
+    # record: there the second drive is what the first pass played (to the CSV's 15 digits)
+    played = np.genfromtxt(out / "pass_1" / "results.csv", delimiter=",", names=True)[
+        "referenceacc_ref1"]
+    assert np.abs(drive[[0, -1], 1] - played[[0, -1]]).max() <= 1e-15
+    assert np.abs(drive[1:-1, 1] - played[1:-1]).max() > 1e-6  # corrected in between
     assert (out / "drive_1" / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2").exists()
     for k in (1, 2):
         assert (out / f"pass_{k}" / "results.csv").exists()
