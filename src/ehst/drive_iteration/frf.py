@@ -1,26 +1,22 @@
 """The frequency response of the table, drive to achieved acceleration, estimated from runs.
 
-Per axis the H1 estimate H = S_da / S_dd (cross- over auto-spectrum, Welch averages with a
-Hann window and half-overlapping segments), accumulated over every pass so far: each run
-adds its segments, so the estimate improves as the iteration goes on, and content of the
-achieved motion that does not follow the drive (noise, the dead zone's harmonics, what does
-not repeat from pass to pass) averages out of S_da and shows as a coherence below 1.
+Per axis the H1 estimate H = S_da / S_dd (cross- over auto-spectrum: the Welch estimates of
+:func:`~ehst.analysis.spectra.welch_spectra`, Hann window, half-overlapping segments, each
+segment's mean removed), accumulated over every pass so far: each run adds its spectra, so
+the estimate improves as the iteration goes on, and content of the achieved motion that does
+not follow the drive (noise, the dead zone's harmonics, what does not repeat from pass to
+pass) averages out of S_da and shows as a coherence below 1. The runs of an iteration are
+equally long, so summing their spectra weights every segment alike.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.spectra import welch_spectra
+
 #: s, Welch segment length: 0.25-Hz resolution, 9 half-overlapping segments in a 20-s run
 SEGMENT_SECONDS = 4.0
-
-
-def _segments(signal: np.ndarray, length: int) -> np.ndarray:
-    """(segments, length) Hann-windowed, half-overlapping segments of a 1-D signal."""
-    step = length // 2
-    starts = range(0, signal.size - length + 1, step)
-    window = np.hanning(length)
-    return np.stack([signal[s:s + length] * window for s in starts])
 
 
 class FrfEstimate:
@@ -44,11 +40,11 @@ class FrfEstimate:
             raise ValueError(f"a run of {drive.shape[0]} samples is shorter than one segment "
                              f"({self.length}) or its drive and response differ in shape")
         for axis in range(drive.shape[1]):
-            d = np.fft.rfft(_segments(drive[:, axis], self.length), axis=1)
-            a = np.fft.rfft(_segments(achieved[:, axis], self.length), axis=1)
-            self.cross[:, axis] += np.sum(np.conj(d) * a, axis=0)
-            self.drive_power[:, axis] += np.sum(np.abs(d) ** 2, axis=0)
-            self.achieved_power[:, axis] += np.sum(np.abs(a) ** 2, axis=0)
+            _, p_dd, p_aa, p_da = welch_spectra(drive[:, axis], achieved[:, axis],
+                                                1.0 / self.dt, self.length)
+            self.cross[:, axis] += p_da
+            self.drive_power[:, axis] += p_dd
+            self.achieved_power[:, axis] += p_aa
         self.runs += 1
 
     def response(self) -> np.ndarray:
