@@ -13,7 +13,8 @@ COMPENSATION_SPECS = {
                                "the internal-force patterns goes out on u_internal)"),
     "dead_zone_smoothing": ("1", "Smoothing width of the dead-zone inverse, over the dead band"),
     "friction_compensation": ("1", "Feed the nominal plant's Coulomb/Stribeck friction forward "
-                              "from the reference velocity"),
+                              "at the table's designed motion (the reference through the "
+                              "closed loop 1/P(s) of Eq. 2)"),
 }
 
 

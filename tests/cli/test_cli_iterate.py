@@ -20,8 +20,12 @@ SPECIMEN = ROOT / "scenarios" / "elcentro_specimen.toml"
     (["--iterations", "3", "--set", "specimen.mass_2=-5"],
      "components.specimen: parameter 'mass_2' = -5.0 kg: expected a finite value > 0"),
     (["--iterations", "3", "--set", "specimen.storeys=7"], "parameter 'storeys' = 7"),
+    (["--iterations", "3", "--min-coherence", "1"],
+     "--min-coherence: expected C in (0, 1), got 1"),
+    (["--iterations", "3", "--min-coherence", "-0.1"],
+     "--min-coherence: expected C in (0, 1), got -0.1"),
 ], ids=["no-iterations", "zero-gain", "gain-above-1", "nan-gain", "bad-specimen-mass",
-        "too-many-storeys"])
+        "too-many-storeys", "coherence-1", "negative-coherence"])
 def test_bad_input_gets_one_line_exit_2_and_nothing_written(tmp_path, ehst_cli, args,
                                                              message):
     out = tmp_path / "out"

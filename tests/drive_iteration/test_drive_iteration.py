@@ -143,6 +143,8 @@ def test_no_correction_where_the_response_does_not_follow_the_drive():
     h = np.full(3, 2.0 + 0j)
     inverse = regularised_inverse(h, np.array([0.49, 0.5, 0.9]), floor=0.1)
     np.testing.assert_allclose(inverse, [0.0, 0.5 * 2 / 4.01, 0.9 * 2 / 4.01])
+    lower = regularised_inverse(h, np.array([0.19, 0.2, 0.9]), floor=0.1, min_coherence=0.2)
+    np.testing.assert_allclose(lower, [0.0, 0.2 * 2 / 4.01, 0.9 * 2 / 4.01])
 
 
 def test_iteration_json_has_the_format_of_the_lab_report():

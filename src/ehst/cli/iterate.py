@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+from ..drive_iteration.correction import MIN_COHERENCE
 from ..files import write_json
 from ..folder_lock import folder_lock
 from ..runs.swapping import swapped_scenario
@@ -32,6 +33,9 @@ def register(subparsers) -> None:
                      help="at most N passes (the first plays the scenario's records)")
     cmd.add_argument("--gain", type=float, default=0.7, metavar="G",
                      help="correction gain in (0, 1] (default 0.7)")
+    cmd.add_argument("--min-coherence", type=float, default=MIN_COHERENCE, metavar="C",
+                     help="no correction where the drive-to-response coherence is below C, "
+                     f"in (0, 1) (default {MIN_COHERENCE:g})")
     cmd.set_defaults(handler=iterate_command)
 
 
@@ -40,6 +44,8 @@ def _checked_options(args) -> None:
         raise UsageError(f"--iterations: expected N >= 1, got {args.iterations}")
     if not (math.isfinite(args.gain) and 0.0 < args.gain <= 1.0):
         raise UsageError(f"--gain: expected G in (0, 1], got {args.gain:g}")
+    if not (math.isfinite(args.min_coherence) and 0.0 < args.min_coherence < 1.0):
+        raise UsageError(f"--min-coherence: expected C in (0, 1), got {args.min_coherence:g}")
 
 
 def load_iterated(path: Path, overrides, swaps):
@@ -71,6 +77,7 @@ def iterate_command(args) -> int:
     check_record(scenario)
     spec = scenario.metrics
     settings = IterationSettings(axes=passes.axes, dt=passes.dt, gain=args.gain,
+                                 min_coherence=args.min_coherence,
                                  damping=spec.response_spectrum_damping,
                                  spectrum_hz=tuple(spec.response_spectrum_frequencies),
                                  tolerance_pct=tuple(spec.response_spectrum_band))

@@ -164,7 +164,8 @@ class ThreeState:
     def internal_current(self) -> np.ndarray:
         """Valve currents (8,) A of the last update along the internal-force patterns (the
         dead-zone inverse's part J u_dof cannot make; zeros without it)."""
-        return self._inverse.internal if self._inverse is not None else _NO_INTERNAL
+        return self._inverse.internal if self._inverse is not None else np.zeros(8)
+
     def get_state(self) -> np.ndarray:
         """The internal state: the delay compensation's, then the designed response's (with
         the friction feedforward; the law itself is static)."""
@@ -189,5 +190,3 @@ class ThreeState:
         if self._response is not None:
             self._response.reset()
 
-
-_NO_INTERNAL = np.zeros(8)

@@ -2,7 +2,7 @@
 
 The inverse is Tikhonov-regularised and weighted by the coherence,
 
-    Hinv = coherence * conj(H) / (|H|^2 + floor^2)   where coherence >= MIN_COHERENCE,
+    Hinv = coherence * conj(H) / (|H|^2 + floor^2)   where coherence >= min_coherence,
 
 and zero elsewhere, so that where |H| is well above ``floor`` it is 1/H, where the table
 barely responds (a specimen's notch, the roll-off above the band) it stays below
@@ -20,15 +20,17 @@ DEFAULT_FLOOR = 0.1
 #: Hz, the band corrected: above the shaping high-pass, up to the loop's useful bandwidth
 DEFAULT_BAND_HZ = (0.2, 50.0)
 #: below this coherence the achieved motion is mostly not the drive's response: no correction
+#: (the default of ``min_coherence``)
 MIN_COHERENCE = 0.5
 
 
 def regularised_inverse(response: np.ndarray, coherence: np.ndarray,
-                        floor: float = DEFAULT_FLOOR) -> np.ndarray:
-    """coherence * conj(H) / (|H|^2 + floor^2) where coherence >= MIN_COHERENCE, else 0,
+                        floor: float = DEFAULT_FLOOR,
+                        min_coherence: float = MIN_COHERENCE) -> np.ndarray:
+    """coherence * conj(H) / (|H|^2 + floor^2) where coherence >= ``min_coherence``, else 0,
     element-wise (H, coherence: same shape)."""
     inverse = coherence * np.conj(response) / (np.abs(response) ** 2 + floor * floor)
-    return np.where(coherence >= MIN_COHERENCE, inverse, 0.0)
+    return np.where(coherence >= min_coherence, inverse, 0.0)
 
 
 def correction(error: np.ndarray, dt: float, frequencies: np.ndarray, inverse: np.ndarray,

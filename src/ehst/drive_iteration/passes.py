@@ -14,7 +14,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .correction import DEFAULT_BAND_HZ, DEFAULT_FLOOR, correction, regularised_inverse
+from .correction import (
+    DEFAULT_BAND_HZ,
+    DEFAULT_FLOOR,
+    MIN_COHERENCE,
+    correction,
+    regularised_inverse,
+)
 from .frf import FrfEstimate
 from .measures import axis_measures
 
@@ -39,6 +45,7 @@ class IterationSettings:
     dt: float  # s, sample step of the runs
     gain: float = 0.7  # G, in (0, 1]
     floor: float = DEFAULT_FLOOR  # the regularised inverse's |H| floor (-)
+    min_coherence: float = MIN_COHERENCE  # no correction below this coherence (-)
     band_hz: tuple[float, float] = DEFAULT_BAND_HZ  # corrected band
     damping: float = 0.05  # response-spectrum damping ratio
     spectrum_hz: tuple[float, float] = (1.0, 33.0)  # response-spectrum frequencies
@@ -104,7 +111,8 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
         if frf is None:
             frf = FrfEstimate(settings.dt, played.shape[1])
         frf.add(played, achieved)
-        inverse = regularised_inverse(frf.response(), frf.coherence(), settings.floor)
+        inverse = regularised_inverse(frf.response(), frf.coherence(), settings.floor,
+                                      settings.min_coherence)
         step = correction(target - achieved, settings.dt, frf.frequencies, inverse,
                           settings.gain, settings.band_hz)
         drive = drive + (step if window is None else window(step.shape[0])[:, None] * step)
