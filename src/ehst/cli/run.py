@@ -119,13 +119,12 @@ def _reporting(report: bool, out: Path):
 def check_record(scenario) -> None:
     """Before a record is played: print what it needs of the table against the table's
     limits (stderr) and refuse, with one line naming the limit, one the table cannot play."""
-    from ..runs.record_check import demand_lines, record_check, refusal, specimen_on_table
+    from ..runs.record_check import carries_specimen, demand_lines, record_check, refusal
 
     try:
         demand = record_check(scenario)
-        plant = next((c.name for c in scenario.components if c.builtin == "EhstPlant"), "")
         bare = (record_check(scenario, specimen=False)
-                if demand is not None and specimen_on_table(scenario, plant) else None)
+                if demand is not None and carries_specimen(scenario) else None)
     except ValueError as error:  # an unreadable record or a bad reference parameter
         raise UsageError(f"reference: {error}") from None
     if demand is None:

@@ -65,7 +65,7 @@ def record_check(scenario, specimen: bool = True) -> RecordDemand | None:
                       and c.parameters.get("signal") == "record"), None)
     if reference is None:
         return None
-    plant = next((c for c in scenario.components if c.builtin == "EhstPlant"), None)
+    plant = _plant(scenario)
     fields = {f.name for f in dataclasses.fields(PlantParameters)}
     params = PlantParameters().with_values(**{
         k: float(v) for k, v in (plant.parameters.items() if plant else ()) if k in fields})
@@ -77,6 +77,18 @@ def record_check(scenario, specimen: bool = True) -> RecordDemand | None:
     structure = parameters_from_settings(dict(on_table.parameters))
     return record_demand(signal, params, tighter=tighter,
                          wrench=lambda pose, acc, dt: wrench_history(structure, pose, acc, dt))
+
+
+def _plant(scenario):
+    """The scenario's built-in ``EhstPlant`` component, or None."""
+    return next((c for c in scenario.components if c.builtin == "EhstPlant"), None)
+
+
+def carries_specimen(scenario) -> bool:
+    """True when a built-in ``Specimen`` drives the scenario's built-in plant's ``f_ext``
+    (the record check then adds its reaction)."""
+    plant = _plant(scenario)
+    return plant is not None and specimen_on_table(scenario, plant.name) is not None
 
 
 def specimen_on_table(scenario, plant: str):
