@@ -84,9 +84,9 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
     """Up to ``iterations`` passes; the target is the first pass's played reference unless
     given. ``on_pass(k, measures)`` is called after each pass (progress). ``window(n)``, an
     array (n,) of 0..1 for a pass of n samples: each correction is multiplied by it before it
-    joins the drive (the
-    Reference's fade window: no correction is asked where the test fades in or out, and the
-    inverse's non-causal response cut at the record's ends does not pile up there)."""
+    joins the drive (the Reference's fade window: no correction is asked where the test fades
+    in or out, and the inverse's non-causal response cut at the record's ends does not pile
+    up there)."""
     record, frf, drive = IterationRecord(), None, None
     for k in range(1, iterations + 1):
         try:

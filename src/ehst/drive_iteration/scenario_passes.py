@@ -56,12 +56,15 @@ class ScenarioPasses:
         self.achieved_columns = [f"{spec.acc}[{c}]" for c in columns]
         sim = scenario.simulation
         self.dt = scenario.record.interval or sim.step_size
+        self._window = None  # correction_window's, once made
 
     def correction_window(self, samples: int) -> np.ndarray:
         """The Reference's fade window (0..1) at the first ``samples`` sample times of a pass:
-        what :func:`passes.iterate` multiplies each correction by."""
-        signal = ReferenceSignal(reference_parameters(self.reference.parameters))
-        return signal.window_values(np.arange(samples) * self.dt)
+        what :func:`passes.iterate` multiplies each correction by (made once per length)."""
+        if self._window is None or self._window.size != samples:
+            signal = ReferenceSignal(reference_parameters(self.reference.parameters))
+            self._window = signal.window_values(np.arange(samples) * self.dt)
+        return self._window
 
     def _with_reference(self, parameters: dict):
         spec = dataclasses.replace(self.reference, parameters=MappingProxyType(parameters))
