@@ -72,5 +72,18 @@ def test_a_controller_without_the_scenarios_parameters_runs_without_them(tmp_pat
     warnings = [line for line in done.lines if "warning" in line]
     assert warnings == ["ehst: warning: controller: the swapped-in FMU declares no "
                         "parameter(s) c1, k0: not applied"]
-    run = json.loads((out / "run.json").read_text())
-    assert "dead_zone_compensation" in json.dumps(run)
+    # the carried dead-zone inverse acts: at t = 0 (reference and table at rest) ThreeState's
+    # command is the plant's holding current (its static opening past the dead band), which
+    # the paper's law, commanding nothing at rest, would not give (to 1e-12 A: the CSV's
+    # 15 digits on currents of 5.7e-5 A)
+    import numpy as np
+
+    from ehst.physics.kinematics import PAPER_SYNTHESIS
+    from ehst.physics.parameters import PlantParameters
+    from ehst.physics.plant import PlantModel
+
+    rows = np.genfromtxt(out / "results.csv", delimiter=",", names=True)
+    first = np.array([rows[f"controlleru_dof{i}"][0] for i in range(1, 7)])
+    held = PAPER_SYNTHESIS @ PlantModel(PlantParameters()).holding_current()
+    assert abs(held[2]) > 1e-5
+    np.testing.assert_allclose(first, held, rtol=0, atol=1e-12)
