@@ -17,11 +17,9 @@ PD_SCRIPT = Path(__file__).resolve().parent / "plain_fmus" / "cli_plain_pd.py"
 @pytest.fixture(scope="module")
 def pd_controller(tmp_path_factory) -> Path:
     """PdController.fmu, built by plain pythonfmu (not by ehst)."""
-    from pythonfmu.builder import FmuBuilder
+    from plain_fmu import build_plain_fmu
 
-    out = tmp_path_factory.mktemp("plain_pd")
-    return Path(FmuBuilder.build_FMU(PD_SCRIPT, dest=out, needsExecutionTool=False,
-                                     canHandleVariableCommunicationStepSize=False))
+    return build_plain_fmu(PD_SCRIPT, tmp_path_factory.mktemp("plain_pd"))
 
 
 def test_a_plain_pythonfmu_controller_swaps_into_the_paper_scenario(tmp_path, pd_controller,

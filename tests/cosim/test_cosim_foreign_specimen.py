@@ -42,11 +42,9 @@ check_units = CHECK
 
 @pytest.fixture(scope="module")
 def plain_specimen(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
+    from plain_fmu import build_plain_fmu
 
-    out = tmp_path_factory.mktemp("plain_specimen")
-    return Path(FmuBuilder.build_FMU(SCRIPT, dest=out, needsExecutionTool=False,
-                                     canHandleVariableCommunicationStepSize=False))
+    return build_plain_fmu(SCRIPT, tmp_path_factory.mktemp("plain_specimen"))
 
 
 def scenario(folder: Path, specimen: str | None, check_units: bool = True) -> Path:

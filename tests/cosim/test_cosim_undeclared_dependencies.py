@@ -21,11 +21,9 @@ SCRIPT = Path(__file__).resolve().parent / "plain_fmus" / "cosim_plain_hold.py"
 
 @pytest.fixture(scope="module")
 def plain_hold(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
+    from plain_fmu import build_plain_fmu
 
-    out = tmp_path_factory.mktemp("plain")
-    return Path(FmuBuilder.build_FMU(SCRIPT, dest=out, needsExecutionTool=False,
-                                     canHandleVariableCommunicationStepSize=False))
+    return build_plain_fmu(SCRIPT, tmp_path_factory.mktemp("plain"))
 
 
 LOOP = """

@@ -19,9 +19,7 @@ def fmu_cache(tmp_path_factory):
 @pytest.fixture(scope="session")
 def plain_fmu(tmp_path_factory):
     """A plain pythonfmu FMU (no units, no dependencies): what ehst validate must flag."""
-    from pythonfmu.builder import FmuBuilder
+    from plain_fmu import build_plain_fmu
 
     script = Path(__file__).resolve().parent / "fmus" / "interop_plain_gain.py"
-    out = tmp_path_factory.mktemp("interop_plain")
-    return Path(FmuBuilder.build_FMU(script, dest=out, needsExecutionTool=False,
-                                     canHandleVariableCommunicationStepSize=False))
+    return build_plain_fmu(script, tmp_path_factory.mktemp("interop_plain"))

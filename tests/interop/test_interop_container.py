@@ -149,11 +149,11 @@ def test_exposed_parameters_are_settable_from_the_host(tmp_path):
 
 @pytest.fixture(scope="module")
 def integer_fmu(tmp_path_factory):
-    from pythonfmu.builder import FmuBuilder
+    from plain_fmu import build_plain_fmu
 
     script = Path(__file__).resolve().parent / "fmus" / "interop_plain_count.py"
-    return Path(FmuBuilder.build_FMU(script, dest=tmp_path_factory.mktemp("count"),
-                                     needsExecutionTool=False))
+    return build_plain_fmu(script, tmp_path_factory.mktemp("count"),
+                           canHandleVariableCommunicationStepSize=True)
 
 
 @pytest.mark.parametrize("case", ["missing", "integer", "expose"])

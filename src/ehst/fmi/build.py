@@ -113,7 +113,7 @@ def _stage(script: Path, stage: Path) -> tuple[Path, Path, Path]:
     return staged_script, vendor, requirements
 
 
-def _fmu_builder():
+def pythonfmu_builder():
     """pythonfmu's FmuBuilder, reading the export binaries from the installed pythonfmu.
 
     Every PythonFMU carries a copy of pythonfmu's Python files (without the binaries) and puts
@@ -138,7 +138,7 @@ def _fmu_builder():
 
 def build_fmu(script: Path, out_dir: Path) -> Path:
     """Build one slave script into ``out_dir/<ModelName>.fmu`` and return its path."""
-    FmuBuilder = _fmu_builder()
+    FmuBuilder = pythonfmu_builder()
 
     script, out_dir = Path(script), Path(out_dir)
     if not script.is_file():
