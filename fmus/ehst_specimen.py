@@ -18,6 +18,7 @@ from ehst.physics.specimen import (
     default_settings,
     parameters_from_settings,
 )
+from ehst.physics.specimen_linear import RESPONSE_LAYOUT, LinearSpecimen
 
 _PER_FLOOR = (("mass", "kg", "Mass of floor {k}"),
               ("height", "m", "Height of floor {k} above the specimen's base"),
@@ -68,31 +69,49 @@ class Specimen(EhstSlave):
                         depends_on=inputs)
         self.model = None
         self.state = None  # set at the first step or read: at rest relative to the table
+        self._linear = {}  # h (s) -> LinearSpecimen: the step and response as matrices
+        self._z = None  # [state, pose, vel]: what the matrices act on
+        self._response = np.zeros(sum(n for _, n in RESPONSE_LAYOUT))
+        self._response_ports = []  # (port array, start, stop) in the response vector
 
     def initialize(self):
         settings = {name: getattr(self, name) for name in default_settings()}
         self.model = SpecimenModel(parameters_from_settings(settings))
         self.state = None
+        self._linear = {}
+        self._z = np.zeros(self.model.state_size + 12)
+        start, self._response_ports = 0, []
+        for name, size in RESPONSE_LAYOUT:
+            self._response_ports.append((getattr(self, name), start, start + size))
+            start += size
 
-    def _current_state(self):
+    def _loaded_z(self):
+        """z = [state, pose, vel] at the current inputs (the state at rest relative to the
+        table at the first call)."""
         if self.state is None:
             self.state = self.model.initial_state(self.pose, self.vel)
-        return self.state
+        z, m = self._z, self.model.state_size
+        z[:m] = self.state
+        z[m:m + 6] = self.pose
+        z[m + 6:] = self.vel
+        return z
+
+    def _linear_for(self, h):
+        linear = self._linear.get(h)
+        if linear is None:
+            linear = self._linear[h] = LinearSpecimen(self.model, h)
+        return linear
 
     def compute_outputs(self):
-        response = self.model.response(self._current_state(), self.pose, self.vel)
-        n = self.model.n
-        for port, values in ((self.floor_acc_x, response.acc_x),
-                             (self.floor_acc_y, response.acc_y),
-                             (self.drift_x, response.drift_x), (self.drift_y, response.drift_y)):
-            port[:n] = values
-            port[n:] = 0.0
-        self.floor_acc_z[:] = response.acc_z
-        self.wrench[:] = response.wrench
-        self.base_shear[:] = response.wrench[:2]
+        # any step's maps give the response: it does not depend on h
+        linear = next(iter(self._linear.values()), None) or self._linear_for(
+            self.default_step_size)
+        values = linear.response(self._loaded_z(), out=self._response)
+        for port, start, stop in self._response_ports:
+            port[:] = values[start:stop]
 
     def advance(self, t, h):
-        self.state = self.model.step(self._current_state(), self.pose, self.vel, h)
+        self.state = self._linear_for(h).step(self._loaded_z())
 
     def get_internal_state(self):
         return {"state": None if self.state is None else self.state.tolist()}
