@@ -91,9 +91,9 @@ def test_the_specimen_on_the_table_adds_its_reaction_to_the_force_demand_only():
     for name in ("stroke", "velocity"):  # the table's motion is the record's either way
         assert by_name[name] == bare_by_name[name]
     assert np.array_equal(loaded.peak_acceleration, bare.peak_acceleration)
-    # 300 kg at 0.3 of El Centro (0.5-0.8 m/s2 peaks, modes at 3 and 9 Hz amplified ~10x on
+    # 1000 kg at 0.3 of El Centro (0.5-0.8 m/s2 peaks, modes at 3 and 9 Hz amplified ~10x on
     # 2 % damping): hundreds of N on an actuator, well above the solver's rounding
-    assert by_name["force"].peak - bare_by_name["force"].peak > 100.0
+    assert by_name["force"].peak - bare_by_name["force"].peak > 300.0
     assert by_name["valve flow"].limit != bare_by_name["valve flow"].limit  # flow at the load
     line = next(x for x in demand_lines(loaded, bare) if x.split()[0] == "force")
     change = 1e-3 * (by_name["force"].peak - bare_by_name["force"].peak)
@@ -122,7 +122,7 @@ def test_the_specimen_force_is_the_plants_equation_solved_for_the_actuators():
     from ehst.physics.parameters import PlantParameters
     from ehst.physics.plant import PlantModel
     from ehst.physics.rigid_body import mass_matrix
-    from ehst.physics.specimen import SpecimenParameters
+    from ehst.physics.specimen import parameters_from_settings
     from ehst.physics.specimen_spectrum import wrench_history
     from ehst.runs.record_check import reference_parameters
 
@@ -130,7 +130,9 @@ def test_the_specimen_force_is_the_plants_equation_solved_for_the_actuators():
     signal = ReferenceSignal(reference_parameters(scenario.component("reference").parameters))
     dt, p = signal.record_step, PlantParameters()
     samples = np.array([signal.at(t)[:3] for t in np.arange(0.0, signal.duration + dt / 2, dt)])
-    wrench = wrench_history(SpecimenParameters(), samples[:, 0], samples[:, 2], dt)
+    specimen = parameters_from_settings(scenario.component("specimen").parameters)
+    assert sum(specimen.masses) == 1000.0  # kg: the scenario's, not the FMU's default
+    wrench = wrench_history(specimen, samples[:, 0], samples[:, 2], dt)
     jac = PAPER_DECOMPOSITION @ np.diag(paper_scaling(p.rotation_scale))
     force = ((samples[:, 2] @ mass_matrix(p).T - wrench) @ np.linalg.pinv(jac.T).T
              + PlantModel(p).static_forces)
