@@ -14,7 +14,8 @@ of ``--steps`` steps, wall clock, in microseconds a step.
 
 (b) ``run``: ``ehst run scenarios/elcentro_specimen.toml`` against ``scenarios/elcentro.toml``
 (the same test without the specimen), ``--seconds`` simulated, as subprocesses interleaved
-(with, without, with, ...), each timed by its CPU time (user + system, from wait4): the
+(with, without, with, ...; after one untimed short run of each, which builds the FMUs into
+the cache if the sources changed), each timed by its CPU time (user + system, from wait4): the
 ratio of each pair and their median. CPU, not wall: on a shared machine the CPU time is what
 a quiet machine's wall time would be.
 """
@@ -104,6 +105,8 @@ def run_part(pairs: int, seconds: float) -> None:
     with_it, without = ROOT / "scenarios/elcentro_specimen.toml", ROOT / "scenarios/elcentro.toml"
     ratios, cpu = [], {"with": [], "without": []}
     with tempfile.TemporaryDirectory(prefix="ehst_specimen_runs_") as tmp:
+        for scenario in (with_it, without):  # untimed: builds the FMUs into the cache once
+            cpu_of_run(scenario, 0.01, Path(tmp, f"warm_{scenario.stem}"))
         for k in range(pairs):
             cpu["with"].append(cpu_of_run(with_it, seconds, Path(tmp, f"with_{k}")))
             cpu["without"].append(cpu_of_run(without, seconds, Path(tmp, f"without_{k}")))
