@@ -80,10 +80,25 @@ class Specimen(EhstSlave):
         self.state = None
         self._linear = {}
         self._z = np.zeros(self.model.state_size + 12)
+        self._response_block = self._contiguous_response()
         start, self._response_ports = 0, []
         for name, size in RESPONSE_LAYOUT:
             self._response_ports.append((getattr(self, name), start, start + size))
             start += size
+
+    def _contiguous_response(self):
+        """The output ports of RESPONSE_LAYOUT as one array if they are consecutive in
+        memory (declared in that order: one slice of the feedthrough pool), else None."""
+        first = getattr(self, RESPONSE_LAYOUT[0][0])
+        block = np.lib.stride_tricks.as_strided(first, shape=self._response.shape,
+                                                strides=first.strides, writeable=True)
+        start = first.ctypes.data
+        for name, size in RESPONSE_LAYOUT:
+            port = getattr(self, name)
+            if port.ctypes.data != start or port.size != size:
+                return None
+            start += size * port.itemsize
+        return block
 
     def _loaded_z(self):
         """z = [state, pose, vel] at the current inputs (the state at rest relative to the
@@ -106,6 +121,9 @@ class Specimen(EhstSlave):
         # any step's maps give the response: it does not depend on h
         linear = next(iter(self._linear.values()), None) or self._linear_for(
             self.default_step_size)
+        if self._response_block is not None:  # one product straight into the ports
+            linear.response(self._loaded_z(), out=self._response_block)
+            return
         values = linear.response(self._loaded_z(), out=self._response)
         for port, start, stop in self._response_ports:
             port[:] = values[start:stop]
