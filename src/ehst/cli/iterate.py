@@ -17,6 +17,7 @@ from ..files import write_json
 from ..folder_lock import folder_lock
 from ..runs.swapping import swapped_scenario
 from .errors import EXIT_FAILED, EXIT_OK, UsageError
+from .pretest_options import add_pretest_options, pretest_settings
 from .progress import run_progress
 from .run import add_scenario_options, check_record
 
@@ -36,6 +37,7 @@ def register(subparsers) -> None:
     cmd.add_argument("--min-coherence", type=float, default=MIN_COHERENCE, metavar="C",
                      help="no correction where the drive-to-response coherence is below C, "
                      f"in (0, 1) (default {MIN_COHERENCE:g})")
+    add_pretest_options(cmd)
     cmd.set_defaults(handler=iterate_command)
 
 
@@ -63,6 +65,24 @@ def _progress_line(k: int, measures: dict) -> str:
     return f"iteration {k}: " + "; ".join(parts)
 
 
+def _start(passes, pretest, settings, out: Path) -> tuple[dict, dict]:
+    """(iterate()'s keyword arguments, iteration.json's extra entries): the drive base
+    (the record's motion padded past its end: drive_iteration.targets), or with a pre-test
+    its target, first drive and estimate and the "pretest" entry."""
+    from ..drive_iteration.targets import drive_base, pass_samples
+
+    if pretest is None:
+        return {"base": drive_base(passes, pass_samples(passes))}, {}
+    from ..drive_iteration.pretest_run import pretest_start
+
+    start = pretest_start(passes, pretest, settings, out, run_progress)
+    print("pre-test: " + "; ".join(
+        f"{axis} |H| {v['gain']:.3g}, coherence {v['coherence']:.2f}" for axis, v in
+        start.pretest.summary["bands"]["0.5-10 Hz"].items()) + " (0.5-10 Hz)", flush=True)
+    return ({"target": start.target, "first_drive": start.first_drive,
+             "frf": start.pretest.frf}, {"pretest": start.pretest.summary})
+
+
 def iterate_command(args) -> int:
     """``ehst iterate``; the exit code (0: the passes ran, whether or not every axis passed;
     1: a pass could not be run or failed)."""
@@ -81,14 +101,16 @@ def iterate_command(args) -> int:
                                  damping=spec.response_spectrum_damping,
                                  spectrum_hz=tuple(spec.response_spectrum_frequencies),
                                  tolerance_pct=tuple(spec.response_spectrum_band))
+    pretest = pretest_settings(args, passes.dt)
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
+        start, summary = _start(passes, pretest, settings, out)
         record = iterate(passes, args.iterations, settings,
                          on_pass=lambda k, m: print(_progress_line(k, m), flush=True),
-                         window=passes.correction_window)
+                         window=passes.correction_window, **start)
         if not record.passes:
             raise UsageError(record.stopped)
-        write_json(out / "iteration.json", record.iteration_json())
+        write_json(out / "iteration.json", dict(record.iteration_json(), **summary))
         figures = [convergence_plot(out / "iteration_convergence.png", record.passes),
                    trs_plot(out / "iteration_trs.png", record.passes, settings.tolerance_pct,
                             settings.damping)]
