@@ -12,8 +12,13 @@ drive_iteration.pseudoinverse) is made from the pre-test of ``--iteration`` (its
 pretest/results.csv), played once through the scenario into ``--out``, and judged as the
 iteration's passes are; both tables are printed: the iteration's passes (its
 iteration.json) and the pseudoinverse's one shot. Both drives sit on the same drive base
-(the record's unfaded motion padded past its end, drive_iteration.targets), so the laws, not
-the ends' handling, are compared.
+(the record's unfaded motion padded past its end, drive_iteration.targets) with their
+correction weighted by the same fade window, so the laws, not the ends' handling, are
+compared.
+
+``--levels DIR [DIR ...]`` prints, for each folder of ``ehst iterate``, the FRF (mean |H|
+and coherence per band and axis) of its pre-test (``pretest/``, if any) and of its pass 1
+alone (the record at the test's level): the level dependence.
 
 ``--ends`` prints instead how far the Reference's replay of a drive is from the target (no
 co-simulation: the Reference's own signal, offline): the played target itself, and the
@@ -54,7 +59,7 @@ def settings_of(passes) -> IterationSettings:
 
 def columns(path: Path, names) -> np.ndarray:
     header, rows = read_results_csv(path)
-    return rows[:, [header.index(n) for n in names]]
+    return rows[:, [1 + header.index(n) for n in names]]  # column 0 is the time
 
 
 def row(label, k, axis, m) -> str:
@@ -81,6 +86,26 @@ def compare(args, passes) -> None:
             print(row("ehst iteration (pre-test)", entry["iteration"], axis, m))
     for axis, m in measures.items():
         print(row(f"pseudoinverse, cutoff {args.cutoff:g}", 1, axis, m))
+
+
+def levels(passes, folders) -> None:
+    from ehst.drive_iteration.pretest_run import pretest_summary
+    from ehst.drive_iteration.pretest_signal import PretestSettings
+
+    print("| run | band | " + " | ".join(f"{a} gain | {a} coherence" for a in passes.axes) + " |")
+    print("| --- | --- |" + " ---: | ---: |" * len(passes.axes))
+    for folder in folders:
+        for part in ("pretest", "pass_1"):
+            path = folder / part / "results.csv"
+            if not path.exists():
+                continue
+            frf = pretest_estimate(columns(path, passes.played_columns),
+                                   columns(path, passes.achieved_columns), passes.dt)
+            for band, axes in pretest_summary(frf, PretestSettings(), passes.axes)[
+                    "bands"].items():
+                cells = " | ".join(f"{axes[a]['gain']:.3f} | {axes[a]['coherence']:.2f}"
+                                   for a in passes.axes)
+                print(f"| {folder.name}/{part} | {band} | {cells} |")
 
 
 def replayed(passes, drive, samples) -> np.ndarray:
@@ -116,12 +141,15 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, help="where the pseudoinverse's pass goes")
     parser.add_argument("--cutoff", type=float, default=0.1)
     parser.add_argument("--ends", action="store_true")
+    parser.add_argument("--levels", type=Path, nargs="+", metavar="DIR")
     args = parser.parse_args(argv)
     print("command: " + shlex.join([Path(sys.executable).name, *sys.argv]))
     scenario, _ = swapped_scenario(args.scenario, (), args.swap)
     passes = ScenarioPasses(scenario, args.out or Path(tempfile.mkdtemp()))
     if args.ends:
         ends(passes)
+    elif args.levels:
+        levels(passes, args.levels)
     else:
         compare(args, passes)
     return 0
