@@ -56,9 +56,9 @@ def test_resume_from_a_checkpoint_gives_the_uninterrupted_rows(scenario_file, tm
     assert stopped.stopped_by == "test" and stopped.steps == 17
     checkpoint = latest_checkpoint(folder)
     assert checkpoint.step == 10 and len(list(folder.glob("checkpoint-*.npz"))) == 1
-    # rows before t_10: t_0..t_8 (gauss-seidel records t_10 after the checkpoint), or
-    # t_0..t_10 (jacobi's checkpoint comes after the transfer and row of t_10)
-    assert checkpoint.rows == (5 if algorithm == "gauss-seidel" else 6)
+    # rows before t_10: t_0..t_8 under both algorithms (the row of t_10 is taken after the
+    # checkpoint; jacobi's checkpoint comes after the transfer of t_10, before its observers)
+    assert checkpoint.rows == 5
 
     resumed = simulate(system, csv_path=csv, spool_dir=folder / "rows", checkpoint_policy=policy,
                        resume=checkpoint)

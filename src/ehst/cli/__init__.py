@@ -26,7 +26,7 @@ import threading
 
 from ..errors import EhstError
 from ..process import print_error, report_input_error
-from ..runs.single import InterlockTripped, RunInterrupted
+from ..runs.single import RunInterrupted
 from . import compare, interop, iterate, report, run, sweep
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, EXIT_USAGE, UsageError
 
@@ -91,8 +91,5 @@ def _main(argv) -> int:
     except RunInterrupted as stopped:
         print_error(f"stopped by {stopped.name}{stopped.detail}")
         return stopped.exit_code
-    except InterlockTripped as tripped:
-        print_error(tripped.message)
-        return EXIT_INTERLOCK
     except (EhstError, OSError) as error:  # every ehst error: its lines, exit code 2
         return report_input_error(error)

@@ -8,6 +8,7 @@ from contextlib import nullcontext
 from pathlib import Path
 
 from ..analysis.report import markdown_tables
+from ..cosim.result import Outcome
 from ..files import write_json
 from ..folder_lock import folder_lock
 from ..process import print_error
@@ -23,7 +24,7 @@ from ..scenario.paths import is_fmu_path
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, UsageError
 from .progress import run_progress
 from .report import add_report_option, report_after_run
-from .run import add_scenario_options, check_record, out_dir
+from .run import add_scenario_options, check_record, out_dir, print_notes
 
 PAPER_CONTROLLERS = ("smc", "asmc", "ismc", "aismc")
 
@@ -64,10 +65,10 @@ def _check_and_compare(args, names: list[str], pool) -> int:
         name = Path(given).stem if is_fmu_path(given) else given
         if name in controllers:
             raise UsageError(f"--controllers: '{given}' appears twice")
-        system, notes = controller_system(args.scenario, args.overrides, given)
+        prepared = controller_system(args.scenario, args.overrides, given)
+        system = prepared.system
         label = system.components[system.index("controller")].interface.model_name
-        for note in notes:
-            print(f"ehst: warning: {label}: {note}", file=sys.stderr)
+        print_notes(prepared, label)
         controllers[name] = Controller(given, system, label)
     out = out_dir(args)
     out.mkdir(parents=True, exist_ok=True)
@@ -82,10 +83,9 @@ def _compare_into(args, controllers: dict[str, Controller], out: Path, pool) -> 
     comparison, results, labels, failed, tripped = {}, {}, {}, [], []
     for name, run in runs.items():
         label = controllers[name].label
-        if run.status != "completed":  # failed, interlock, or a worker stopped by a signal
-            print_error(f"{label}: run failed {run.message}" if run.status == "failed"
-                        else f"{label}: {run.message}")
-            (tripped if run.status == "interlock" else failed).append(name)
+        if not run.completed:  # failed, interlock, or a worker stopped by a signal
+            print_error(f"{label}: {run.message}")
+            (tripped if run.outcome is Outcome.INTERLOCK else failed).append(name)
             continue
         comparison[name], labels[name], results[label] = run.metrics, label, run.result
     if comparison:

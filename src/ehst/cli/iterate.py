@@ -15,10 +15,13 @@ from pathlib import Path
 from ..drive_iteration.correction import MIN_COHERENCE
 from ..files import write_json
 from ..folder_lock import folder_lock
-from ..runs.swapping import swapped_scenario
-from .errors import EXIT_FAILED, EXIT_OK, UsageError
+from ..process import print_error
+from ..provenance import run_provenance, started_now
+from ..runs.preparing import prepare
+from ..runs.single import signal_exit_code
+from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, OUTCOME_EXIT, UsageError
 from .progress import run_progress
-from .run import add_scenario_options, check_record
+from .run import add_scenario_options, check_record, print_notes
 
 
 def register(subparsers) -> None:
@@ -49,12 +52,9 @@ def _checked_options(args) -> None:
 
 
 def load_iterated(path: Path, overrides, swaps):
-    """The scenario with ``swaps`` applied and each swapped component's undeclared
-    parameters dropped (listed on stderr)."""
-    scenario, notes = swapped_scenario(path, overrides, swaps)
-    for note in notes:
-        print(f"ehst: warning: {note}", file=sys.stderr)
-    return scenario
+    """The scenario with ``swaps`` applied as ``ehst run`` applies them (what a swapped-in
+    FMU lacks dropped, listed on stderr), checked."""
+    return print_notes(prepare(path, overrides, swaps)).scenario
 
 
 def _progress_line(k: int, measures: dict) -> str:
@@ -64,8 +64,10 @@ def _progress_line(k: int, measures: dict) -> str:
 
 
 def iterate_command(args) -> int:
-    """``ehst iterate``; the exit code (0: the passes ran, whether or not every axis passed;
-    1: a pass could not be run or failed)."""
+    """``ehst iterate``; the exit code: 0 when the passes ran (whether or not every axis
+    passed); for a pass that did not complete, ``ehst run``'s code for the same cause (1
+    failed, 3 interlock, 128 + the signal's number), 2 for a drive the table cannot play.
+    iteration.json is written after every pass and when the iteration stops."""
     from ..drive_iteration.passes import IterationSettings, iterate
     from ..drive_iteration.plots import convergence_plot, trs_plot
     from ..drive_iteration.scenario_passes import ScenarioPasses
@@ -81,18 +83,39 @@ def iterate_command(args) -> int:
                                  damping=spec.response_spectrum_damping,
                                  spectrum_hz=tuple(spec.response_spectrum_frequencies),
                                  tolerance_pct=tuple(spec.response_spectrum_band))
+    started_at = started_now()
     out.mkdir(parents=True, exist_ok=True)
+
+    def after_pass(k, measures, record):
+        if measures is not None:
+            print(_progress_line(k, measures), flush=True)
+        provenance = run_provenance(str(scenario.source), passes.fmus, started_at)
+        write_json(out / "iteration.json", record.iteration_json() | {
+            "scenario": scenario.source, "provenance": provenance})
+
     with folder_lock(out):
-        record = iterate(passes, args.iterations, settings,
-                         on_pass=lambda k, m: print(_progress_line(k, m), flush=True),
+        record = iterate(passes, args.iterations, settings, on_pass=after_pass,
                          window=passes.correction_window)
-        if not record.passes:
-            raise UsageError(record.stopped)
-        write_json(out / "iteration.json", record.iteration_json())
-        figures = [convergence_plot(out / "iteration_convergence.png", record.passes),
-                   trs_plot(out / "iteration_trs.png", record.passes, settings.tolerance_pct,
-                            settings.damping)]
-    print(f"ehst: {record.stopped}", file=sys.stderr)
+        figures = [] if not record.passes else [
+            convergence_plot(out / "iteration_convergence.png", record.passes),
+            trs_plot(out / "iteration_trs.png", record.passes, settings.tolerance_pct,
+                     settings.damping)]
+    if record.failed:
+        print_error(record.stopped)
+    else:
+        print(f"ehst: {record.stopped}", file=sys.stderr)
     for path in [out / "iteration.json", *figures]:
         print(path)
-    return EXIT_FAILED if record.failed else EXIT_OK
+    return _exit_code(record)
+
+
+def _exit_code(record) -> int:
+    """0 unless a pass stopped the iteration: then ``ehst run``'s code for its outcome."""
+    if not record.failed:
+        return EXIT_OK
+    outcome = record.stop.outcome if record.stop is not None else None
+    if outcome is None:
+        return EXIT_USAGE  # a drive the table cannot play: refused as ehst run refuses it
+    if record.stop.stopped_by:
+        return signal_exit_code(record.stop.stopped_by)
+    return OUTCOME_EXIT.get(outcome, EXIT_FAILED)

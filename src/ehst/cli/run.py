@@ -8,18 +8,15 @@ import json
 import math
 import shutil
 import sys
-from contextlib import contextmanager
 from pathlib import Path
 
-from ..cosim.plan import plan_order
-from ..cosim.result import RunResult
-from ..cosim.system import resolve_system
-from ..files import write_json
+from ..cosim.result import Outcome
 from ..folder_lock import folder_lock
 from ..process import print_error
-from ..runs.single import InterlockTripped, run_into
-from ..runs.swapping import swapped_scenario
-from .errors import EXIT_FAILED, EXIT_OK, UsageError
+from ..runs.preparing import PreparedRun
+from ..runs.preparing import prepare as prepare_run
+from ..runs.single import FinishedRun, run_into
+from .errors import EXIT_OK, UsageError, exit_code
 from .progress import run_progress
 from .report import add_report_option, report_after_run
 
@@ -60,20 +57,22 @@ def out_dir(args) -> Path:
     return args.out if args.out is not None else Path("out") / args.scenario.stem
 
 
-def prepare(path: Path, overrides, swaps):
-    """Load and check everything a run needs (algebraic loops too); nothing is written yet.
-    The warnings of a swap (:mod:`ehst.runs.swapping`) and of the resolution go to stderr."""
-    scenario, notes = swapped_scenario(path, overrides, swaps)
-    return _resolved(scenario, notes)
+def prepare(path: Path, overrides, swaps, record_check: bool = False):
+    """The checked system of a run (:func:`ehst.runs.preparing.prepare`; nothing is written
+    yet), its record checked first if ``record_check``; the warnings of the swaps and the
+    resolution go to stderr."""
+    prepared = prepare_run(path, overrides, swaps)
+    if record_check:
+        check_record(prepared.system.scenario)
+    return print_notes(prepared)
 
 
-def _resolved(scenario, notes: list[str]):
-    """The checked system of ``scenario``; ``notes`` and the resolution's warnings printed."""
-    system = resolve_system(scenario)
-    plan_order(system)
-    for note in [*notes, *system.notes]:
-        print(f"ehst: warning: {note}", file=sys.stderr)
-    return system
+def print_notes(prepared: PreparedRun, label: str = ""):
+    """Print the warnings of ``prepared`` (each prefixed with ``label: `` if given); its
+    system."""
+    for note in prepared.notes:
+        print(f"ehst: warning: {label}{': ' if label else ''}{note}", file=sys.stderr)
+    return prepared.system
 
 
 def run_command(args) -> int:
@@ -82,9 +81,7 @@ def run_command(args) -> int:
         return _resume(args)
     if args.scenario is None:
         raise UsageError("expected a SCENARIO file (or --resume DIR) (see 'ehst run --help')")
-    scenario, notes = swapped_scenario(args.scenario, args.overrides, args.swap)
-    check_record(scenario)
-    system = _resolved(scenario, notes)
+    system = prepare(args.scenario, args.overrides, args.swap, record_check=True)
     out = out_dir(args)
     options = {"scenario": str(args.scenario.resolve()), "overrides": list(args.overrides),
                "swaps": list(args.swap), "checkpoint_every": args.checkpoint_every,
@@ -96,24 +93,10 @@ def run_command(args) -> int:
     with folder_lock(out):  # one writer per folder, until the last file is written
         if checkpointing is not None:
             shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)  # an earlier run's: stale
-        with _reporting(args.report, out):
-            result = run_into(system, out, progress=_progress(system, args.scenario.name),
-                              options=options, checkpointing=checkpointing)
-            return _finish_run(system, out, result, options["plot"], checkpointing is not None)
-
-
-@contextmanager
-def _reporting(report: bool, out: Path):
-    """``--report``: the lab report of ``out`` once the run has ended (completed, failed or
-    stopped by an interlock; not when a signal stopped it)."""
-    try:
-        yield
-    except InterlockTripped:
-        if report:
-            report_after_run(out)
-        raise
-    if report:
-        report_after_run(out)
+        finished = run_into(system, out, progress=_progress(system, args.scenario.name),
+                            options=options, checkpointing=checkpointing)
+        return _finish_run(system, finished, options["plot"], checkpointing is not None,
+                           args.report)
 
 
 def check_record(scenario) -> None:
@@ -216,37 +199,28 @@ def _resume_locked(args, out: Path) -> int:
         raise UsageError(f"--resume {out}: {csv} is missing or shorter than the "
                          f"{checkpoint.csv_bytes} bytes it had at the checkpoint")
     checkpointing = _checkpointing(system, every, out, options)
-    with _reporting(args.report, out):
-        result = run_into(system, out, progress=_progress(system, Path(options["scenario"]).name),
-                          options=options, checkpointing=checkpointing, resume=checkpoint)
-        return _finish_run(system, out, result, args.plot or args.report
-                           or options.get("plot", False), True)
+    finished = run_into(system, out, progress=_progress(system, Path(options["scenario"]).name),
+                        options=options, checkpointing=checkpointing, resume=checkpoint)
+    return _finish_run(system, finished, args.plot or args.report or options.get("plot", False),
+                       True, args.report)
 
 
-def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: bool) -> int:
-    """After a run that ended (completed or failed): metrics, figures, the list of files."""
-    if not result.ok:
-        print_error(f"run failed {result.failure.describe()}; {out / 'results.csv'} keeps "
-                    f"{result.row_count} rows up to t = {result.time[-1]:.6g} s"
-                    if result.row_count else f"run failed {result.failure.describe()}")
-        return EXIT_FAILED
+def _finish_run(system, finished: FinishedRun, plot: bool, checkpoints: bool,
+                report: bool) -> int:
+    """After a run: its line if it did not complete; else the figures and the list of files;
+    the lab report (``report``) unless a signal stopped it; the exit code."""
+    out, result = finished.out, finished.result
+    if result.outcome is not Outcome.COMPLETED:
+        print_error(finished.message())
+        if report and result.outcome is not Outcome.INTERRUPTED:
+            report_after_run(out)
+        return exit_code(result)
     written = [out / "results.csv", out / "run.json"]
     spec = system.scenario.metrics
-    if spec.enabled:
-        from ..runs.scoring import scored_metrics
-
-        metrics = scored_metrics(system, result)
-        write_json(out / "metrics.json", metrics)
+    if finished.metrics is not None:
         written.append(out / "metrics.json")
         if plot:
-            from ..analysis.plots import save_run_plots, save_spectrum_plots
-
-            written += save_run_plots(out, {"Response": result}, spec,
-                                      alignments={"Response": metrics["settings"].get("alignment")})
-            if metrics.get("response_spectrum"):
-                written += save_spectrum_plots(out, {"Response": metrics["response_spectrum"]},
-                                               spec.response_spectrum_band,
-                                               spec.response_spectrum_damping)
+            written += _figures(out, result, finished.metrics, spec)
     elif plot:
         print("ehst: note: no [metrics] table in the scenario: no figures", file=sys.stderr)
     result.close()
@@ -254,4 +228,19 @@ def _finish_run(system, out: Path, result: RunResult, plot: bool, checkpoints: b
         shutil.rmtree(out / CHECKPOINTS, ignore_errors=True)
     for path in written:
         print(path)
+    if report:
+        report_after_run(out)
     return EXIT_OK
+
+
+def _figures(out: Path, result, metrics: dict, spec) -> list[Path]:
+    """The run's PNG figures (time series, and response spectra where scored)."""
+    from ..analysis.plots import save_run_plots, save_spectrum_plots
+
+    written = save_run_plots(out, {"Response": result}, spec,
+                             alignments={"Response": metrics["settings"].get("alignment")})
+    if metrics.get("response_spectrum"):
+        written += save_spectrum_plots(out, {"Response": metrics["response_spectrum"]},
+                                       spec.response_spectrum_band,
+                                       spec.response_spectrum_damping)
+    return written

@@ -77,4 +77,5 @@ def _sweep(args, bar):
                  samples=args.samples, seed=args.seed, swaps=args.swap,
                  overrides=args.overrides, workers=args.workers, scheduler=args.scheduler,
                  connect_timeout=args.connect_timeout, keep_results=not args.no_results,
-                 progress=bar)
+                 progress=bar, warn=lambda note: print(f"ehst: warning: {note}",
+                                                       file=sys.stderr))

@@ -29,7 +29,8 @@ import numpy as np
 
 from ..files import file_sha256
 
-FORMAT = 3  # 2: the value buffer laid out by contiguous_layout; 3: the participants' states
+FORMAT = 4  # 2: the value buffer laid out by contiguous_layout; 3: the participants' states;
+# 4: under jacobi the point's row is taken after the checkpoint, as under gauss-seidel
 _NAME = re.compile(r"^checkpoint-(\d+)\.npz$")
 
 

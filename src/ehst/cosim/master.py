@@ -47,10 +47,11 @@ Interlocks (:mod:`ehst.cosim.interlocks`): at the same place, and at the last po
 of ``t_k`` are checked against the scenario's ``[interlocks]`` and for non-finite values on
 connections; a trip ends the run there just as cleanly, with ``RunResult.interlock`` set.
 
-The recorder, the interlocks with the trip hold, the stop request, the progress report and the
-checkpoint taker are the run's step participants (:mod:`ehst.cosim.participants`): the loops
-of :mod:`ehst.cosim.stepping` call each through the same interface, and a checkpoint keeps the
-state of each.
+The recorder, the interlocks with the trip hold, the stop request and the progress report are
+the run's participants by role (:mod:`ehst.cosim.participants`): the loops of
+:mod:`ehst.cosim.stepping` call every observer the same way and return why they ended, the plan
+calls every manipulator's override after the reads of its component, and the checkpoint taker
+keeps the state of every stateful one. :attr:`RunResult.outcome` says how the run ended.
 """
 
 from __future__ import annotations
@@ -65,12 +66,21 @@ from .checkpoint import Checkpoint, Checkpointing
 from .checkpoint_taker import CheckpointTaker, restore
 from .instance import FmuInstance, LogMessage
 from .interlocks import InterlockTrip
-from .participants import Progress, StopRequest
+from .participants import Observer, Progress, Stateful, StopRequest, overrides_by_component
 from .plan import Plan, plan_order
 from .recorder import Recorder
-from .result import RunFailure, RunResult
+from .result import Outcome, RunFailure, RunResult
 from .spool import ColumnSpool, TemporaryFolder
-from .stepping import Loop, StepFailed, failure_of, initialize, run_gauss_seidel, run_jacobi
+from .stepping import (
+    Loop,
+    LoopEnd,
+    StepFailed,
+    failure_of,
+    flat,
+    initialize,
+    run_gauss_seidel,
+    run_jacobi,
+)
 from .stopping import SignalStop
 from .system import System
 from .trip_hold import TripHold
@@ -138,7 +148,7 @@ def simulate(system: System, csv_path: Path | None = None,
         raise
     finally:
         run.close()
-    return run.result(stop)
+    return run.result()
 
 
 class _Run:
@@ -153,13 +163,15 @@ class _Run:
         self.instances: list[FmuInstance] = []
         self.recorder: Recorder | None = None
         self.failure: RunFailure | None = None
-        self.done = self.start = 0
+        self.end = LoopEnd(0, None)
+        self.start = 0
         self.owner = TemporaryFolder() if spool_dir is None else None
         self.spool = Path(spool_dir) if spool_dir is not None else self.owner.path
         self.workdir = tempfile.mkdtemp(prefix="ehst_cosim_")
 
     def load(self) -> None:
-        """Unpack and load every FMU (not instantiated yet) and bind the plan to them."""
+        """Unpack and load every FMU (not instantiated yet) and bind the plan to them, with
+        every manipulator's override after the reads of its component."""
         unzipped: dict[Path, str] = {}
         for index, comp in enumerate(self.system.components):
             path = comp.interface.path
@@ -167,9 +179,15 @@ class _Run:
                 unzipped[path] = unpacked_fmu(path, f"{self.workdir}/{index}")
             self.instances.append(FmuInstance(index, comp.name, comp.interface, unzipped[path],
                                               self.messages))
-        overrides = {} if self.hold.after_read is None else {
-            self.hold.after_read: [self.hold.override]}
-        self.plan.bind(self.instances, overrides)
+        self.plan.bind(self.instances, overrides_by_component([self.hold]))
+
+    def participants(self, stop, progress) -> list:
+        """The run's participants in the order the loops call the observers: the recorder,
+        the interlocks with their hold, the stop request, the progress report."""
+        parts = [self.recorder] + ([self.hold] if self.hold.needed else [])
+        parts += [StopRequest(stop)] if stop is not None else []
+        parts += [Progress(progress, self.sim.n_steps)] if progress is not None else []
+        return parts
 
     def step(self, csv_path, flush_seconds, progress, stop, policy: Checkpointing | None,
              resume: Checkpoint | None) -> None:
@@ -178,35 +196,29 @@ class _Run:
         self.recorder = Recorder(self.plan.columns, self.spool, csv_path, flush_seconds,
                                  resume=None if resume is None else (resume.rows,
                                                                      resume.csv_bytes))
-        participants = [self.recorder, self.hold]
-        participants += [StopRequest(stop)] if stop is not None else []
-        participants += [Progress(progress, sim.n_steps)] if progress is not None else []
+        parts = self.participants(stop, progress)
+        stateful = [p for p in [self.recorder, self.hold] if isinstance(p, Stateful)]
         try:
             initialize(self.system, self.instances, self.plan, sim.start_time, sim.stop_time,
                        self.messages)
+            self.recorder.bind(self.plan.values, self.plan.record_index,
+                               flat(self.plan.record_extra), sim.start_time, sim.step_size,
+                               self.system.scenario.steps_per_row)
             if resume is not None:
-                self.start = restore(self.instances, self.plan, resume, participants)
+                self.start = restore(self.instances, self.plan, resume, stateful)
             taker = None if policy is None else CheckpointTaker(
-                policy, self.instances, self.plan, participants, self.start)
-            loop = Loop(self.instances, self.plan, self.recorder, sim.start_time,
-                        sim.step_size, sim.n_steps, self.every(),
-                        tuple(p.at_point for p in participants if p.checks), taker)
+                policy, self.instances, self.plan, stateful, self.start)
+            loop = Loop(self.instances, self.plan, sim.start_time, sim.step_size, sim.n_steps,
+                        tuple(p for p in parts if isinstance(p, Observer)), taker)
             run = run_jacobi if sim.algorithm == "jacobi" else run_gauss_seidel
-            self.done = run(loop, self.start)
-            if self.done == sim.n_steps:
-                for participant in participants:
-                    participant.at_end(self.done)
+            self.end = run(loop, self.start)
         except StepFailed as failed:
-            self.done = failed.step
+            self.end = LoopEnd(failed.step, None)
             inst = self.instances[failed.instance]
             inst.failed, inst.failed_status = True, failed.status
-            self.failure = failure_of(inst, failed, sim.start_time + self.done * sim.step_size,
+            self.failure = failure_of(inst, failed,
+                                      sim.start_time + failed.step * sim.step_size,
                                       self.messages)
-
-    def every(self) -> int:
-        """Steps between two recorded rows."""
-        interval = self.system.scenario.record.interval
-        return 1 if interval is None else max(1, round(interval / self.sim.step_size))
 
     def close(self) -> None:
         """Close the recorder, free every FMU, remove the unpacked copies."""
@@ -218,16 +230,24 @@ class _Run:
                 inst.free()
             shutil.rmtree(self.workdir, ignore_errors=True)
 
-    def result(self, stop) -> RunResult:
+    def outcome(self) -> tuple[Outcome, str | None, InterlockTrip | None]:
+        """How the run ended, from the loop's reason: the outcome, the stop request's reason
+        and the trip (None where they do not apply)."""
+        reason = self.end.reason
+        if self.failure is not None:
+            return Outcome.FAILED, None, None
+        if reason == "interlock" or (reason is None and self.hold.trip is not None):
+            return Outcome.INTERLOCK, None, self.hold.trip
+        if reason is not None:  # a stop request, also one inside a trip's hold
+            return Outcome.INTERRUPTED, reason, None
+        return Outcome.COMPLETED, None, None
+
+    def result(self) -> RunResult:
         """The run's rows (read lazily from the spool) and outcome."""
         rows = ColumnSpool(self.spool, 1 + len(self.plan.columns), self.recorder.count,
                            self.owner)
-        early = self.done < self.sim.n_steps
-        trip = None if self.failure is not None or early and self.hold.interrupted(
-            self.done) else self.hold.trip
-        stopped = self.failure is None and trip is None and early
-        stopped_by = ((stop() if stop is not None else None) or "stop requested") if stopped \
-            else None
-        return RunResult(self.plan.columns, rows, self.done, _time.perf_counter() - self.started,
-                         self.failure, tuple(self.messages), stopped_by, trip,
-                         steps_run=self.done - self.start)
+        outcome, stopped_by, trip = self.outcome()
+        return RunResult(self.plan.columns, rows, self.end.step,
+                         _time.perf_counter() - self.started, self.failure,
+                         tuple(self.messages), stopped_by, trip,
+                         steps_run=self.end.step - self.start, outcome=outcome)

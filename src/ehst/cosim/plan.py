@@ -277,6 +277,12 @@ def merge_runs(order: list, edges: dict) -> list:
     return [node for run in runs for node in run]
 
 
+def check_order(system: System) -> None:
+    """Raise AlgebraicLoopError if ``system`` has no gauss-seidel order (a cycle of
+    direct-feedthrough dependencies); nothing otherwise (jacobi breaks such cycles)."""
+    Plan(system)
+
+
 def plan_order(system: System) -> list[str]:
     """The gauss-seidel evaluation order as ``'set comp.var'``/``'get comp.var'`` strings
     (for inspection and tests; raises AlgebraicLoopError for a loop)."""

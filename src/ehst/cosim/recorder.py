@@ -20,19 +20,22 @@ from pathlib import Path
 
 import numpy as np
 
-from .participants import Participant
+from .participants import Observer, Stateful
 from .spool import SpoolWriter
+from .stepping import run_calls
 
 CSV_FORMAT = "%.15g"
 CHUNK_ROWS = 4096  # rows buffered in memory (paper scenario: 43 columns -> 1.4 MB)
 
 
-class Recorder(Participant):
+class Recorder(Observer, Stateful):
     """Rows of ``time`` + ``columns``, streamed to ``spool_dir`` and optionally a CSV.
 
-    A step participant whose rows the loops append; its checkpoint state is its position
-    (:meth:`state`), which a resumed run's recorder gets as ``resume`` when it is made (it
-    cuts the CSV and the spool back to it before anything is written).
+    An observer (:mod:`ehst.cosim.participants`) once :meth:`bind` has given it the run's value
+    buffer: it takes a row at every ``every``-th point and at the last one. It is stateful: its
+    checkpoint state is its position (:meth:`state`), which a resumed run's recorder gets as
+    ``resume`` when it is made (it cuts the CSV and the spool back to it before anything is
+    written).
 
     Parameters
     ----------
@@ -83,6 +86,22 @@ class Recorder(Participant):
             except BaseException:
                 self.spool.close()
                 raise
+
+    def bind(self, values: np.ndarray, index: np.ndarray, extra: list, t0: float, h: float,
+             every: int) -> None:
+        """Record ``values[index]`` at ``t_k = t0 + k*h`` every ``every`` steps, after the
+        plan's ``extra`` reads (recorded variables no connection reads;
+        :func:`ehst.cosim.stepping.flat` calls)."""
+        self._point = (values, index, extra, t0, h, every)
+
+    def observe(self, k: int) -> None:
+        """The row at ``t_k`` if one is due (never a reason to stop)."""
+        values, index, extra, t0, h, every = self._point
+        if k % every == 0:
+            run_calls(extra)
+            self.append(t0 + k * h, values, index)
+
+    finish = observe  # the last point's row, if one is due there
 
     @property
     def count(self) -> int:

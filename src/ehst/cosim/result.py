@@ -3,7 +3,8 @@ spool) and :class:`RunFailure` (where an FMU failed)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import enum
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -12,7 +13,17 @@ from .instance import LogMessage
 from .interlocks import InterlockTrip
 from .spool import ArrayRows
 
-__all__ = ["RunFailure", "RunResult"]
+__all__ = ["Outcome", "RunFailure", "RunResult"]
+
+
+class Outcome(enum.Enum):
+    """How a run ended: the one answer every command reads (its value is run.json's
+    ``status``)."""
+
+    COMPLETED = "completed"  # reached its stop time
+    INTERLOCK = "interlock"  # an interlock tripped (RunResult.interlock says which)
+    INTERRUPTED = "interrupted"  # a stop request (a signal) ended it (RunResult.stopped_by)
+    FAILED = "failed"  # an FMU failed (RunResult.failure says where)
 
 
 @dataclass(frozen=True)
@@ -62,7 +73,7 @@ class RunResult:
     def __init__(self, columns, rows, steps: int, wall_time: float,
                  failure: RunFailure | None = None, messages: tuple[LogMessage, ...] = (),
                  stopped_by: str | None = None, interlock: InterlockTrip | None = None,
-                 steps_run: int | None = None):
+                 steps_run: int | None = None, outcome: Outcome | None = None):
         self.columns = tuple(columns)
         self._store = rows if hasattr(rows, "read") else ArrayRows(rows)
         self.steps = steps  # communication steps completed
@@ -73,6 +84,9 @@ class RunResult:
         self.messages = tuple(messages)
         self.stopped_by = stopped_by  # why a stop was requested (e.g. "SIGINT"), if it was
         self.interlock = interlock  # the interlock that stopped the run, if one did
+        self.outcome = outcome if outcome is not None else (
+            Outcome.FAILED if failure is not None else Outcome.INTERLOCK if interlock
+            else Outcome.INTERRUPTED if stopped_by else Outcome.COMPLETED)
 
     def __enter__(self) -> RunResult:
         return self
@@ -87,12 +101,12 @@ class RunResult:
     @property
     def ok(self) -> bool:
         """True if no FMU failed and no interlock tripped (a stop request is ok)."""
-        return self.failure is None and self.interlock is None
+        return self.outcome in (Outcome.COMPLETED, Outcome.INTERRUPTED)
 
     @property
     def complete(self) -> bool:
         """True if the run reached its stop time (no failure, no trip, no stop request)."""
-        return self.ok and self.stopped_by is None
+        return self.outcome is Outcome.COMPLETED
 
     @property
     def row_count(self) -> int:
@@ -135,6 +149,11 @@ class RunResult:
             return self.columns.index(name)
         except ValueError:
             raise KeyError(f"'{name}' was not recorded") from None
+
+    def trip_json(self) -> dict | None:
+        """The trip as JSON (its fields and its one-line message), or None."""
+        trip = self.interlock
+        return None if trip is None else {**asdict(trip), "message": trip.describe()}
 
     def raise_for_failure(self) -> None:
         """Raise :class:`SimulationError` if the run failed, :class:`InterlockError` (one)

@@ -1,8 +1,9 @@
 """The stepping of a co-simulation run: initialization and the gauss-seidel and jacobi loops
 over communication points (the semantics are described in :mod:`ehst.cosim.master`).
 
-The loops call FMI and, at each point, the run's step participants
-(:mod:`ehst.cosim.participants`), all given in one :class:`Loop`. Every FMI status goes
+The loops call FMI and, at each point, the run's observers
+(:mod:`ehst.cosim.participants`), all given in one :class:`Loop`, and return why they ended
+(:class:`LoopEnd`). Every FMI status goes
 through one check: a Discard, Error or Fatal raises :class:`StepFailed` carrying the instance,
 the call and the step (raw calls: :func:`run_calls` and :func:`step_all`, the same two lines;
 fmpy's wrappers, which raise on such a status: :func:`fmpy_call`), which the master turns into a
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from fmpy.fmi1 import FMICallException
 
@@ -21,8 +23,8 @@ from .plan import Plan
 from .result import RunFailure
 from .system import System
 
-__all__ = ["Loop", "StepFailed", "failure_of", "fmpy_call", "initialize", "run_gauss_seidel",
-           "run_jacobi"]
+__all__ = ["Loop", "LoopEnd", "StepFailed", "failure_of", "fmpy_call", "initialize",
+           "run_gauss_seidel", "run_jacobi"]
 
 
 class StepFailed(Exception):
@@ -115,20 +117,27 @@ def flat(calls) -> list:
     return out
 
 
+class LoopEnd(NamedTuple):
+    """Where and why a step loop ended: ``step`` k of the point ``t_k``; ``reason`` None when
+    the run reached its stop time, else the observer's reason (``"interlock"``, a signal's
+    name)."""
+
+    step: int
+    reason: str | None
+
+
 @dataclass
 class Loop:
     """What a step loop runs: the FMUs and their plan, the time grid ``t_k = t0 + k*h`` for
-    ``k`` to ``n_steps``, a row every ``every`` steps into ``recorder``, the participants'
-    ``at_point`` checks (in order) and the checkpoint taker (None: no checkpoints)."""
+    ``k`` to ``n_steps``, the observers (:class:`~ehst.cosim.participants.Observer`, in order:
+    the recorder first) and the checkpoint taker (None: no checkpoints)."""
 
     instances: list[FmuInstance]
     plan: Plan
-    recorder: object
     t0: float
     h: float
     n_steps: int
-    every: int
-    checks: tuple[Callable[[int], str | None], ...]
+    observers: tuple
     checkpoint: Callable[[int], int] | None = None
 
     def steppers(self) -> list:
@@ -137,63 +146,61 @@ class Loop:
     def first_due(self) -> int:
         return self.checkpoint.first_due if self.checkpoint is not None else -1
 
+    def finish(self) -> LoopEnd:
+        """Every observer's ``finish`` at the last point; the first reason given."""
+        reasons = [observer.finish(self.n_steps) for observer in self.observers]
+        return LoopEnd(self.n_steps, next((r for r in reasons if r), None))
 
-def run_gauss_seidel(loop: Loop, start: int = 0) -> int:
-    """Step from ``start`` to ``loop.n_steps``; return the steps done (fewer if a check gave
-    a reason to end the run). At each point: a checkpoint if due, the propagation, the row,
-    the checks, the steps."""
-    steppers, checks, take = loop.steppers(), loop.checks, loop.checkpoint
-    propagate, extra = flat(loop.plan.propagate), flat(loop.plan.record_extra)
-    values, index, append = loop.plan.values, loop.plan.record_index, loop.recorder.append
-    t0, h, n_steps, every, due = loop.t0, loop.h, loop.n_steps, loop.every, loop.first_due()
+
+def run_gauss_seidel(loop: Loop, start: int = 0) -> LoopEnd:
+    """Step from ``start`` to ``loop.n_steps``. At each point: a checkpoint if due, the
+    propagation, the observers (the first reason ends the loop there), the steps."""
+    steppers, take = loop.steppers(), loop.checkpoint
+    observers = tuple(observer.observe for observer in loop.observers)
+    propagate = flat(loop.plan.propagate)
+    t0, h, n_steps, due = loop.t0, loop.h, loop.n_steps, loop.first_due()
     k = start
     try:
-        for k in range(start, n_steps + 1):
-            if k == due and k < n_steps:
+        for k in range(start, n_steps):
+            if k == due:
                 due = take(k)
             t = t0 + k * h
             run_calls(propagate)
-            if k % every == 0:
-                run_calls(extra)
-                append(t, values, index)
-            if k == n_steps:
-                break
-            for check in checks:
-                if check(k):
-                    return k
+            for observe in observers:
+                reason = observe(k)
+                if reason:
+                    return LoopEnd(k, reason)
             step_all(steppers, t, h)
+        k = n_steps
+        run_calls(propagate)
+        return loop.finish()
     except StepFailed as failed:
         failed.step = k
         raise
-    return n_steps
 
 
-def run_jacobi(loop: Loop, start: int = 0) -> int:
+def run_jacobi(loop: Loop, start: int = 0) -> LoopEnd:
     """As :func:`run_gauss_seidel`, jacobi's way: at each point a checkpoint if due, the
-    checks, the steps, then every transfer of the next point and its row."""
-    steppers, checks, take = loop.steppers(), loop.checks, loop.checkpoint
-    transfer, extra = flat(loop.plan.jacobi_transfer), flat(loop.plan.record_extra)
-    values, index, append = loop.plan.values, loop.plan.record_index, loop.recorder.append
-    t0, h, n_steps, every, due = loop.t0, loop.h, loop.n_steps, loop.every, loop.first_due()
+    observers, the steps, then every transfer of the next point."""
+    steppers, take = loop.steppers(), loop.checkpoint
+    observers = tuple(observer.observe for observer in loop.observers)
+    transfer = flat(loop.plan.jacobi_transfer)
+    t0, h, n_steps, due = loop.t0, loop.h, loop.n_steps, loop.first_due()
     at = start  # the communication point the master is at: a failure happens at t_at
     try:
         if start == 0:
             run_calls(flat(loop.plan.propagate))  # consistent values at t0 after initialization
-            run_calls(extra)
-            append(t0, values, index)
         for k in range(start, n_steps):
             if k == due:
                 due = take(k)
-            for check in checks:
-                if check(k):
-                    return k
+            for observe in observers:
+                reason = observe(k)
+                if reason:
+                    return LoopEnd(k, reason)
             step_all(steppers, t0 + k * h, h)
             at = k + 1
             run_calls(transfer)
-            if at % every == 0:
-                run_calls(extra)
-                append(t0 + at * h, values, index)
+        return loop.finish()
     except StepFailed as failed:
         failed.step = at
         raise
-    return n_steps

@@ -122,12 +122,14 @@ def builtin_or_file(spec: ComponentSpec) -> Path:
         raise FmuLoadError(str(error)) from None
 
 
-def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file) -> System:
+def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file,
+                   interfaces: dict[Path, FmuInterface] | None = None) -> System:
     """Check ``scenario`` against its FMUs and resolve it; raise ScenarioError listing all
-    problems found."""
+    problems found. ``interfaces``: model descriptions already read, by path (kept, and added
+    to)."""
     problems: list[Problem] = []
     components: list[Component] = []
-    cache: dict[Path, FmuInterface] = {}
+    cache: dict[Path, FmuInterface] = {} if interfaces is None else interfaces
     for spec in scenario.components:
         interface = _interface(spec, resolver, cache, problems, scenario)
         if interface is None:

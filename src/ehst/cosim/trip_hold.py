@@ -28,19 +28,21 @@ import numpy as np
 
 from ..control.rest_ramp import rest_ramp
 from .interlocks import Interlocks, InterlockTrip
-from .participants import Participant
+from .participants import Manipulator, Observer, Stateful
 from .plan import Plan
 from .system import System
 
 __all__ = ["TripHold"]
 
 
-class TripHold(Participant):
+class TripHold(Observer, Manipulator, Stateful):
     """The interlock check of the loops, with the hold after a trip (see module docstring).
 
-    ``at_point(k)`` is :meth:`Interlocks.check` until a trip; with ``on_trip = "hold"`` it
-    then starts the hold and answers None until the hold is over. ``after_read`` is the
-    reference's component when holding (its outputs are overridden after each read).
+    An observer: ``observe(k)`` is :meth:`Interlocks.check` until a trip; with ``on_trip =
+    "hold"`` it then starts the hold and answers None until the hold is over. A manipulator of
+    the reference's ``component`` when holding (its outputs are overridden after each read).
+    Stateful: the interlocks' counters and the hold go into a checkpoint. ``needed``: whether
+    the run has anything for it to check or hold (the master leaves it out otherwise).
     """
 
     key = "interlocks"
@@ -49,7 +51,7 @@ class TripHold(Participant):
         spec = system.scenario.interlocks
         self.interlocks = interlocks = Interlocks(system, plan)
         self.holding = spec.enabled and spec.on_trip == "hold"
-        self.checks = self.holding or interlocks.watching
+        self.needed = self.holding or interlocks.watching
         self.active = False
         self.end_step = self._begun = -1
         self.diverged_at: float | None = None
@@ -58,11 +60,9 @@ class TripHold(Participant):
         self._now = 0.0  # the ramp time of the next point
         sim = system.scenario.simulation
         self._t0, self._h = sim.start_time, sim.step_size
-        if not self.holding:
-            self.at_point = interlocks.check  # nothing else to do at a point
-            return
-        self._ramp, self._duration = spec.ramp_time, spec.ramp_time + spec.settle_time
-        self.after_read, self._kinds, self._slots = _held_slots(system, plan)
+        if self.holding:
+            self._ramp, self._duration = spec.ramp_time, spec.ramp_time + spec.settle_time
+            self.component, self._kinds, self._slots = _held_slots(system, plan)
 
     @property
     def trip(self) -> InterlockTrip | None:
@@ -78,8 +78,9 @@ class TripHold(Participant):
         outcome of the run that ends the hold."""
         return self.active and self.diverged_at is None and k < self.end_step
 
-    def at_end(self, k: int) -> None:
-        self.interlocks.check(k)  # the last point, where no stop is asked
+    def finish(self, k: int) -> str | None:
+        """The last point: the interlocks checked there (a hold cannot start any more)."""
+        return self.interlocks.check(k)
 
     def override(self) -> int:
         """After a read of the reference's outputs: the ramp's values in their place."""
@@ -89,8 +90,10 @@ class TripHold(Participant):
             self._values[self._slots] = ramp[self._kinds]
         return 0
 
-    def at_point(self, k: int) -> str | None:
+    def observe(self, k: int) -> str | None:
         """The reason to end the run at step ``k`` (``'interlock'``), or None."""
+        if not self.holding:
+            return self.interlocks.check(k)
         if not self.active:
             reason = self.interlocks.check(k)
             if reason is None or self.interlocks.trip.interlock == "non_finite":

@@ -26,8 +26,14 @@ from .measures import axis_measures
 
 
 class IterationStopped(Exception):
-    """A pass that cannot be run or failed: the loop ends with what it has (the message
-    says why)."""
+    """A pass that cannot be run or did not complete: the loop ends with what it has (the
+    message says why). ``outcome``: the pass's run outcome (an
+    :class:`~ehst.cosim.result.Outcome`; None: the pass could not be started, e.g. a drive
+    the table cannot play); ``stopped_by``: the signal that interrupted it, if one did."""
+
+    def __init__(self, message: str, outcome=None, stopped_by: str | None = None):
+        super().__init__(message)
+        self.outcome, self.stopped_by = outcome, stopped_by
 
 
 class PassRun(NamedTuple):
@@ -59,15 +65,26 @@ class IterationRecord:
     passes: list[dict] = field(default_factory=list)  # {"iteration", "axes": {axis: {...}}}
     drives: list[np.ndarray] = field(default_factory=list)  # the drive each pass played
     stopped: str = ""  # why the loop ended
-    failed: bool = False  # a pass could not be run or failed (IterationStopped)
+    failed: bool = False  # a pass could not be run or did not complete (IterationStopped)
+    stop: IterationStopped | None = None  # what stopped it, if a pass did
 
     def iteration_json(self) -> dict:
-        """``{"iterations": [{"iteration": k, "axes": {axis: measures}}]}`` without spectra."""
-        return {"iterations": [
+        """``{"iterations": [{"iteration": k, "axes": {axis: measures}}], "stopped": ...}``
+        without spectra; ``"stopped"`` (once the loop has ended) says why: ``reason``, and for
+        a pass that stopped it, ``iteration`` and its ``outcome``."""
+        record = {"iterations": [
             {"iteration": p["iteration"],
              "axes": {a: {k: v for k, v in m.items() if k != "spectra"}
                       for a, m in p["axes"].items()}}
             for p in self.passes]}
+        if self.stopped:
+            stop = self.stop
+            record["stopped"] = {"reason": self.stopped, "failed": self.failed} | (
+                {} if stop is None else {
+                    "iteration": len(self.passes) + 1,
+                    "outcome": stop.outcome.value if stop.outcome is not None else None,
+                    "stopped_by": stop.stopped_by})
+        return record
 
 
 def measure_pass(target, achieved, settings: IterationSettings) -> dict:
@@ -82,18 +99,19 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
             target: np.ndarray | None = None,
             window: Callable[[int], np.ndarray] | None = None) -> IterationRecord:
     """Up to ``iterations`` passes; the target is the first pass's played reference unless
-    given. ``on_pass(k, measures)`` is called after each pass (progress). ``window(n)``, an
-    array (n,) of 0..1 for a pass of n samples: each correction is multiplied by it before it
-    joins the drive (the Reference's fade window: no correction is asked where the test fades
-    in or out, and the inverse's non-causal response cut at the record's ends does not pile
-    up there)."""
+    given. ``on_pass(k, measures, record)`` is called after each pass and once more when the
+    loop ends (``measures`` None), with the record so far (progress, iteration.json).
+    ``window(n)``, an array (n,) of 0..1 for a pass of n samples: each correction is
+    multiplied by it before it joins the drive (the Reference's fade window: no correction is
+    asked where the test fades in or out, and the inverse's non-causal response cut at the
+    record's ends does not pile up there)."""
     record, frf, drive = IterationRecord(), None, None
     for k in range(1, iterations + 1):
         try:
             run = run_pass(k, drive)
         except IterationStopped as stop:
-            record.stopped, record.failed = str(stop), True
-            return record
+            record.stopped, record.failed, record.stop = str(stop), True, stop
+            return _ended(record, on_pass)
         played, achieved = np.asarray(run.played, float), np.asarray(run.achieved, float)
         if target is None:
             target = played
@@ -102,10 +120,10 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
         record.passes.append({"iteration": k, "axes": measures})
         record.drives.append(drive)
         if on_pass is not None:
-            on_pass(k, measures)
+            on_pass(k, measures, record)
         if all(m["passed"] for m in measures.values()):
             record.stopped = f"every axis passed at iteration {k}"
-            return record
+            return _ended(record, on_pass)
         if k == iterations:
             break
         if frf is None:
@@ -117,4 +135,11 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
                           settings.gain, settings.band_hz)
         drive = drive + (step if window is None else window(step.shape[0])[:, None] * step)
     record.stopped = f"{iterations} iterations done, not every axis passed"
+    return _ended(record, on_pass)
+
+
+def _ended(record: IterationRecord, on_pass) -> IterationRecord:
+    """The record of a loop that has ended, told to ``on_pass`` (measures None)."""
+    if on_pass is not None:
+        on_pass(len(record.passes), None, record)
     return record

@@ -2,8 +2,10 @@
 
 The scenario's Reference must play records (``signal = "record"``); the iterated axes are
 those it has records for. A pass runs the scenario with that pass's drive (drive_files) into
-``pass_k/`` (results.csv, run.json, metrics.json) and returns the [metrics] reference and
-achieved accelerations of the iterated axes.
+``pass_k/`` through the run service (:mod:`ehst.runs`: results.csv, run.json, metrics.json
+scored as ``ehst run`` scores) and returns the [metrics] reference and achieved accelerations
+of the iterated axes; a pass that does not complete (an interlock, a failure, a signal) stops
+the iteration with its outcome.
 """
 
 from __future__ import annotations
@@ -15,11 +17,10 @@ from types import MappingProxyType
 import numpy as np
 
 from ..control.reference import ReferenceSignal
-from ..cosim.plan import plan_order
-from ..cosim.system import resolve_system
+from ..cosim.result import Outcome
 from ..errors import EhstError
-from ..files import write_json
 from ..physics.kinematics import AXES
+from ..runs.preparing import prepare_scenario
 from ..runs.record_check import record_check, reference_parameters, refusal
 from ..runs.single import run_into
 from .drive_files import RECORD_KEYS, write_drive, write_first_drive
@@ -57,6 +58,7 @@ class ScenarioPasses:
         sim = scenario.simulation
         self.dt = scenario.record.interval or sim.step_size
         self._window = None  # correction_window's, once made
+        self.fmus: dict[str, str] = {}  # component -> FMU path of the last pass (provenance)
 
     def correction_window(self, samples: int) -> np.ndarray:
         """The Reference's fade window (0..1) at the first ``samples`` sample times of a pass:
@@ -82,21 +84,16 @@ class ScenarioPasses:
         line = refusal(demand) if demand is not None else None
         if line is not None:
             raise IterationStopped(f"the drive of iteration {k} cannot be played: {line}")
-        system = resolve_system(scenario)
-        plan_order(system)
+        system = prepare_scenario(scenario).system
+        self.fmus = {c.name: str(c.interface.path) for c in system.components}
         sim = scenario.simulation
         progress = (self.progress_for(f"iteration {k}", sim.stop_time - sim.start_time)
                     if self.progress_for is not None else None)
-        result = run_into(system, self.out / f"pass_{k}", progress=progress)
-        try:
-            if not result.ok:
-                raise IterationStopped(f"iteration {k} failed: {result.failure.describe()}")
-            from ..analysis.metrics import run_metrics
-
-            write_json(self.out / f"pass_{k}" / "metrics.json",
-                       run_metrics(result, scenario.metrics))
+        finished = run_into(system, self.out / f"pass_{k}", progress=progress)
+        with finished.result as result:
+            if result.outcome is not Outcome.COMPLETED:
+                raise IterationStopped(f"iteration {k}: {finished.message()}",
+                                       result.outcome, result.stopped_by)
             played = np.column_stack([result.column(c) for c in self.played_columns])
             achieved = np.column_stack([result.column(c) for c in self.achieved_columns])
-        finally:
-            result.close()
         return PassRun(played, achieved)

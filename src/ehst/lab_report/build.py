@@ -10,7 +10,7 @@ from .analysis import paper_tables
 from .checks import iteration_checks, run_checks, sweep_checks
 from .figures import folder_figures, spectrum_svgs
 from .model import HtmlTable, LabReport, NotAnOutputFolder, ScenarioText
-from .reading import OutputFolder, read_folder
+from .reading import OutputFolder, RunFiles, read_folder
 from .run_sections import run_events, run_provenance, scenario_text
 from .study_tables import iteration_table, sweep_provenance, sweep_table
 
@@ -52,6 +52,9 @@ def _build(folder: OutputFolder) -> LabReport:
     provenance = [run_provenance(run) for run in runs]
     if folder.kind == "sweep":
         provenance.insert(0, sweep_provenance(folder.record))
+    if folder.kind == "iteration" and folder.record.get("provenance"):
+        provenance.insert(0, run_provenance(RunFiles("iteration", folder.path, folder.record,
+                                                     None)))
     events = [event for run in runs for event in run_events(run)]
     return LabReport(folder.kind, f"{TITLES[folder.kind]}: {_scenario_name(folder)}",
                      str(folder.path), checks, _scenarios(runs), tables, spectra, figures,

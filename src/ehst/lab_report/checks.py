@@ -55,12 +55,16 @@ def sweep_checks(sweep: dict) -> list[Check]:
 
 
 def iteration_checks(iteration: dict) -> list[Check]:
-    """The last iteration's verdict per axis (its ``passed``)."""
+    """The last iteration's verdict per axis (its ``passed``), and a failed check for an
+    iteration a pass stopped (``"stopped"`` with ``failed``)."""
     steps = iteration.get("iterations") or []
+    stopped = iteration.get("stopped") or {}
+    checks = [Check("iteration", "iteration stopped", False, str(stopped.get("reason")))
+              ] if stopped.get("failed") else []
     if not steps:
-        return [Check("iteration", "iterations", False, "iteration.json holds no iteration")]
+        return checks + [Check("iteration", "iterations", False,
+                               "iteration.json holds no iteration")]
     last = steps[-1]
-    checks = []
     for axis, figures in (last.get("axes") or {}).items():
         checks.append(Check(f"iteration {last.get('iteration')}", f"drive iteration {axis}",
                             bool(figures.get("passed")),

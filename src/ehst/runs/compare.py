@@ -11,13 +11,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import NamedTuple
 
-from ..cosim.plan import plan_order
-from ..cosim.result import RunResult
-from ..cosim.system import resolve_system
-from ..files import write_json
+from ..cosim.result import Outcome, RunResult
 from ..scenario.errors import Problem, ScenarioError
-from .single import InterlockTripped, RunInterrupted, run_into
-from .swapping import swapped_scenario
+from .preparing import prepare
+from .single import RunInterrupted, run_into
 
 __all__ = ["Controller", "ControllerRun", "WorkerPool", "check_comparable",
            "controller_system", "run_controllers"]
@@ -33,14 +30,18 @@ class Controller(NamedTuple):
 
 
 class ControllerRun(NamedTuple):
-    """How one controller's run ended: ``status`` "completed", "failed", "interlock",
-    "interrupted" or "not started"; ``message`` why; ``metrics`` of a completed run; its
+    """How one controller's run ended: its ``outcome`` (None: not started, a signal came
+    first); ``message`` why it did not complete; ``metrics`` of a completed run; its
     ``result`` (rows) if it completed."""
 
-    status: str
+    outcome: Outcome | None
     message: str
     metrics: dict | None
     result: RunResult | None = None
+
+    @property
+    def completed(self) -> bool:
+        return self.outcome is Outcome.COMPLETED
 
 
 def check_comparable(scenario) -> None:
@@ -55,12 +56,9 @@ def check_comparable(scenario) -> None:
 
 
 def controller_system(scenario_path: Path, overrides, given: str):
-    """The scenario with ``given`` swapped into 'controller' (:func:`.swapping.swapped_scenario`),
-    checked; and the warnings of the swap and the resolution."""
-    scenario, notes = swapped_scenario(scenario_path, overrides, [("controller", given)])
-    system = resolve_system(scenario)
-    plan_order(system)
-    return system, [*notes, *system.notes]
+    """The run of the scenario with ``given`` swapped into 'controller', prepared
+    (:func:`.preparing.prepare`: a :class:`~.preparing.PreparedRun`)."""
+    return prepare(scenario_path, overrides, [("controller", given)])
 
 
 def run_controllers(scenario_path: Path, overrides, controllers: dict[str, Controller],
@@ -79,12 +77,7 @@ def run_controllers(scenario_path: Path, overrides, controllers: dict[str, Contr
             progress = (progress_for(f"{Path(scenario_path).name} [{label}]",
                                      sim.stop_time - sim.start_time)
                         if progress_for is not None else None)
-            try:
-                result = run_into(system, out / name, progress=progress)
-            except InterlockTripped as trip:
-                runs[name] = ControllerRun("interlock", trip.message, None)
-                continue
-            runs[name] = _score(system, result, out / name)._replace(result=result)
+            runs[name] = _controller_run(run_into(system, out / name, progress=progress))
         return runs
     with WorkerPool(jobs) as pool:
         return pool.run(scenario_path, overrides, controllers, out)
@@ -147,21 +140,23 @@ class WorkerPool:
             try:
                 run = future.result()
             except CancelledError:  # not started when a signal came
-                run = ControllerRun("not started", "", None)
+                run = ControllerRun(None, "not started", None)
             except BrokenProcessPool as error:
-                run = ControllerRun("failed", f"(its worker process died: {error})", None)
+                run = ControllerRun(Outcome.FAILED,
+                                    f"run failed (its worker process died: {error})", None)
             if relay() is not None:  # no new run after a signal
                 for waiting in futures.values():
                     waiting.cancel()
-            if run.status == "completed" and run.result is None:  # (the worker sends them)
+            if run.completed and run.result is None:  # (the worker sends them)
                 columns, rows = read_results_csv(out / name / "results.csv")
                 run = run._replace(result=RunResult(columns, rows, 0, 0.0))
             runs[name] = run
             if relay() is None:
-                print(f"ehst: {controllers[name].label}: "
-                      f"{'done' if run.status == 'completed' else run.status}", file=sys.stderr)
+                state = ("done" if run.completed else run.outcome.value if run.outcome
+                         else "not started")
+                print(f"ehst: {controllers[name].label}: {state}", file=sys.stderr)
         if relay() is not None:
-            stopped = sum(r.status == "interrupted" for r in runs.values())
+            stopped = sum(r.outcome is Outcome.INTERRUPTED for r in runs.values())
             raise RunInterrupted(relay(), f": {stopped} of {len(controllers)} runs stopped "
                                  "early, each keeping its results.csv, run.json and "
                                  f"metrics.json (marked incomplete) in {out}/<controller>")
@@ -184,26 +179,18 @@ def _controller_worker(scenario_path: str, overrides: list, given: str,
     (pickled: 8 MB for the paper run, against 0.6 s for the parent to parse its CSV)."""
     from ..cosim.stopping import relayed_signal
 
-    system, _ = controller_system(Path(scenario_path), overrides, given)
-    try:
-        result = run_into(system, Path(out_dir), relayed=relayed_signal)
-    except InterlockTripped as trip:
-        return ControllerRun("interlock", trip.message, None)
-    except RunInterrupted as stopped:
-        return ControllerRun("interrupted", f"stopped by {stopped.name}{stopped.detail}", None)
-    with result:
-        run = _score(system, result, Path(out_dir))
-        if run.status == "completed":
+    system = controller_system(Path(scenario_path), overrides, given).system
+    finished = run_into(system, Path(out_dir), relayed=relayed_signal)
+    with finished.result as result:
+        run = _controller_run(finished)
+        if run.completed:
             run = run._replace(result=RunResult(result.columns, result.rows, 0, 0.0))
     return run
 
 
-def _score(system, result: RunResult, out: Path) -> ControllerRun:
-    """The run's status and metrics; metrics.json written for a completed run."""
-    if not result.ok:
-        return ControllerRun("failed", result.failure.describe(), None)
-    from .scoring import scored_metrics
-
-    metrics = scored_metrics(system, result)
-    write_json(out / "metrics.json", metrics)
-    return ControllerRun("completed", "", metrics)
+def _controller_run(finished) -> ControllerRun:
+    """The :class:`ControllerRun` of a finished run (its rows kept if it completed)."""
+    result = finished.result
+    if result.outcome is Outcome.COMPLETED:
+        return ControllerRun(Outcome.COMPLETED, "", finished.metrics, result)
+    return ControllerRun(result.outcome, finished.message(), None)

@@ -1,9 +1,11 @@
 """One co-simulation run into an output folder: ``results.csv`` (streamed), ``run.json`` (the
-outcome) and, for a run stopped early, ``metrics.json`` of the rows so far.
+outcome) and, for a scenario with ``[metrics]``, ``metrics.json`` (marked incomplete for a run
+an interlock or a signal ended early).
 
-:func:`run_into` raises :class:`RunInterrupted` when a signal stopped the run and
-:class:`InterlockTripped` when an interlock did, each after both files are written; a failed
-run returns its :class:`~ehst.cosim.result.RunResult` (``ok`` False).
+:func:`run_into` returns a :class:`FinishedRun` whatever the outcome
+(:class:`~ehst.cosim.result.Outcome`: completed, interlock, interrupted, failed); it raises
+only for what stops a run before it starts. :meth:`FinishedRun.message` is the one line a
+command prints for a run that did not complete.
 """
 
 from __future__ import annotations
@@ -11,20 +13,23 @@ from __future__ import annotations
 import dataclasses
 import signal
 from pathlib import Path
+from typing import NamedTuple
 
 from ..cosim.loop_delay import loop_delay_record
 from ..cosim.master import simulate
-from ..cosim.result import RunResult
+from ..cosim.result import Outcome, RunResult
 from ..cosim.stopping import SignalStop
-from ..errors import EhstError
 from ..files import write_json
 from ..provenance import run_provenance, started_now
+from .scoring import write_metrics
 
-__all__ = ["InterlockTripped", "RunInterrupted", "outcome", "run_into", "stopped_at"]
+__all__ = ["FinishedRun", "Outcome", "RunInterrupted", "outcome_json", "run_into",
+           "signal_exit_code"]
 
 
 class RunInterrupted(BaseException):
-    """A signal stopped ``ehst`` (a BaseException, like KeyboardInterrupt: never swallowed)."""
+    """A signal stopped ``ehst`` outside a run, or the runs of a pool (a BaseException, like
+    KeyboardInterrupt: never swallowed)."""
 
     def __init__(self, name: str, detail: str = ""):
         super().__init__(name, detail)
@@ -33,25 +38,61 @@ class RunInterrupted(BaseException):
     @property
     def exit_code(self) -> int:
         """128 + the signal number (130 SIGINT, 143 SIGTERM)."""
-        return 128 + int(getattr(signal, self.name, signal.SIGINT))
+        return signal_exit_code(self.name)
 
 
-class InterlockTripped(EhstError):
-    """A run stopped by an interlock (run.json and metrics.json already written)."""
+def signal_exit_code(name: str | None) -> int:
+    """128 + the number of the signal called ``name`` (SIGINT's for an unknown one)."""
+    return 128 + int(getattr(signal, name or "SIGINT", signal.SIGINT))
 
-    def __init__(self, message: str):
-        super().__init__(message)
-        self.message = message
+
+class FinishedRun(NamedTuple):
+    """A run that ended, its files written: ``result`` (rows and :attr:`outcome`),
+    ``metrics`` (metrics.json's content, None without [metrics] or for a failed run), the
+    folder ``out``."""
+
+    result: RunResult
+    metrics: dict | None
+    out: Path
+    stopped_at: float  # s, the communication point where it ended
+
+    @property
+    def outcome(self) -> Outcome:
+        return self.result.outcome
+
+    def reason(self) -> str:
+        """Why a run did not complete, on one line ('' for a completed run)."""
+        result = self.result
+        if self.outcome is Outcome.FAILED:
+            return f"run failed {result.failure.describe()}"
+        if self.outcome is Outcome.INTERLOCK:
+            return result.interlock.describe()
+        if self.outcome is Outcome.INTERRUPTED:
+            return f"stopped by {result.stopped_by} at t = {self.stopped_at:.6g} s"
+        return ""
+
+    def message(self) -> str:
+        """:meth:`reason` and what the run's folder keeps, on one line."""
+        result, csv = self.result, self.out / "results.csv"
+        if self.outcome is Outcome.COMPLETED:
+            return ""
+        if self.outcome is Outcome.FAILED:
+            return (f"{self.reason()}; {csv} keeps {result.row_count} rows up to t = "
+                    f"{result.time[-1]:.6g} s" if result.row_count else self.reason())
+        marked = f", {self.out / 'metrics.json'} is marked incomplete" if self.metrics else ""
+        return f"{self.reason()}; {csv} keeps {result.row_count} rows{marked}"
 
 
 def run_into(system, out: Path, progress=None, options=None, checkpointing=None,
-             resume=None, relayed=None) -> RunResult:
-    """Run ``system`` into the folder ``out`` and write its ``run.json``.
+             resume=None, relayed=None, csv: bool = True) -> FinishedRun:
+    """Run ``system`` into the folder ``out``: ``results.csv`` (unless ``csv`` is false),
+    ``run.json`` and ``metrics.json`` (:func:`~ehst.runs.scoring.write_metrics`).
 
     ``progress``: ``progress(done, total)`` with a ``close()``, or None; ``options``: the
     command-line options recorded in run.json; ``checkpointing`` / ``resume``: the checkpoint
     policy and the checkpoint to go on from; ``relayed()``: a signal name relayed by a parent
-    process (``compare --jobs``), or None.
+    process (``compare --jobs``), or None. SIGINT and SIGTERM end the run at its next
+    communication point (outcome interrupted).
     """
     out.mkdir(parents=True, exist_ok=True)
     started_at = started_now()
@@ -63,13 +104,13 @@ def run_into(system, out: Path, progress=None, options=None, checkpointing=None,
     try:
         with SignalStop() as signals:
             stop = signals if relayed is None else (lambda: signals() or relayed())
-            result = simulate(system, csv_path=out / "results.csv", progress=progress,
-                              stop=stop, spool_dir=spool, checkpoint_policy=checkpointing,
-                              resume=resume)
+            result = simulate(system, csv_path=out / "results.csv" if csv else None,
+                              progress=progress, stop=stop, spool_dir=spool,
+                              checkpoint_policy=checkpointing, resume=resume)
     finally:
         if progress is not None:
             progress.close()
-    written = outcome(system, result)
+    written = outcome_json(system, result)
     if options is not None:
         written["options"] = options
     if resume is not None:
@@ -78,53 +119,20 @@ def run_into(system, out: Path, progress=None, options=None, checkpointing=None,
         system.scenario.source, {c.name: str(c.interface.path) for c in system.components},
         started_at)
     write_json(out / "run.json", written)
-    if result.interlock is not None:
-        detail = _write_incomplete_metrics(system, result, out)
-        raise InterlockTripped(f"{result.interlock.describe()}; {out / 'results.csv'} keeps "
-                               f"{result.row_count} rows{detail}")
-    if result.ok and not result.complete:
-        detail = _write_incomplete_metrics(system, result, out)
-        raise RunInterrupted(result.stopped_by, f" at t = {stopped_at(system, result):.6g} s; "
-                             f"{out / 'results.csv'} keeps {result.row_count} rows{detail}")
-    return result
+    metrics = None if result.outcome is Outcome.FAILED else write_metrics(system, result, out)
+    return FinishedRun(result, metrics, out, written["stopped_at"])
 
 
-def stopped_at(system, result: RunResult) -> float:
-    """The time (s) of the communication point where the run ended."""
-    sim = system.scenario.simulation
-    return sim.start_time + result.steps * sim.step_size
-
-
-def _write_incomplete_metrics(system, result: RunResult, out: Path) -> str:
-    """metrics.json of the rows so far, marked ``"complete": false``; '' or a note on it."""
-    spec = system.scenario.metrics
-    if not spec.enabled:
-        return ""
-    from .scoring import scored_metrics
-
-    marks = {"complete": False, "stopped_at": stopped_at(system, result),
-             "stopped_by": result.stopped_by, "rows": result.row_count,
-             "interlock": _trip_json(result)}
-    try:
-        metrics = scored_metrics(system, result) if result.row_count > 1 else {}
-    except (ValueError, IndexError):  # too few rows for the spectral estimates
-        metrics = {}
-    write_json(out / "metrics.json", {**marks, **metrics})
-    return f", {out / 'metrics.json'} is marked incomplete"
-
-
-def outcome(system, result: RunResult) -> dict:
+def outcome_json(system, result: RunResult) -> dict:
     """The content of ``run.json``: status, times, components, failure, warnings."""
     sim = system.scenario.simulation
     simulated = result.steps * sim.step_size
     failure = None if result.failure is None else {**dataclasses.asdict(result.failure),
                                                    "message": result.failure.describe()}
-    status = ("failed" if result.failure is not None else "interlock" if result.interlock
-              else "completed" if result.complete else "interrupted")
     return {
-        "status": status,
+        "status": result.outcome.value,
         "stopped_by": result.stopped_by,
-        "interlock": _trip_json(result),
+        "interlock": result.trip_json(),
         "stopped_at": sim.start_time + simulated,
         "scenario": system.scenario.source,
         "algorithm": sim.algorithm,
@@ -140,7 +148,3 @@ def outcome(system, result: RunResult) -> dict:
         "warnings": [str(m) for m in result.messages if m.status == 1][:100],
     }
 
-
-def _trip_json(result: RunResult) -> dict | None:
-    trip = result.interlock
-    return None if trip is None else {**dataclasses.asdict(trip), "message": trip.describe()}

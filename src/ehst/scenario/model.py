@@ -181,6 +181,13 @@ class Scenario:
         raise KeyError(name)
 
     @property
+    def steps_per_row(self) -> int:
+        """Communication steps between two recorded rows (``[record] interval``; 1: every
+        step)."""
+        interval = self.record.interval
+        return 1 if interval is None else max(1, round(interval / self.simulation.step_size))
+
+    @property
     def source(self) -> str:
         """The file name used in messages."""
         return str(self.path) if self.path is not None else "<scenario>"

@@ -32,7 +32,7 @@ Progress = Callable[[int, int, dict], None]
 def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: int = 0,
           swaps=(), overrides=(), workers: int = 2, scheduler: str | None = None,
           connect_timeout: float = 10.0, keep_results: bool = True,
-          progress: Progress | None = None) -> SweepTable:
+          progress: Progress | None = None, warn=None) -> SweepTable:
     """Run a scenario over a grid of parameter values or Monte Carlo samples.
 
     Parameters
@@ -67,6 +67,9 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
         Keep every run's ``results.csv``.
     progress : callable, optional
         ``progress(done, total, row)`` after each run (skipped runs included).
+    warn : callable, optional
+        ``warn(text)`` once for each warning of the runs' preparation (what a swapped-in FMU
+        lacks, as ``ehst run --swap`` warns), before the first run.
 
     Returns
     -------
@@ -81,7 +84,10 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
     """
     scenario, out, overrides = Path(scenario).resolve(), Path(out), tuple(overrides)
     dims = _dimensions(params, swaps, vary, workers, scheduler)  # grid, alternatives, dists
-    pins, runs = _pinned_runs(scenario, overrides, *dims, samples, seed, scheduler is None)
+    pins, runs, notes = _pinned_runs(scenario, overrides, *dims, samples, seed,
+                                     scheduler is None)
+    for note in notes if warn is not None else ():
+        warn(note)
     header = {"scenario": str(scenario), "overrides": list(overrides), **_dimensions_json(
         *dims, samples, seed), "engine": _engine_json(scheduler, workers), "fmus": _pins_json(pins)}
     names = _param_names(*dims)
@@ -137,8 +143,9 @@ def _dimensions_json(grid, alternatives, dists, samples, seed) -> dict:
 
 
 def _pinned_runs(scenario: Path, overrides, grid, alternatives, dists, samples, seed,
-                 local: bool) -> tuple[dict, list[RunSpec]]:
-    """The FMU files pinned for a local sweep and the checked run table.
+                 local: bool) -> tuple[dict, list[RunSpec], list[str]]:
+    """The FMU files pinned for a local sweep, the checked run table and the warnings of its
+    preparation.
 
     On this machine every run uses FMU files built once here, before the first run: workers
     never build (two builds of one FMU at once race), a source edit during a long sweep
@@ -147,13 +154,14 @@ def _pinned_runs(scenario: Path, overrides, grid, alternatives, dists, samples, 
     pins = pinned_fmus(scenario, overrides, alternatives) if local else {}
     fingerprint = _fingerprint(scenario, overrides, sorted(pins.values()))
     runs = run_table(grid, alternatives, dists, samples, seed, fingerprint)
-    check_runs(scenario, overrides, runs, grid, alternatives, dists)
-    return pins, runs
+    notes = check_runs(scenario, overrides, runs, grid, alternatives, dists)
+    return pins, runs, notes
 
 
-def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> None:
+def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> list[str]:
     """Load and check the scenario for every distinct swept value (others at the first run's
-    values) against the FMUs' model descriptions; raise one SweepError with every problem."""
+    values) against the FMUs' model descriptions; raise one SweepError with every problem;
+    the warnings of the preparations (each once)."""
     first = runs[0]
     variants = [(first.overrides, first.swaps)]
     for name, values in grid + [(n, d.args) for n, d in dists if d.kind == "choice"]:
@@ -165,6 +173,7 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
             variants.append((first.overrides, tuple((c, fmu if c == component else f)
                                                     for c, f in first.swaps)))
     problems: dict[str, None] = {}
+    notes: dict[str, None] = {}
     seen = set()
     for values, swaps in variants:
         signature = repr((values, swaps))
@@ -172,12 +181,14 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
             continue
         seen.add(signature)
         try:
-            prepare_system(scenario, list(overrides) + list(values), swaps)
+            prepared = prepare_system(scenario, list(overrides) + list(values), swaps)
+            notes.update(dict.fromkeys(prepared.notes))
         except (ScenarioError, CosimError) as error:
             for line in str(error).splitlines():
                 problems.setdefault(line.replace("--set ", "--param "), None)
     if problems:
         raise SweepError("\n".join(problems))
+    return list(notes)
 
 
 def pinned_fmus(scenario: Path, overrides, alternatives) -> dict:

@@ -28,14 +28,11 @@ def flatten(data, prefix: str = "") -> dict:
 
 
 def prepare_system(scenario_path, overrides, swaps):
-    """The checked :class:`~ehst.cosim.system.System` of one run (raises ScenarioError)."""
-    from ..cosim.master import plan_order
-    from ..cosim.system import resolve_system
-    from ..runs.loading import load_any
+    """The prepared run of one sweep run (:func:`ehst.runs.preparing.prepare`: the checked
+    system and the warnings of its swaps; raises ScenarioError)."""
+    from ..runs.preparing import prepare
 
-    system = resolve_system(load_any(scenario_path, list(overrides), list(swaps)))
-    plan_order(system)
-    return system
+    return prepare(scenario_path, list(overrides), list(swaps))
 
 
 def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bool = True) -> dict:
@@ -50,7 +47,7 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
     swaps : sequence of (str, str)
         ``--swap``-style FMU replacements.
     run_dir : str
-        The run's folder: ``row.json``, ``metrics.json``, ``results.csv`` (if
+        The run's folder: ``row.json``, ``run.json``, ``metrics.json``, ``results.csv`` (if
         ``keep_results``), ``traceback.txt`` (an unexpected error).
 
     Returns
@@ -60,8 +57,8 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
         ``metrics`` (nested dict of :func:`ehst.analysis.metrics.run_metrics` or None).
         It never raises for a failing run: a failed run is a row with its error.
     """
-    from ..cosim.master import simulate
-    from ..runs.scoring import scored_metrics
+    from ..cosim.result import Outcome
+    from ..runs.single import run_into
 
     out = Path(run_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -71,18 +68,15 @@ def run_one(scenario_path: str, overrides, swaps, run_dir: str, keep_results: bo
     # The worker boundary: whatever goes wrong in this run (bad value, FMU failure, a bug)
     # becomes this run's row and never reaches the other runs of the sweep.
     try:
-        system = prepare_system(scenario_path, overrides, swaps)
-        result = simulate(system, csv_path=out / "results.csv" if keep_results else None)
-        row["steps_done"] = result.steps
-        row["sim_wall_time_s"] = result.wall_time
-        if not result.ok:
-            row["error"] = (f"run failed {result.failure.describe()}" if result.failure
-                            else result.interlock.describe())
-        else:
-            if system.scenario.metrics.enabled:
-                row["metrics"] = scored_metrics(system, result)
-                write_json(out / "metrics.json", row["metrics"])
-            row["status"] = "completed"
+        system = prepare_system(scenario_path, overrides, swaps).system
+        finished = run_into(system, out, csv=keep_results)
+        with finished.result as result:
+            row["steps_done"] = result.steps
+            row["sim_wall_time_s"] = result.wall_time
+            if result.outcome is Outcome.COMPLETED:
+                row["metrics"], row["status"] = finished.metrics, "completed"
+            else:
+                row["error"] = finished.reason()
     except Exception as error:  # noqa: BLE001 - see the comment above the try
         row["error"] = f"{type(error).__name__}: {error}".strip()
         (out / "traceback.txt").write_text(traceback.format_exc(), encoding="utf-8")
