@@ -93,7 +93,7 @@ def test_spectrum_figure_is_written_per_axis(tmp_path):
 
 
 def test_compare_tables_give_pass_fail_and_worst_deviation_per_axis():
-    from ehst.analysis.report import markdown_tables
+    from ehst.analysis.paper_tables import markdown_tables
 
     comparison = {"Good": run_metrics(shaking_run(), SPEC),
                   "Low on Z": run_metrics(shaking_run((1.0, 1.2, 0.8)), SPEC)}

@@ -24,8 +24,10 @@ SPECIMEN = ROOT / "scenarios" / "elcentro_specimen.toml"
      "--min-coherence: expected C in (0, 1), got 1"),
     (["--iterations", "3", "--min-coherence", "-0.1"],
      "--min-coherence: expected C in (0, 1), got -0.1"),
+    (["--iterations", "2", "--set", "simulation.stop_time=3"],
+     "--iterations 2: a pass of 3 s is shorter than the FRF estimate's segment of 4 s"),
 ], ids=["no-iterations", "zero-gain", "gain-above-1", "nan-gain", "bad-specimen-mass",
-        "too-many-storeys", "coherence-1", "negative-coherence"])
+        "too-many-storeys", "coherence-1", "negative-coherence", "pass-shorter-than-a-segment"])
 def test_bad_input_gets_one_line_exit_2_and_nothing_written(tmp_path, ehst_cli, args,
                                                              message):
     out = tmp_path / "out"

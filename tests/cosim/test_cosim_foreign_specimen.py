@@ -75,7 +75,7 @@ def test_a_plain_pythonfmu_specimen_keeps_the_specimen_role(plain_specimen):
     """The ports of ``ehst validate --role specimen``: pose, vel in, wrench out; the plain FMU
     declares no units, which the contract accepts as the master does (the units check of
     ``ehst validate`` still reports them)."""
-    from ehst.fmi.inspect import contract_problems, read_info
+    from ehst.fmi.fmu_info import contract_problems, read_info
 
     assert contract_problems(read_info(plain_specimen), "specimen") == []
 

@@ -17,7 +17,7 @@ from numpy.testing import assert_allclose
 
 from ehst.cli import main
 from ehst.cosim import resolve_system, simulate
-from ehst.fmi.inspect import validation_problems
+from ehst.fmi.fmu_info import validation_problems
 from ehst.scenario import load_scenario
 from ehst.ssp.container import container_plan, container_system, export_fmu
 

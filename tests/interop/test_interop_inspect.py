@@ -14,7 +14,7 @@ from interop_helpers import edit_model_description
 
 from ehst.cli.interop import register
 from ehst.fmi.build import builtin_fmu, fmu_scripts
-from ehst.fmi.inspect import CONTRACTS, ROLES, contract_problems, read_info
+from ehst.fmi.fmu_info import CONTRACTS, ROLES, contract_problems, read_info
 
 
 def run(argv: list[str]) -> int:

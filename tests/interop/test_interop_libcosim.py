@@ -24,7 +24,7 @@ from ehst.cli import main
 from ehst.cosim import resolve_system, simulate
 from ehst.fmi.build import fmu_scripts
 from ehst.scenario import load_scenario
-from ehst.ssp import export_ssp, load_system
+from ehst.ssp import export_ssp, load_ssp_scenario
 from ehst.ssp.libcosim import LibcosimError, run_libcosim
 
 STOP = 0.6  # s: long enough to leave the fade-in, short enough for a 2-core CI
@@ -73,7 +73,7 @@ def test_the_jacobi_archive_carries_the_loop_delay(tmp_path):
     archive = export_ssp(load_scenario(PAPER, [("simulation.algorithm", "jacobi"),
                                                ("simulation.stop_time", 0.01)]),
                          tmp_path / "paper.ssp")
-    scenario = load_system(archive)
+    scenario = load_ssp_scenario(archive)
     # mapping, controller, mapping: three direct-feedthrough hops, with no --set
     assert dict(scenario.component("controller").parameters)["loop_delay_steps"] == 3
 
@@ -185,7 +185,7 @@ def test_each_fmu_runs_in_libcosim_with_its_defaults(tmp_path, model):
     configuration, and libcosim computes what ehst does."""
     toml = write_text(tmp_path, "single.toml", SINGLE.replace("MODEL", model), {})
     archive = export_ssp(load_scenario(toml), tmp_path / f"{model}.ssp")
-    ours = simulate(resolve_system(load_system(archive)))
+    ours = simulate(resolve_system(load_ssp_scenario(archive)))
     assert ours.ok
     outputs = sorted({c.split("[")[0] for c in ours.columns})
     lib = run_libcosim(archive, outputs, tmp_path / "lib.csv", timeout=300)

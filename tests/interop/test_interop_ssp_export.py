@@ -17,7 +17,7 @@ from numpy.testing import assert_array_equal
 
 from ehst.cosim import resolve_system, simulate
 from ehst.scenario import load_scenario
-from ehst.ssp import export_ssp, load_system
+from ehst.ssp import export_ssp, load_ssp_scenario
 
 SCHEMAS = Path(os.path.dirname(fmpy.__file__)) / "ssp" / "schema"
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -170,7 +170,7 @@ def test_default_experiment_and_libcosim_step(small):
 
 def test_round_trip_gives_the_same_scenario_and_the_same_rows(small):
     scenario, archive, _ = small
-    again = load_system(archive)
+    again = load_ssp_scenario(archive)
     assert again.simulation == scenario.simulation
     assert again.record == scenario.record
     assert [(c.source, c.target, c.check_units) for c in again.connections] == [
@@ -199,7 +199,7 @@ start_time = 0.002
 """
     scenario = load_scenario(write(tmp_path, text, test_fmus))
     assert scenario.metrics.enabled and str(scenario.metrics.pose) == "g.y6"
-    again = load_system(export_ssp(scenario, tmp_path / "metrics.ssp"))
+    again = load_ssp_scenario(export_ssp(scenario, tmp_path / "metrics.ssp"))
     assert again.metrics == scenario.metrics
 
 
@@ -213,7 +213,7 @@ def test_check_units_false_becomes_suppress_unit_conversion(tmp_path, test_fmus)
     first = ssd.find(".//ssd:Connection", NS)
     assert (first.get("startConnector"), first.get("suppressUnitConversion")) == ("speed",
                                                                                    "true")
-    assert load_system(archive).connections[0].check_units is False
+    assert load_ssp_scenario(archive).connections[0].check_units is False
 
 
 def test_two_fmu_files_of_one_model_get_two_resource_names(tmp_path, test_fmus):
@@ -259,7 +259,7 @@ def test_paper_scenario_round_trip_is_exact(tmp_path):
     # 4x6 reference->controller, 3x6 mapping->controller, 6 u_dof, 8 u_act, 3x8 strokes,
     # 8 forces, 8 offsets (scenarios/paper_random.toml)
     assert len(ssd.findall(".//ssd:Connection", NS)) == 24 + 18 + 6 + 8 + 24 + 8 + 8
-    again = load_system(archive)
+    again = load_ssp_scenario(archive)
     assert again.metrics == scenario.metrics and again.record == scenario.record
     first = simulate(resolve_system(scenario))
     second = simulate(resolve_system(again))
@@ -286,7 +286,7 @@ def test_an_archive_with_per_component_set_names_still_runs(tmp_path):
         for name, data in members.items():
             z.writestr(name, data)
     assert b"controller_parameters" in zipfile.ZipFile(old).read("SystemStructure.ssd")
-    loaded = load_system(old)
+    loaded = load_ssp_scenario(old)
     assert dict(loaded.component("controller").parameters)["c1"] == 500.0
     assert_array_equal(simulate(resolve_system(loaded)).rows,
                        simulate(resolve_system(scenario)).rows)

@@ -1,4 +1,4 @@
-"""``load_system``: an SSD written as another tool would (no ehst annotation) runs here, and
+"""``load_ssp_scenario``: an SSD written as another tool would (no ehst annotation) runs here, and
 bad systems are refused with a message naming the element."""
 
 from __future__ import annotations
@@ -20,12 +20,12 @@ from numpy.testing import assert_array_equal
 
 from ehst.cosim import resolve_system, simulate
 from ehst.scenario import ScenarioError
-from ehst.ssp import load_system
+from ehst.ssp import load_ssp_scenario
 
 
 def test_a_foreign_ssd_runs_with_bindings_applied_in_order(tmp_path, test_fmus):
     ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
-    scenario = load_system(ssd)
+    scenario = load_ssp_scenario(ssd)
     sim = scenario.simulation
     assert (sim.start_time, sim.stop_time, sim.step_size) == (0.0, 0.005, 0.001)
     # the later binding overrides scale; offset_steps stays from the first; k from gain.ssv
@@ -45,7 +45,7 @@ def test_the_same_folder_zipped_is_an_ssp_archive(tmp_path, test_fmus):
     make_folder(folder, test_fmus, ssd_text())
     archive = zip_folder(folder, tmp_path / "foreign.ssp")
     extract = tmp_path / "unpacked"
-    scenario = load_system(archive, extract_dir=extract)
+    scenario = load_ssp_scenario(archive, extract_dir=extract)
     assert (extract / "resources" / "CosimGain.fmu").is_file()
     assert scenario.component("g").path == (extract / "resources" / "CosimGain.fmu").resolve()
     assert dict(scenario.component("src").parameters)["scale"] == 3.0
@@ -54,12 +54,12 @@ def test_the_same_folder_zipped_is_an_ssp_archive(tmp_path, test_fmus):
 def test_the_default_experiment_gives_the_start_and_stop_times(tmp_path, test_fmus):
     text = ssd_text().replace('startTime="0" stopTime="0.005"',
                               'startTime="0.25" stopTime="0.3"')
-    sim = load_system(make_folder(tmp_path / "sys", test_fmus, text)).simulation
+    sim = load_ssp_scenario(make_folder(tmp_path / "sys", test_fmus, text)).simulation
     assert (sim.start_time, sim.stop_time, sim.step_size) == (0.25, 0.3, 0.001)
 
 
 def _gain_of(ssd):
-    result = simulate(resolve_system(load_system(ssd)))
+    result = simulate(resolve_system(load_ssp_scenario(ssd)))
     assert result.ok
     k = np.round(result.time / 0.001)
     assert_array_equal(result.column("g.y"), 10.0 * 3.0 * (k + 1))  # connected src.y -> g.u
@@ -104,7 +104,7 @@ def test_fmu_units_equal_under_other_names_connect_unchecked_by_name(tmp_path, t
                                                                    1)
 
     edit_model_description(ssd.parent / "resources" / "CosimGain.fmu", in_meter)
-    scenario = load_system(ssd)
+    scenario = load_ssp_scenario(ssd)
     assert [c.check_units for c in scenario.connections] == [False]
     _gain_of(ssd)
 
@@ -116,11 +116,11 @@ def test_fmu_units_that_need_a_conversion_are_refused_unless_suppressed(tmp_path
     with pytest.raises(ScenarioError, match=r"Connection 1 \(src.y -> g.u\): 'src.y' is in m, "
                        r"'g.u' in mm: this needs a unit conversion, which ehst does not do "
                        r"\(or set suppressUnitConversion=\"true\"\)"):
-        load_system(ssd)
+        load_ssp_scenario(ssd)
     suppressed = make_folder(tmp_path / "suppressed", test_fmus, ssd_text().replace(
         'endConnector="u"/>', 'endConnector="u" suppressUnitConversion="true"/>'))
     _gain_input_in_mm(suppressed)
-    scenario = load_system(suppressed)
+    scenario = load_ssp_scenario(suppressed)
     assert [c.check_units for c in scenario.connections] == [False]
     assert simulate(resolve_system(scenario)).ok
 
@@ -136,7 +136,7 @@ def test_a_partly_connected_vector_stays_element_by_element(tmp_path, test_fmus)
         '          <ssd:Connector name="u6[1]" kind="input"><ssc:Real/></ssd:Connector>').replace(
         "\n    </ssd:Connections>", '\n      <ssd:Connection startElement="src" '
         'startConnector="y6[1]" endElement="g" endConnector="u6[1]"/>\n    </ssd:Connections>')
-    scenario = load_system(make_folder(tmp_path / "sys", test_fmus, text))
+    scenario = load_ssp_scenario(make_folder(tmp_path / "sys", test_fmus, text))
     assert [(str(c.source), str(c.target), c.check_units) for c in scenario.connections] == [
         ("src.y", "g.u", True), ("src.y6[1]", "g.u6[1]", True)]
 
@@ -148,18 +148,18 @@ def test_without_a_step_size_the_fmus_shared_default_is_taken(tmp_path, test_fmu
     start = text.index("    <ssd:Annotations>")
     end = text.index("</ssd:Annotations>") + len("</ssd:Annotations>\n")
     text = text[:start] + text[end:]
-    assert load_system(make_folder(tmp_path / "same", test_fmus, text)).simulation.step_size \
+    assert load_ssp_scenario(make_folder(tmp_path / "same", test_fmus, text)).simulation.step_size \
         == 0.0005
     differ = make_folder(tmp_path / "differ", test_fmus, text)
     edit_model_description(differ.parent / "resources" / "CosimGain.fmu",
                       lambda md: md.replace('stepSize="0.0005"', 'stepSize="0.001"'))
     with pytest.raises(ScenarioError, match="simulation.step_size"):
-        load_system(differ)
+        load_ssp_scenario(differ)
 
 
 def test_overrides_apply_to_an_ssp_as_to_a_toml_file(tmp_path, test_fmus):
     ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text())
-    scenario = load_system(ssd, overrides=["g.k=4", "simulation.stop_time=0.002"])
+    scenario = load_ssp_scenario(ssd, overrides=["g.k=4", "simulation.stop_time=0.002"])
     assert dict(scenario.component("g").parameters) == {"k": 4}
     assert scenario.simulation.stop_time == 0.002
 
@@ -198,7 +198,7 @@ BAD = [
 def test_bad_systems_are_refused_naming_the_element(tmp_path, test_fmus, changes, message):
     ssd = make_folder(tmp_path / "sys", test_fmus, ssd_text(**changes))
     with pytest.raises(ScenarioError, match=message) as raised:
-        load_system(ssd)
+        load_ssp_scenario(ssd)
     assert all(p.source == str(ssd) for p in raised.value.problems)
 
 
@@ -208,7 +208,7 @@ def test_connector_the_fmu_lacks_is_named(tmp_path, test_fmus):
     ssd = make_folder(tmp_path / "sys", test_fmus, text)
     with pytest.raises(ScenarioError, match=r"Component 'src': Connector 'speeed': "
                        r"CosimCounter has no variable 'speeed'"):
-        load_system(ssd)
+        load_ssp_scenario(ssd)
 
 
 def test_declared_kind_must_match_the_fmu(tmp_path, test_fmus):
@@ -217,7 +217,7 @@ def test_declared_kind_must_match_the_fmu(tmp_path, test_fmus):
     ssd = make_folder(tmp_path / "sys", test_fmus, text)
     with pytest.raises(ScenarioError, match=r"Connector 'u': declared kind 'parameter', but "
                        r"the FMU's 'u' is an input"):
-        load_system(ssd)
+        load_ssp_scenario(ssd)
 
 
 def test_declared_type_must_match_the_fmu(tmp_path, test_fmus):
@@ -227,7 +227,7 @@ def test_declared_type_must_match_the_fmu(tmp_path, test_fmus):
     ssd = make_folder(tmp_path / "sys", test_fmus, text)
     with pytest.raises(ScenarioError, match=r"Component 'g': Connector 'u': declared Integer, "
                        r"but the FMU's 'u' is Real"):
-        load_system(ssd)
+        load_ssp_scenario(ssd)
 
 
 def test_a_connection_to_an_unknown_component_names_the_known_ones(tmp_path, test_fmus):
@@ -235,7 +235,7 @@ def test_a_connection_to_an_unknown_component_names_the_known_ones(tmp_path, tes
     ssd = make_folder(tmp_path / "sys", test_fmus, text)
     with pytest.raises(ScenarioError, match=r"Connection 1 \(src.y -> h.u\): no component 'h' "
                        r"\(components: src, g\)"):
-        load_system(ssd)
+        load_ssp_scenario(ssd)
 
 
 def _gain_value_in(tmp_path, test_fmus, unit):
@@ -248,11 +248,11 @@ def _gain_value_in(tmp_path, test_fmus, unit):
 
 def test_a_parameter_value_in_another_unit_is_refused(tmp_path, test_fmus):
     # the gain's k is in "1": a value given in "1" is taken, one in mm would need a conversion
-    same = load_system(_gain_value_in(tmp_path, test_fmus, "1"))
+    same = load_ssp_scenario(_gain_value_in(tmp_path, test_fmus, "1"))
     assert dict(same.component("g").parameters) == {"k": 10.0}
     with pytest.raises(ScenarioError, match=r"Component 'g': Parameter 'k': a value in 'mm' "
                        "needs a unit conversion"):
-        load_system(_gain_value_in(tmp_path, test_fmus, "mm"))
+        load_ssp_scenario(_gain_value_in(tmp_path, test_fmus, "mm"))
 
 
 def test_a_vector_element_into_a_scalar_is_one_connection(tmp_path, test_fmus):
@@ -260,7 +260,7 @@ def test_a_vector_element_into_a_scalar_is_one_connection(tmp_path, test_fmus):
         '<ssd:Connector name="speed" kind="output"><ssc:Real/></ssd:Connector>',
         '<ssd:Connector name="speed" kind="output"><ssc:Real/></ssd:Connector>\n'
         '          <ssd:Connector name="y6[1]" kind="output"><ssc:Real/></ssd:Connector>')
-    scenario = load_system(make_folder(tmp_path / "sys", test_fmus, text))
+    scenario = load_ssp_scenario(make_folder(tmp_path / "sys", test_fmus, text))
     assert [(str(c.source), str(c.target)) for c in scenario.connections] == [
         ("src.y6[1]", "g.u")]
 
@@ -272,11 +272,11 @@ def test_only_an_archive_refuses_a_source_outside_it(tmp_path, test_fmus):
     outside.write_bytes(test_fmus["CosimGain"].read_bytes())
     folder = tmp_path / "sys"
     ssd = make_folder(folder, test_fmus, ssd_text(gain_source="../elsewhere/CosimGain.fmu"))
-    assert load_system(ssd).component("g").path == outside.resolve()
+    assert load_ssp_scenario(ssd).component("g").path == outside.resolve()
     archive = zip_folder(folder, tmp_path / "sys.ssp")  # extracted beside the elsewhere folder
     with pytest.raises(ScenarioError, match=r"Component 'g': source '../elsewhere/CosimGain"
                        r".fmu': outside the archive: refused"):
-        load_system(archive, extract_dir=tmp_path / "x")
+        load_ssp_scenario(archive, extract_dir=tmp_path / "x")
 
 
 def test_only_an_archive_refuses_a_parameter_file_outside_it(tmp_path, test_fmus):
@@ -285,23 +285,23 @@ def test_only_an_archive_refuses_a_parameter_file_outside_it(tmp_path, test_fmus
         '<ssd:ParameterBinding source="gain.ssv"/>',
         '<ssd:ParameterBinding source="../gain.ssv"/>'))
     (folder / "gain.ssv").replace(tmp_path / "gain.ssv")
-    assert dict(load_system(ssd).component("g").parameters) == {"k": 10.0}
+    assert dict(load_ssp_scenario(ssd).component("g").parameters) == {"k": 10.0}
     archive = zip_folder(folder, tmp_path / "sys.ssp")  # extracted beside that gain.ssv
     with pytest.raises(ScenarioError, match=r"source '../gain.ssv': outside the archive: "
                        "refused"):
-        load_system(archive, extract_dir=tmp_path / "x")
+        load_ssp_scenario(archive, extract_dir=tmp_path / "x")
 
 
 def test_not_a_zip_and_no_system_structure(tmp_path):
     fake = tmp_path / "fake.ssp"
     fake.write_text("not a zip", encoding="utf-8")
     with pytest.raises(ScenarioError, match=r"fake.ssp: \(file\): not an SSP archive"):
-        load_system(fake, extract_dir=tmp_path / "x")
+        load_ssp_scenario(fake, extract_dir=tmp_path / "x")
     empty = tmp_path / "empty.ssp"
     with zipfile.ZipFile(empty, "w") as z:
         z.writestr("readme.txt", "nothing")
     with pytest.raises(ScenarioError, match=r"SystemStructure.ssd: missing"):
-        load_system(empty, extract_dir=tmp_path / "y")
+        load_ssp_scenario(empty, extract_dir=tmp_path / "y")
 
 
 @pytest.mark.subprocess

@@ -12,7 +12,7 @@ import pytest
 from ehst.archive import ArchiveError, check_archive, read_member, safe_extract
 from ehst.cosim.interface import FmuInterface, FmuLoadError
 from ehst.scenario.errors import ScenarioError
-from ehst.ssp import load_system
+from ehst.ssp import load_ssp_scenario
 
 SSD = "SystemStructure.ssd"
 
@@ -177,7 +177,7 @@ def test_ssp_import_refuses_hostile_archives_in_one_line(tmp_path, ehst_cli):
     for label, members in cases.items():
         archive = make_zip(tmp_path / f"{label}.ssp", members)
         with pytest.raises(ScenarioError) as caught:
-            load_system(archive, extract_dir=tmp_path / f"x_{label}")
+            load_ssp_scenario(archive, extract_dir=tmp_path / f"x_{label}")
         assert len(caught.value.problems) == 1
         assert str(caught.value).startswith(f"{archive}: (file): member ")
         assert not (tmp_path / f"x_{label}").exists()
@@ -199,7 +199,7 @@ def test_an_ssp_component_outside_the_archive_is_refused(tmp_path, test_fmus):
     archive = make_zip(tmp_path / "outside.ssp", {SSD: ssd.encode()})
     with pytest.raises(ScenarioError, match=r"Component 'g': source '.*CosimGain.fmu': outside "
                        r"the archive: refused"):
-        load_system(archive, extract_dir=tmp_path / "x")
+        load_ssp_scenario(archive, extract_dir=tmp_path / "x")
 
 
 def test_an_xml_entity_bomb_is_refused(tmp_path):
@@ -209,4 +209,4 @@ def test_an_xml_entity_bomb_is_refused(tmp_path):
             'SystemStructureDescription">&l9;</ssd:SystemStructureDescription>')
     archive = make_zip(tmp_path / "bomb.ssp", {SSD: bomb.encode()})
     with pytest.raises(ScenarioError, match=r"SystemStructure.ssd: not a readable XML file"):
-        load_system(archive, extract_dir=tmp_path / "x")
+        load_ssp_scenario(archive, extract_dir=tmp_path / "x")

@@ -7,7 +7,7 @@ import sys
 from contextlib import nullcontext
 from pathlib import Path
 
-from ..analysis.report import markdown_tables
+from ..analysis.paper_tables import markdown_tables
 from ..cosim.result import Outcome
 from ..files import write_json
 from ..folder_lock import folder_lock

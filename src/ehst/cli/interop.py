@@ -39,7 +39,7 @@ def add_export_overrides(parser) -> None:
 def register(subparsers) -> None:
     """Add ``export-ssp``, ``export-fmu``, ``info`` and ``validate`` to an argparse
     subparsers object."""
-    from ..fmi.inspect import CONTRACTS
+    from ..fmi.fmu_info import CONTRACTS
 
     export = subparsers.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive")
     export.add_argument("scenario", type=Path, help="scenario TOML file (or .ssp/.ssd)")
@@ -59,12 +59,14 @@ def register(subparsers) -> None:
     add_export_overrides(container)
     container.set_defaults(handler=export_fmu_command)
     info = subparsers.add_parser("info", help="list an FMU's ports, parameters and units")
-    info.add_argument("fmu", type=Path, help=".fmu file")
+    info.add_argument("fmu", help=".fmu file, or a built-in FMU's name (e.g. Sensor), as a "
+                      "scenario's fmu = ... names it")
     info.add_argument("--json", action="store_true", help="print JSON instead of a table")
     info.set_defaults(handler=info_command)
     validate = subparsers.add_parser("validate", help="check FMUs (fmpy and ehst checks)")
-    validate.add_argument("fmus", type=Path, nargs="*",
-                          help=".fmu files (default: every built-in FMU)")
+    validate.add_argument("fmus", nargs="*",
+                          help=".fmu files or built-in FMU names (default: every built-in "
+                          "FMU)")
     validate.add_argument("--role", default=None, choices=tuple(CONTRACTS),
                           help="check this port contract (default: the built-in model's own)")
     validate.set_defaults(handler=validate_command)
@@ -103,24 +105,36 @@ def export_fmu_command(args) -> int:
 
 def info_command(args) -> int:
     """``ehst info FMU``: ports, parameters, units, defaults, descriptions."""
-    from ..fmi.inspect import NotAnFmuError, format_info, info_dict, read_info
+    from ..fmi.build import BuildError
+    from ..fmi.fmu_info import NotAnFmuError, format_info, info_dict, read_info
 
     try:
-        info = read_info(args.fmu)
-    except NotAnFmuError as error:
+        info = read_info(fmu_file(args.fmu))
+    except (NotAnFmuError, BuildError) as error:
         print_error(str(error))
         return EXIT_USAGE
     print(json.dumps(info_dict(info), indent=2) if args.json else format_info(info))
     return 0
 
 
+def fmu_file(given: str) -> Path:
+    """The .fmu file ``given`` names: itself, or the built-in FMU of that name (built on
+    demand), the way a scenario's ``fmu = ...`` is read (:func:`ehst.scenario.paths.is_fmu_path`);
+    BuildError for an unknown name."""
+    from ..fmi.build import builtin_fmu
+    from ..scenario.paths import is_fmu_path
+
+    return Path(given) if is_fmu_path(given) else builtin_fmu(given)
+
+
 def validate_command(args) -> int:
     """``ehst validate [FMU...]``: one ``OK`` line or the problems per FMU; 1 if any."""
     from ..fmi.build import BuildError, builtin_fmu, fmu_scripts
-    from ..fmi.inspect import NotAnFmuError, validation_problems
+    from ..fmi.fmu_info import NotAnFmuError, validation_problems
 
     try:
-        paths = list(args.fmus) or [builtin_fmu(model) for model in fmu_scripts()]
+        paths = ([fmu_file(given) for given in args.fmus]
+                 or [builtin_fmu(model) for model in fmu_scripts()])
     except BuildError as error:
         print_error(str(error))
         return EXIT_FAILED

@@ -51,6 +51,19 @@ def _checked_options(args) -> None:
         raise UsageError(f"--min-coherence: expected C in (0, 1), got {args.min_coherence:g}")
 
 
+def _check_pass_length(scenario, iterations: int) -> None:
+    """UsageError if a correction is asked of passes shorter than the FRF's one segment."""
+    from ..drive_iteration.frf import SEGMENT_SECONDS
+
+    sim = scenario.simulation
+    seconds = sim.stop_time - sim.start_time
+    if iterations > 1 and seconds < SEGMENT_SECONDS:
+        raise UsageError(f"--iterations {iterations}: a pass of {seconds:g} s is shorter than "
+                         f"the FRF estimate's segment of {SEGMENT_SECONDS:g} s: expected "
+                         f"simulation.stop_time - start_time >= {SEGMENT_SECONDS:g} s (or "
+                         "--iterations 1)")
+
+
 def load_iterated(path: Path, overrides, swaps):
     """The scenario with ``swaps`` applied as ``ehst run`` applies them (what a swapped-in
     FMU lacks dropped, listed on stderr), checked."""
@@ -74,6 +87,7 @@ def iterate_command(args) -> int:
 
     _checked_options(args)
     scenario = load_iterated(args.scenario, args.overrides, args.swap)
+    _check_pass_length(scenario, args.iterations)
     out = args.out if args.out is not None else Path("out") / f"{args.scenario.stem}_iterate"
     passes = ScenarioPasses(scenario, out, progress_for=run_progress)  # checks the reference
     check_record(scenario)

@@ -1,8 +1,8 @@
 """Dependency graph of a co-simulation at scalar level, its evaluation order and its loops.
 
-Nodes are ``(component index, value reference, kind)`` with kind ``"out"`` (an output scalar
-read with fmi2GetReal) or ``"in"`` (an input scalar written with fmi2SetReal). Edges point from
-what must be known first to what needs it:
+Nodes are :class:`Node` ``(component index, value reference, kind)`` with kind ``OUT`` (an
+output scalar read with fmi2GetReal) or ``IN`` (an input scalar written with fmi2SetReal).
+Edges point from what must be known first to what needs it:
 
 * a connection ``A.y -> B.u`` gives ``(A, y, out) -> (B, u, in)``;
 * a direct-feedthrough dependency of output ``y`` on input ``u`` of the same FMU (from its
@@ -14,8 +14,20 @@ A cycle in this graph is a true algebraic loop: every link in it is instantaneou
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
+from typing import NamedTuple
 
 from ..errors import EhstError
+
+OUT, IN, EXTRA = "out", "in", "extra"  # the kinds of a Node
+
+
+class Node(NamedTuple):
+    """A scalar of the plan: ``kind`` OUT (an output read with fmi2GetReal), IN (an input
+    written with fmi2SetReal) or EXTRA (a recorded variable no connection reads)."""
+
+    component: int
+    vr: int
+    kind: str
 
 
 class CycleError(ValueError, EhstError):

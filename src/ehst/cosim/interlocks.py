@@ -48,7 +48,7 @@ __all__ = ["InterlockTrip", "Interlocks"]
 _HOLD_TOLERANCE = 1e-9  # relative: hold_time / h that is a whole number up to rounding
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class InterlockTrip:
     """Which interlock stopped a run, on which scalar, with which value, when.
 
@@ -235,9 +235,11 @@ class Interlocks:
         component, vr, label = self._connections[int(bad[0])]
         comp = self.system.components[component]
         self.trip = InterlockTrip(
-            "non_finite", "non_finite", self.system.scalar_name(component, vr),
-            float(self._conn[bad[0]]), -math.inf, math.inf, self._time(k), 0.0, 0.0,
-            comp.name, comp.interface.model_name, _unit(comp, vr), label)
+            interlock="non_finite", key="non_finite",
+            variable=self.system.scalar_name(component, vr), value=float(self._conn[bad[0]]),
+            low=-math.inf, high=math.inf, time=self._time(k), hold_time=0.0, held=0.0,
+            component=comp.name, model=comp.interface.model_name, unit=_unit(comp, vr),
+            detail=label)
         return "interlock"
 
     def _beyond(self, k: int) -> str | None:
@@ -262,10 +264,12 @@ class Interlocks:
                                        self._values[list(bound.readings)],
                                        self._onset[i]).text
         self.trip = InterlockTrip(
-            bound.interlock, bound.key, bound.variable, float(self._q[i]), float(self._low[i]),
-            float(self._high[i]), self._time(k), bound.hold_time,
-            float(self._counts[i] - 1) * self._h, comp.name, comp.interface.model_name,
-            bound.unit, bound.detail, diagnosis)
+            interlock=bound.interlock, key=bound.key, variable=bound.variable,
+            value=float(self._q[i]), low=float(self._low[i]), high=float(self._high[i]),
+            time=self._time(k), hold_time=bound.hold_time,
+            held=float(self._counts[i] - 1) * self._h, component=comp.name,
+            model=comp.interface.model_name, unit=bound.unit, detail=bound.detail,
+            diagnosis=diagnosis)
         return "interlock"
 
 

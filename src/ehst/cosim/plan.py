@@ -13,13 +13,24 @@ from __future__ import annotations
 from collections.abc import Callable
 from ctypes import c_size_t, c_void_p
 from itertools import pairwise
+from typing import NamedTuple
 
 import numpy as np
 
 from .errors import AlgebraicLoopError
-from .graph import CycleError, evaluation_order
+from .graph import EXTRA, IN, OUT, CycleError, Node, evaluation_order
 from .instance import FmuInstance
 from .system import System
+
+
+class PlanCall(NamedTuple):
+    """One call of the plan: ``call()`` (an FMI status), the component ``instance`` it is
+    made on, its FMI function's ``name`` for messages, and whether it ``reads`` outputs."""
+
+    call: Callable[[], int]
+    instance: int
+    name: str
+    reads: bool = False
 
 
 class Plan:
@@ -59,28 +70,28 @@ class Plan:
         after_read = after_read or {}
         self.propagate = _with_overrides(self._calls(self.order), after_read)
         self.jacobi_transfer = _with_overrides(self._calls(
-            [(c, vr, "out") for c, vr in self.outputs] + [(c, vr, "in") for c, vr in self.inputs]),
-            after_read)
-        self.record_extra = self._calls([(c, vr, "extra") for c, vr in self.extra])
+            [Node(c, vr, OUT) for c, vr in self.outputs]
+            + [Node(c, vr, IN) for c, vr in self.inputs]), after_read)
+        self.record_extra = self._calls([Node(c, vr, EXTRA) for c, vr in self.extra])
 
     def _order(self) -> list:
         system = self.system
-        nodes = [(c, vr, "out") for c, vr in self.outputs] + [(c, vr, "in")
-                                                               for c, vr in self.inputs]
+        nodes = ([Node(c, vr, OUT) for c, vr in self.outputs]
+                 + [Node(c, vr, IN) for c, vr in self.inputs])
         edges: dict = {node: [] for node in nodes}
         for (tc, tvr), (sc, svr) in self.sources.items():
-            edges[(sc, svr, "out")].append((tc, tvr, "in"))
+            edges[Node(sc, svr, OUT)].append(Node(tc, tvr, IN))
         inputs_of: dict = {}
         for c, vr in self.inputs:
             inputs_of.setdefault(c, []).append(vr)
         for c, vr in self.outputs:
             deps = system.components[c].interface.feedthrough(vr)
             for ivr in inputs_of.get(c, []) if deps is None else deps:
-                if (c, ivr, "in") in edges:
-                    edges[(c, ivr, "in")].append((c, vr, "out"))
-        nodes.sort(key=lambda node: (node[0], node[2] == "out", node[1]))
+                if Node(c, ivr, IN) in edges:
+                    edges[Node(c, ivr, IN)].append(Node(c, vr, OUT))
+        nodes.sort(key=lambda node: (node.component, node.kind == OUT, node.vr))
         try:
-            order = evaluation_order(nodes, edges, group=lambda node: (node[0], node[2]),
+            order = evaluation_order(nodes, edges, group=lambda node: (node.component, node.kind),
                                      break_cycles=self.jacobi)
         except CycleError as error:
             names: list[str] = []
@@ -95,7 +106,7 @@ class Plan:
         """Merge runs of nodes of one FMU and kind into one getReal/setReal call each."""
         calls, run = [], []
         for node in nodes:
-            if run and (run[-1][0], run[-1][2]) != (node[0], node[2]):
+            if run and (run[-1].component, run[-1].kind) != (node.component, node.kind):
                 calls.append(self._call(run))
                 run = []
             run.append(node)
@@ -104,14 +115,15 @@ class Plan:
         return calls
 
     def _call(self, run: list):
-        inst = self.instances[run[0][0]]
-        write = run[0][2] == "in"
+        inst = self.instances[run[0].component]
+        write = run[0].kind == IN
         vrs = np.array([vr for _, vr, _ in run], dtype=np.uint32)
         keys = [self.sources[(c, vr)] if write else (c, vr) for c, vr, _ in run]
         index = np.array([self.slot[key] for key in keys], dtype=np.intp)
         fn = inst.set_real if write else inst.get_real
         name = "fmi2SetReal" if write else "fmi2GetReal"
-        return _make_call(fn, inst, vrs, self.values, index, write), inst.index, name
+        return PlanCall(_make_call(fn, inst, vrs, self.values, index, write), inst.index, name,
+                        reads=not write)
 
 
 def _with_overrides(calls: list, after_read: dict) -> list:
@@ -119,8 +131,9 @@ def _with_overrides(calls: list, after_read: dict) -> list:
     out = []
     for call in calls:
         out.append(call)
-        if call[2] == "fmi2GetReal":
-            out += [(override, call[1], "override") for override in after_read.get(call[1], ())]
+        if call.reads:
+            out += [PlanCall(override, call.instance, "override")
+                    for override in after_read.get(call.instance, ())]
     return out
 
 
@@ -158,7 +171,7 @@ def _runs(nodes: list) -> list[list]:
     """``nodes`` split into runs of one FMU and kind (one FMI call each, as Plan._calls)."""
     runs: list[list] = []
     for node in nodes:
-        if runs and (runs[-1][-1][0], runs[-1][-1][2]) == (node[0], node[2]):
+        if runs and (runs[-1][-1].component, runs[-1][-1].kind) == (node.component, node.kind):
             runs[-1].append(node)
         else:
             runs.append([node])
@@ -175,12 +188,12 @@ def contiguous_layout(order: list, sources: dict) -> list[tuple[int, int]]:
     such a constraint keep the order of ``order``; a constraint that conflicts with one
     already taken (or would close a cycle) is dropped.
     """
-    reads = [[node[:2] for node in run] for run in _runs(order) if run[0][2] == "out"]
+    reads = [[node[:2] for node in run] for run in _runs(order) if run[0].kind == OUT]
     run_of = {key: (r, k) for r, run in enumerate(reads) for k, key in enumerate(run)}
     after: dict[int, int] = {}  # read run -> the read run that must follow it
     before: dict[int, int] = {}
     for run in _runs(order):
-        if run[0][2] != "in":
+        if run[0].kind != IN:
             continue
         places = [run_of.get(sources.get(node[:2])) for node in run]
         if None in places:
@@ -243,7 +256,7 @@ def merge_runs(order: list, edges: dict) -> list:
     """
     runs: list[list] = []
     for node in order:
-        if runs and (runs[-1][0][0], runs[-1][0][2]) == (node[0], node[2]):
+        if runs and (runs[-1][0].component, runs[-1][0].kind) == (node.component, node.kind):
             runs[-1].append(node)
         else:
             runs.append([node])
@@ -255,13 +268,13 @@ def merge_runs(order: list, edges: dict) -> list:
     while merged:
         merged = False
         for i, first in enumerate(runs):
-            key = (first[0][0], first[0][2])
+            key = (first[0].component, first[0].kind)
             j = next((j for j in range(i + 1, len(runs))
-                      if (runs[j][0][0], runs[j][0][2]) == key), None)
+                      if (runs[j][0].component, runs[j][0].kind) == key), None)
             if j is None:
                 continue
             between = {node for run in runs[i + 1:j] for node in run}
-            if key[1] == "in":
+            if key[1] == IN:
                 if any(succ in between for node in first for succ in edges.get(node, ())):
                     continue
                 runs[j][:0] = first
@@ -286,7 +299,7 @@ def check_order(system: System) -> None:
 def plan_order(system: System) -> list[str]:
     """The gauss-seidel evaluation order as ``'set comp.var'``/``'get comp.var'`` strings
     (for inspection and tests; raises AlgebraicLoopError for a loop)."""
-    return [("get " if kind == "out" else "set ") + system.scalar_name(c, vr)
+    return [("get " if kind == OUT else "set ") + system.scalar_name(c, vr)
             for c, vr, kind in Plan(system).order]
 
 

@@ -107,13 +107,13 @@ def flat(calls) -> list:
     instantiation): a direct call's ctypes function with its argument objects, so that the
     loop calls it without the wrapper's Python frame; any other call as it is."""
     out = []
-    for call, index, name in calls:
-        raw = getattr(call, "arguments", None)
+    for planned in calls:
+        raw = getattr(planned.call, "arguments", None)
         if raw is None:
-            out.append((call, (), index, name))
+            out.append((planned.call, (), planned.instance, planned.name))
         else:
             fn, inst, *args = raw
-            out.append((fn, (inst.handle_arg, *args), index, name))
+            out.append((fn, (inst.handle_arg, *args), planned.instance, planned.name))
     return out
 
 

@@ -5,6 +5,6 @@ Vendored into every FMU (they import nothing from ``ehst`` but relatively): ``sl
 base class :class:`~ehst.fmi.slave.EhstSlave`), ``controller_slave`` (the controllers' common
 slave), ``ports`` (ports, their storage, vector-element names), ``description`` (the model
 description), ``units``. On the build machine and the host only: ``build`` (the build
-pipeline), ``crosscheck`` (FMI cross-check references), ``inspect`` (``ehst info`` and
+pipeline), ``crosscheck`` (FMI cross-check references), ``fmu_info`` (``ehst info`` and
 ``ehst validate``).
 """

@@ -1,5 +1,5 @@
 """The one reading of a model description's variables as ports, for the master
-(:mod:`ehst.cosim.interface`) and for ``ehst info``/``validate`` (:mod:`ehst.fmi.inspect`).
+(:mod:`ehst.cosim.interface`) and for ``ehst info``/``validate`` (:mod:`ehst.fmi.fmu_info`).
 
 Structured scalars ``name[1]`` .. ``name[n]`` (:data:`ehst.fmi.ports.VECTOR_ELEMENT`) of one
 causality and type, indices 1..n without a gap, form one vector port ``name`` (unless a scalar

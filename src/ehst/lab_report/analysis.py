@@ -3,7 +3,7 @@ tables and the response-spectrum figures (the only module of the report importin
 
 from __future__ import annotations
 
+from ..analysis.paper_tables import paper_tables
 from ..analysis.plots import spectrum_figures
-from ..analysis.report import paper_tables
 
 __all__ = ["paper_tables", "spectrum_figures"]

@@ -1,6 +1,6 @@
 """Load an SSP archive (``.ssp``) or a bare ``.ssd`` into a :class:`~ehst.scenario.model.Scenario`.
 
-``load_system(path, overrides, swaps)`` returns the same object as
+``load_ssp_scenario(path, overrides, swaps)`` returns the same object as
 :func:`ehst.cosim.load_scenario`, so everything that runs a TOML scenario runs an SSP: the
 system is first checked against its FMUs here, with messages that name the SSD element
 (``Component 'plant'``, ``Connection 12 (plant.x_act[1] -> mapping.x_act[1])``), then turned
@@ -51,7 +51,7 @@ def is_ssp_path(path) -> bool:
     return Path(path).suffix.lower() in SSP_SUFFIXES
 
 
-def load_system(path, overrides=(), swaps=(), extract_dir=None) -> Scenario:
+def load_ssp_scenario(path, overrides=(), swaps=(), extract_dir=None) -> Scenario:
     """Read and check an ``.ssp`` archive or ``.ssd`` file.
 
     Parameters
