@@ -85,3 +85,23 @@ def test_a_controller_without_the_scenarios_parameters_runs_without_them(tmp_pat
     held = PAPER_SYNTHESIS @ PlantModel(PlantParameters()).holding_current()
     assert abs(held[2]) > 1e-5
     np.testing.assert_allclose(first, held, rtol=0, atol=1e-12)
+
+
+def test_sweep_swaps_as_run_does(tmp_path, ehst_cli):
+    # the same swap under ehst sweep: the same warning, once, and the runs go without the
+    # gains ThreeState lacks (before the run service the sweep loaded them as they were and
+    # every run failed on the unknown parameters)
+    text = (ROOT / "scenarios" / "elcentro.toml").read_text().replace(
+        "friction_compensation = true }", "friction_compensation = true, k0 = 80.0, c1 = 90.0 }")
+    path = tmp_path / "elcentro_gains.toml"
+    path.write_text(text)
+    (tmp_path / "records").symlink_to(ROOT / "scenarios" / "records")
+    done = ehst_cli("sweep", path, "--swap", "controller=ThreeState", "--param",
+                    "plant.payload_mass=900,1000", "--set", "simulation.stop_time=0.01",
+                    "--workers", "0", "--out", tmp_path / "sweep")
+    assert done.code == 0, done.err
+    warnings = [line for line in done.lines if "warning" in line]
+    assert warnings == ["ehst: warning: controller: the swapped-in FMU declares no "
+                        "parameter(s) c1, k0: not applied"]
+    rows = json.loads((tmp_path / "sweep" / "sweep.json").read_text())["runs"]
+    assert [row["status"] for row in rows] == ["completed", "completed"]

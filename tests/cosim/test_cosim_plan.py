@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ehst.cosim import resolve_system
+from ehst.cosim.graph import Node
 from ehst.cosim.plan import Plan, contiguous_layout, merge_runs
 from ehst.scenario import load_scenario
 
@@ -31,8 +32,8 @@ def _runs(order) -> list:
 
 def test_inputs_of_one_fmu_join_when_nothing_between_needs_them():
     # 0: reference -> 1.u1 ; 2: source -> 1.u2 ; 1.y depends on both; 3.in <- 1.y
-    ref, src = (0, 1, "out"), (2, 1, "out")
-    u1, u2, y = (1, 1, "in"), (1, 2, "in"), (1, 9, "out")
+    ref, src = Node(0, 1, "out"), Node(2, 1, "out")
+    u1, u2, y = Node(1, 1, "in"), Node(1, 2, "in"), Node(1, 9, "out")
     edges = {ref: [u1], src: [u2], u1: [y], u2: [y], y: []}
     order = [ref, u1, src, u2, y]
     merged = merge_runs(order, edges)
@@ -43,18 +44,18 @@ def test_inputs_of_one_fmu_join_when_nothing_between_needs_them():
 
 def test_inputs_stay_apart_when_an_output_between_needs_the_first():
     # 1.y1 needs 1.u1 and is needed by 2.u, which feeds 2.y -> 1.u2 (a feedthrough chain)
-    u1, y1 = (1, 1, "in"), (1, 8, "out")
-    u, y = (2, 1, "in"), (2, 8, "out")
-    u2, y2 = (1, 2, "in"), (1, 9, "out")
+    u1, y1 = Node(1, 1, "in"), Node(1, 8, "out")
+    u, y = Node(2, 1, "in"), Node(2, 8, "out")
+    u2, y2 = Node(1, 2, "in"), Node(1, 9, "out")
     edges = {u1: [y1], y1: [u], u: [y], y: [u2], u2: [y2], y2: []}
     order = [u1, y1, u, y, u2, y2]
     assert merge_runs(order, edges) == order
 
 
 def test_outputs_move_earlier_only_past_nodes_they_do_not_need():
-    a1, a2 = (0, 1, "out"), (0, 2, "out")  # FMU 0: two outputs, a2 needs input (0, 5)
-    b_in, b_out = (1, 1, "in"), (1, 8, "out")
-    a_in = (0, 5, "in")
+    a1, a2 = Node(0, 1, "out"), Node(0, 2, "out")  # FMU 0: two outputs, a2 needs input (0, 5)
+    b_in, b_out = Node(1, 1, "in"), Node(1, 8, "out")
+    a_in = Node(0, 5, "in")
     edges = {a1: [b_in], b_in: [b_out], b_out: [], a_in: [a2], a2: []}
     movable = [a1, b_in, b_out, a2]  # a2 needs nothing between: joins a1
     assert _runs(merge_runs(movable, {**edges, a_in: []})) == [
@@ -65,11 +66,11 @@ def test_outputs_move_earlier_only_past_nodes_they_do_not_need():
 
 
 def _reads(component, n):
-    return [(component, vr, "out") for vr in range(n)]
+    return [Node(component, vr, "out") for vr in range(n)]
 
 
 def _writes(component, n, sources):
-    nodes = [(component, vr, "in") for vr in range(n)]
+    nodes = [Node(component, vr, "in") for vr in range(n)]
     return nodes, {(component, vr): source for vr, source in enumerate(sources)}
 
 

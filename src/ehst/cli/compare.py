@@ -50,9 +50,7 @@ def compare_command(args) -> int:
                          + ",".join(PAPER_CONTROLLERS))
     if args.jobs < 1:
         raise UsageError(f"--jobs: expected a positive number of processes, got {args.jobs}")
-    scenario = load_any(args.scenario, args.overrides)
-    check_comparable(scenario)
-    check_record(scenario)  # the record against the table and its interlocks, as ehst run
+    check_comparable(load_any(args.scenario, args.overrides))
     jobs = min(args.jobs, len(names))
     with WorkerPool(jobs) if jobs > 1 else nullcontext() as pool:  # they start meanwhile
         return _check_and_compare(args, names, pool)
@@ -70,6 +68,8 @@ def _check_and_compare(args, names: list[str], pool) -> int:
         label = system.components[system.index("controller")].interface.model_name
         print_notes(prepared, label)
         controllers[name] = Controller(given, system, label)
+    # the record against the table and its interlocks, as ehst run checks it
+    check_record(next(iter(controllers.values())).system.scenario)
     out = out_dir(args)
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):  # one writer per folder: the runs, comparison.json, the figures

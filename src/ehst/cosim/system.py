@@ -22,6 +22,8 @@ from .interface import FmuInterface, FmuLoadError, ParameterAssignment, Port
 from .loop_delay import with_loop_delays
 from .parameter_ranges import range_problem
 from .port_units import note_unitless, unit_message, unitless_notes, units_clash
+from .specimen_check import specimen_problem
+from .swapped import kept_for_swaps
 
 
 @dataclass(frozen=True)
@@ -123,19 +125,27 @@ def builtin_or_file(spec: ComponentSpec) -> Path:
 
 
 def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file,
-                   interfaces: dict[Path, FmuInterface] | None = None) -> System:
+                   interfaces: dict[Path, FmuInterface] | None = None,
+                   swapped=()) -> System:
     """Check ``scenario`` against its FMUs and resolve it; raise ScenarioError listing all
     problems found. ``interfaces``: model descriptions already read, by path (kept, and added
-    to)."""
+    to); ``swapped``: the names of components whose FMU a ``--swap`` replaced, which keep only
+    the parameters and input connections their FMU has (:mod:`.swapped`, with a warning in
+    the system's notes)."""
     problems: list[Problem] = []
-    components: list[Component] = []
     cache: dict[Path, FmuInterface] = {} if interfaces is None else interfaces
+    read = {}
     for spec in scenario.components:
         interface = _interface(spec, resolver, cache, problems, scenario)
-        if interface is None:
-            continue
-        parameters = _parameters(spec, interface, problems, scenario)
-        components.append(Component(spec.name, spec, interface, tuple(parameters)))
+        if interface is not None:
+            read[spec.name] = interface
+        bad_specimen = specimen_problem(spec, scenario.source)
+        if bad_specimen is not None:
+            problems.append(bad_specimen)
+    scenario, notes = kept_for_swaps(scenario, read, swapped)
+    components = [Component(spec.name, spec, read[spec.name],
+                            tuple(_parameters(spec, read[spec.name], problems, scenario)))
+                  for spec in scenario.components if spec.name in read]
     if problems:  # ports cannot be checked without every FMU
         raise ScenarioError(problems)
     by_name = {c.name: i for i, c in enumerate(components)}
@@ -150,8 +160,9 @@ def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file,
     watched = _watched(scenario, components, by_name, links, problems)
     if problems:
         raise ScenarioError(problems)
+    notes += unitless_notes(components, unitless)
     return with_loop_delays(System(scenario, tuple(components), tuple(links), tuple(recorded),
-                                   tuple(watched), notes=unitless_notes(components, unitless)))
+                                   tuple(watched), notes=tuple(notes)))
 
 
 def _interface(spec, resolver, cache, problems, scenario) -> FmuInterface | None:

@@ -7,20 +7,14 @@ from __future__ import annotations
 from ..scenario.loader import load_scenario
 from ..scenario.model import Scenario
 from ..ssp.importer import is_ssp_path, load_ssp_scenario
-from .specimen_check import check_specimens
 
 __all__ = ["load_any"]
 
 
 def load_any(path, overrides=(), swaps=()) -> Scenario:
-    """The scenario of ``path``: :func:`~ehst.ssp.importer.load_ssp_scenario` for an ``.ssp`` or
-    ``.ssd`` file, else :func:`~ehst.scenario.loader.load_scenario` (TOML); ``overrides`` and
-    ``swaps`` as ``--set`` and ``--swap``. Raises ScenarioError with every problem found, or
-    :class:`~ehst.runs.specimen_check.SpecimenParameterError` (a ScenarioError) for a built-in
-    Specimen parameter its FMU would refuse."""
+    """The scenario of ``path``: :func:`~ehst.ssp.importer.load_ssp_scenario` for an ``.ssp``
+    or ``.ssd`` file, else :func:`~ehst.scenario.loader.load_scenario` (TOML); ``overrides``
+    and ``swaps`` as ``--set`` and ``--swap``. Raises ScenarioError with every problem found."""
     if is_ssp_path(path):
-        scenario = load_ssp_scenario(path, overrides, swaps)
-    else:
-        scenario = load_scenario(path, overrides, swaps)
-    check_specimens(scenario)
-    return scenario
+        return load_ssp_scenario(path, overrides, swaps)
+    return load_scenario(path, overrides, swaps)
