@@ -137,7 +137,7 @@ def _merged_calls(system):
     plan = Plan(system)
     nodes, runs = plan.order, []
     for node in nodes:
-        if not runs or (runs[-1][0], runs[-1][2]) != (node[0], node[2]):
+        if not runs or (runs[-1].component, runs[-1].kind) != (node.component, node.kind):
             runs.append(node)
     return runs
 

@@ -20,7 +20,7 @@ from ..scenario.model import ComponentSpec, Scenario, VariableRef
 from ..scenario.size_limits import record_size_problem
 from .interface import FmuInterface, FmuLoadError, ParameterAssignment, Port
 from .loop_delay import with_loop_delays
-from .parameter_ranges import range_problem
+from .parameter_values import parameter_assignments
 from .port_units import note_unitless, unit_message, unitless_notes, units_clash
 from .specimen_check import specimen_problem
 from .swapped import kept_for_swaps
@@ -139,13 +139,14 @@ def resolve_system(scenario: Scenario, resolver: FmuResolver = builtin_or_file,
         interface = _interface(spec, resolver, cache, problems, scenario)
         if interface is not None:
             read[spec.name] = interface
-        bad_specimen = specimen_problem(spec, scenario.source)
-        if bad_specimen is not None:
-            problems.append(bad_specimen)
     scenario, notes = kept_for_swaps(scenario, read, swapped)
     components = [Component(spec.name, spec, read[spec.name],
-                            tuple(_parameters(spec, read[spec.name], problems, scenario)))
+                            tuple(parameter_assignments(spec, read[spec.name], problems,
+                                                        scenario)))
                   for spec in scenario.components if spec.name in read]
+    if not problems:  # within the declared ranges: what a built-in Specimen refuses beyond
+        problems += [p for p in (specimen_problem(spec, scenario.source)
+                                 for spec in scenario.components) if p is not None]
     if problems:  # ports cannot be checked without every FMU
         raise ScenarioError(problems)
     by_name = {c.name: i for i, c in enumerate(components)}
@@ -180,54 +181,6 @@ def _interface(spec, resolver, cache, problems, scenario) -> FmuInterface | None
 
 def _what(interface: FmuInterface) -> str:
     return f"{interface.model_name} ('{interface.path.name}')"
-
-
-def _parameters(spec, interface, problems, scenario) -> list[ParameterAssignment]:
-    result = []
-    known = [p.name for p in interface.ports_of("parameter")]
-    for name, value in spec.parameters.items():
-        key = f"components.{spec.name}.parameters.{name}"
-        source = scenario.source_of(key)
-        port = interface.port(name)
-        if port is None or port.causality != "parameter":
-            actual = f"'{name}' is an {port.causality}" if port is not None else f"no '{name}'"
-            problems.append(Problem(source, key, f"{_what(interface)} has {actual}: expected a "
-                                    f"parameter, one of {closest_names(name, known)}"))
-            continue
-        values = list(value) if isinstance(value, tuple) else [value]
-        if port.vector != isinstance(value, tuple) or len(values) != port.size:
-            expected = f"an array of {port.size}" if port.vector else "a single value"
-            problems.append(Problem(source, key, f"expected {expected} ({port.type}), got "
-                                    f"{value!r}"))
-            continue
-        converted = [_convert(v, port.type) for v in values]
-        if any(c is None for c in converted):
-            problems.append(Problem(source, key, f"expected {_TYPE_TEXT[port.type]} for "
-                                    f"{port.type} parameter '{name}', got {value!r}"))
-            continue
-        out_of_range = range_problem(name, port, converted)
-        if out_of_range:
-            problems.append(Problem(source, key, out_of_range))
-            continue
-        result.append(ParameterAssignment(name, port.type, port.vrs, tuple(converted)))
-    return result
-
-
-_TYPE_TEXT = {"Real": "a number", "Integer": "an integer", "Enumeration": "an integer",
-              "Boolean": "true or false", "String": "a string"}
-
-
-def _convert(value, kind: str):
-    if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
-    if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(
-            value, bool):
-        return value
-    if kind == "Boolean" and isinstance(value, bool):
-        return value
-    if kind == "String" and isinstance(value, str):
-        return value
-    return None
 
 
 def _end(ref: VariableRef, causality: str, components, by_name, key, problems, source):

@@ -48,10 +48,8 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
     vary : sequence of str or (str, Distribution)
         ``"NAME.PARAM=uniform(a,b)"`` (also ``normal(mu,sigma)``, ``loguniform(a,b)``,
         ``choice(v1,...)``); ``samples`` draws of each, the same draws at every grid point.
-    samples : int, optional
-        Number of Monte Carlo samples.
-    seed : int
-        Seed of numpy's Generator: the sample table is the same for the same seed.
+    samples, seed : int (optional), int
+        Monte Carlo samples; the seed of numpy's Generator (same seed, same sample table).
     swaps : sequence of str or (str, sequence)
         ``"COMPONENT=FMU1,FMU2"``: FMU alternatives, a grid dimension (column COMPONENT.fmu).
     overrides : sequence of str
@@ -61,15 +59,12 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
         0 runs every co-simulation in this process, one after the other.
     scheduler : str, optional
         Address of an existing Dask scheduler (``tcp://host:8786``); ``workers`` is ignored.
-    connect_timeout : float
-        s to wait for the scheduler.
-    keep_results : bool
-        Keep every run's ``results.csv``.
+    connect_timeout, keep_results : float, bool
+        s to wait for the scheduler; keep every run's ``results.csv``.
     progress : callable, optional
         ``progress(done, total, row)`` after each run (skipped runs included).
     warn : callable, optional
-        ``warn(text)`` once for each warning of the runs' preparation (what a swapped-in FMU
-        lacks, as ``ehst run --swap`` warns), before the first run.
+        ``warn(text)`` for each warning of the runs' preparation, as ``ehst run`` warns.
 
     Returns
     -------
@@ -84,10 +79,8 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
     """
     scenario, out, overrides = Path(scenario).resolve(), Path(out), tuple(overrides)
     dims = _dimensions(params, swaps, vary, workers, scheduler)  # grid, alternatives, dists
-    pins, runs, notes = _pinned_runs(scenario, overrides, *dims, samples, seed,
-                                     scheduler is None)
-    for note in notes if warn is not None else ():
-        warn(note)
+    pins, runs = _pinned_runs(scenario, overrides, *dims, samples, seed, scheduler is None,
+                              warn)
     header = {"scenario": str(scenario), "overrides": list(overrides), **_dimensions_json(
         *dims, samples, seed), "engine": _engine_json(scheduler, workers), "fmus": _pins_json(pins)}
     names = _param_names(*dims)
@@ -143,9 +136,9 @@ def _dimensions_json(grid, alternatives, dists, samples, seed) -> dict:
 
 
 def _pinned_runs(scenario: Path, overrides, grid, alternatives, dists, samples, seed,
-                 local: bool) -> tuple[dict, list[RunSpec], list[str]]:
-    """The FMU files pinned for a local sweep, the checked run table and the warnings of its
-    preparation.
+                 local: bool, warn=None) -> tuple[dict, list[RunSpec]]:
+    """The FMU files pinned for a local sweep and the checked run table (the warnings of its
+    preparation told to ``warn``).
 
     On this machine every run uses FMU files built once here, before the first run: workers
     never build (two builds of one FMU at once race), a source edit during a long sweep
@@ -154,8 +147,10 @@ def _pinned_runs(scenario: Path, overrides, grid, alternatives, dists, samples, 
     pins = pinned_fmus(scenario, overrides, alternatives) if local else {}
     fingerprint = _fingerprint(scenario, overrides, sorted(pins.values()))
     runs = run_table(grid, alternatives, dists, samples, seed, fingerprint)
-    notes = check_runs(scenario, overrides, runs, grid, alternatives, dists)
-    return pins, runs, notes
+    for note in check_runs(scenario, overrides, runs, grid, alternatives, dists):
+        if warn is not None:
+            warn(note)
+    return pins, runs
 
 
 def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> list[str]:
