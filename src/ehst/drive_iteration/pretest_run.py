@@ -19,10 +19,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..cosim.plan import plan_order
-from ..cosim.system import resolve_system
+from ..cosim.result import Outcome
 from ..errors import EhstError
-from ..files import write_json
+from ..runs.preparing import prepare_scenario
 from ..runs.record_check import record_check, refusal
 from ..runs.single import run_into
 from .drive_files import write_drive
@@ -83,21 +82,15 @@ def run_pretest(passes, settings: PretestSettings, out: Path, progress_for=None)
     line = _refusal_line(record_check(scenario), settings)
     if line is not None:
         raise PretestError(line)
-    system = resolve_system(scenario)
-    plan_order(system)
+    system = prepare_scenario(scenario).system
     progress = (progress_for("pre-test", settings.duration)
                 if progress_for is not None else None)
-    result = run_into(system, folder, progress=progress)
-    try:
-        if not result.ok:
-            raise PretestError(f"the pre-test failed: {result.failure.describe()}")
-        from ..analysis.metrics import run_metrics
-
-        write_json(folder / "metrics.json", run_metrics(result, scenario.metrics))
+    finished = run_into(system, folder, progress=progress)  # results.csv, run.json, metrics
+    with finished.result as result:
+        if result.outcome is not Outcome.COMPLETED:
+            raise PretestError(f"the pre-test did not complete: {finished.message()}")
         played = np.column_stack([result.column(c) for c in passes.played_columns])
         achieved = np.column_stack([result.column(c) for c in passes.achieved_columns])
-    finally:
-        result.close()
     frf = pretest_estimate(played, achieved, passes.dt)
     write_frf_csv(folder / "frf.csv", frf, passes.axes)
     plot_frf(folder / "frf.png", frf, passes.axes)

@@ -32,7 +32,7 @@ Progress = Callable[[int, int, dict], None]
 def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: int = 0,
           swaps=(), overrides=(), workers: int = 2, scheduler: str | None = None,
           connect_timeout: float = 10.0, keep_results: bool = True,
-          progress: Progress | None = None) -> SweepTable:
+          progress: Progress | None = None, warn=None) -> SweepTable:
     """Run a scenario over a grid of parameter values or Monte Carlo samples.
 
     Parameters
@@ -48,10 +48,8 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
     vary : sequence of str or (str, Distribution)
         ``"NAME.PARAM=uniform(a,b)"`` (also ``normal(mu,sigma)``, ``loguniform(a,b)``,
         ``choice(v1,...)``); ``samples`` draws of each, the same draws at every grid point.
-    samples : int, optional
-        Number of Monte Carlo samples.
-    seed : int
-        Seed of numpy's Generator: the sample table is the same for the same seed.
+    samples, seed : int (optional), int
+        Monte Carlo samples; the seed of numpy's Generator (same seed, same sample table).
     swaps : sequence of str or (str, sequence)
         ``"COMPONENT=FMU1,FMU2"``: FMU alternatives, a grid dimension (column COMPONENT.fmu).
     overrides : sequence of str
@@ -61,12 +59,12 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
         0 runs every co-simulation in this process, one after the other.
     scheduler : str, optional
         Address of an existing Dask scheduler (``tcp://host:8786``); ``workers`` is ignored.
-    connect_timeout : float
-        s to wait for the scheduler.
-    keep_results : bool
-        Keep every run's ``results.csv``.
+    connect_timeout, keep_results : float, bool
+        s to wait for the scheduler; keep every run's ``results.csv``.
     progress : callable, optional
         ``progress(done, total, row)`` after each run (skipped runs included).
+    warn : callable, optional
+        ``warn(text)`` for each warning of the runs' preparation, as ``ehst run`` warns.
 
     Returns
     -------
@@ -81,7 +79,8 @@ def sweep(scenario, out, params=(), vary=(), samples: int | None = None, seed: i
     """
     scenario, out, overrides = Path(scenario).resolve(), Path(out), tuple(overrides)
     dims = _dimensions(params, swaps, vary, workers, scheduler)  # grid, alternatives, dists
-    pins, runs = _pinned_runs(scenario, overrides, *dims, samples, seed, scheduler is None)
+    pins, runs = _pinned_runs(scenario, overrides, *dims, samples, seed, scheduler is None,
+                              warn)
     header = {"scenario": str(scenario), "overrides": list(overrides), **_dimensions_json(
         *dims, samples, seed), "engine": _engine_json(scheduler, workers), "fmus": _pins_json(pins)}
     names = _param_names(*dims)
@@ -137,8 +136,9 @@ def _dimensions_json(grid, alternatives, dists, samples, seed) -> dict:
 
 
 def _pinned_runs(scenario: Path, overrides, grid, alternatives, dists, samples, seed,
-                 local: bool) -> tuple[dict, list[RunSpec]]:
-    """The FMU files pinned for a local sweep and the checked run table.
+                 local: bool, warn=None) -> tuple[dict, list[RunSpec]]:
+    """The FMU files pinned for a local sweep and the checked run table (the warnings of its
+    preparation told to ``warn``).
 
     On this machine every run uses FMU files built once here, before the first run: workers
     never build (two builds of one FMU at once race), a source edit during a long sweep
@@ -147,13 +147,16 @@ def _pinned_runs(scenario: Path, overrides, grid, alternatives, dists, samples, 
     pins = pinned_fmus(scenario, overrides, alternatives) if local else {}
     fingerprint = _fingerprint(scenario, overrides, sorted(pins.values()))
     runs = run_table(grid, alternatives, dists, samples, seed, fingerprint)
-    check_runs(scenario, overrides, runs, grid, alternatives, dists)
+    for note in check_runs(scenario, overrides, runs, grid, alternatives, dists):
+        if warn is not None:
+            warn(note)
     return pins, runs
 
 
-def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> None:
+def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> list[str]:
     """Load and check the scenario for every distinct swept value (others at the first run's
-    values) against the FMUs' model descriptions; raise one SweepError with every problem."""
+    values) against the FMUs' model descriptions; raise one SweepError with every problem;
+    the warnings of the preparations (each once)."""
     first = runs[0]
     variants = [(first.overrides, first.swaps)]
     for name, values in grid + [(n, d.args) for n, d in dists if d.kind == "choice"]:
@@ -165,6 +168,7 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
             variants.append((first.overrides, tuple((c, fmu if c == component else f)
                                                     for c, f in first.swaps)))
     problems: dict[str, None] = {}
+    notes: dict[str, None] = {}
     seen = set()
     for values, swaps in variants:
         signature = repr((values, swaps))
@@ -172,12 +176,14 @@ def check_runs(scenario: Path, overrides, runs, grid, alternatives, dists) -> No
             continue
         seen.add(signature)
         try:
-            prepare_system(scenario, list(overrides) + list(values), swaps)
+            prepared = prepare_system(scenario, list(overrides) + list(values), swaps)
+            notes.update(dict.fromkeys(prepared.notes))
         except (ScenarioError, CosimError) as error:
             for line in str(error).splitlines():
                 problems.setdefault(line.replace("--set ", "--param "), None)
     if problems:
         raise SweepError("\n".join(problems))
+    return list(notes)
 
 
 def pinned_fmus(scenario: Path, overrides, alternatives) -> dict:
