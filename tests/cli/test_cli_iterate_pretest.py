@@ -99,6 +99,8 @@ def test_the_first_drive_is_the_inverse_corrected_target(tmp_path, ehst_cli):
                                         passes.correction_window(8001))
     drive = np.loadtxt(out / "drive_1" / "x.csv", delimiter=",")[:, 1]
     # 1e-9 of the peak: results.csv holds the pre-test's signals to 10 significant digits
-    assert np.abs(drive - expected[:, 0]).max() <= 1e-9 * np.abs(expected).max()
-    # and it is not the raw target: AISMC's |H| departs from 1 by a few % at 10-40 Hz
-    assert np.abs(drive - target[:, 0]).max() > 1e-3 * np.abs(target).max()
+    tolerance = 1e-9 * np.abs(expected).max()
+    assert np.abs(drive - expected[:, 0]).max() <= tolerance
+    # and the raw target is far outside it (AISMC's |H| departs from 1 by a few % at
+    # 10-40 Hz): a pass 1 that plays the raw target fails the line above
+    assert np.abs(expected[:, 0] - target[:, 0]).max() > 1e4 * tolerance
