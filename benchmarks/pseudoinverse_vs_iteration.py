@@ -11,21 +11,18 @@ The single-shot FRF pseudoinverse drive (drive = H^+ target, singular values bel
 drive_iteration.pseudoinverse) is made from the pre-test of ``--iteration`` (its
 pretest/results.csv), played once through the scenario into ``--out``, and judged as the
 iteration's passes are; both tables are printed: the iteration's passes (its
-iteration.json) and the pseudoinverse's one shot. Both drives are the target plus a
-correction weighted by the same fade window (the pseudoinverse's: H^+ T - T), so the laws,
-not the ends' handling, are compared.
+iteration.json) and the pseudoinverse's one shot. Both drives sit on the same drive base
+(the record's unfaded motion padded past its end, drive_iteration.targets) with their
+correction weighted by the same fade window, so the laws, not the ends' handling, are
+compared.
 
 ``--levels DIR [DIR ...]`` prints, for each folder of ``ehst iterate``, the FRF (mean |H|
 and coherence per band and axis) of its pre-test (``pretest/``, if any) and of its pass 1
 alone (the record at the test's level): the level dependence.
 
-``--spans DIR [DIR ...]`` prints, for each pass of each ``ehst iterate`` folder, its error
-over the first 0.5 s, in between and over the last 0.5 s, % of the target's RMS.
-
 ``--ends`` prints instead how far the Reference's replay of a drive is from the target (no
-co-simulation: the Reference's own signal, offline): the played target replayed with the
-Reference's fade (as drives were played before) and without it (as drive_files now plays
-every drive), over the first and last 0.5 s and in between, % of the target's RMS.
+co-simulation: the Reference's own signal, offline): the played target itself, and the
+drive base, over the first and last 0.5 s and in between, % of the target's RMS.
 """
 
 from __future__ import annotations
@@ -46,10 +43,10 @@ from ehst.drive_iteration.passes import IterationSettings, measure_pass
 from ehst.drive_iteration.pretest_frf import pretest_estimate
 from ehst.drive_iteration.pseudoinverse import pseudoinverse_drive
 from ehst.drive_iteration.scenario_passes import ScenarioPasses
-from ehst.drive_iteration.targets import pass_samples, target_of
+from ehst.drive_iteration.targets import drive_base, pass_samples, target_of
 from ehst.physics.kinematics import AXES
+from ehst.runs.preparing import prepare
 from ehst.runs.record_check import reference_parameters
-from ehst.runs.swapping import swapped_scenario
 
 
 def settings_of(passes) -> IterationSettings:
@@ -78,7 +75,8 @@ def compare(args, passes) -> None:
     target = target_of(passes, samples)
     shot = pseudoinverse_drive(target, passes.dt, frf.frequencies, frf.response(),
                                args.cutoff)
-    drive = target + passes.correction_window(samples)[:, None] * (shot - target)
+    drive = drive_base(passes, samples)
+    drive[:samples] += passes.correction_window(samples)[:, None] * (shot - target)
     run = passes(1, drive)
     measures = measure_pass(target, run.achieved, settings_of(passes))
     print("| law | pass | axis | RMS acc error, % | TRS worst, % | passed |")
@@ -110,34 +108,13 @@ def levels(passes, folders) -> None:
                 print(f"| {folder.name}/{part} | {band} | {cells} |")
 
 
-def replayed(passes, drive, samples, refade: bool) -> np.ndarray:
+def replayed(passes, drive, samples) -> np.ndarray:
     with tempfile.TemporaryDirectory() as tmp:
         parameters = write_drive(Path(tmp), drive, passes.dt, passes.axes,
                                  dict(passes.reference.parameters))
-        if refade:  # the fade write_drive leaves out
-            parameters["fade"] = passes.reference.parameters.get("fade", 0.5)
         signal = ReferenceSignal(reference_parameters(parameters))
     cols = [AXES.index(a) for a in passes.axes]
     return np.array([signal.at(k * passes.dt)[2][cols] for k in range(samples)])
-
-
-def span_errors(error, target, edge) -> list[str]:
-    scale = np.sqrt(np.mean(target**2, axis=0))
-    return [" / ".join(f"{p:.1f}" for p in 100 * np.sqrt(np.mean(part**2, axis=0)) / scale)
-            for part in (error[:edge], error[edge:-edge], error[-edge:])]
-
-
-def spans(passes, folders) -> None:
-    samples = pass_samples(passes)
-    target, edge = target_of(passes, samples), int(round(0.5 / passes.dt))
-    print(f"error, % of the target's RMS ({', '.join(passes.axes)}):")
-    print("| run | first 0.5 s | between | last 0.5 s |")
-    print("| --- | --- | --- | --- |")
-    for folder in folders:
-        for path in sorted(folder.glob("pass_*/results.csv")):
-            error = columns(path, passes.achieved_columns) - target
-            print(f"| {folder.name}/{path.parent.name} | "
-                  + " | ".join(span_errors(error, target, edge)) + " |")
 
 
 def ends(passes) -> None:
@@ -147,8 +124,9 @@ def ends(passes) -> None:
     edge = int(round(0.5 / passes.dt))
     print(f"replayed drive against the target, RMS over each span, % of the target's RMS "
           f"({', '.join(passes.axes)}):")
-    for name, refade in (("with the fade", True), ("without it", False)):
-        error = replayed(passes, target, samples, refade) - target
+    for name, drive in (("the played target", target),
+                        ("the drive base", drive_base(passes, samples))):
+        error = replayed(passes, drive, samples) - target
         for span, part in (("first 0.5 s", error[:edge]), ("between", error[edge:-edge]),
                            ("last 0.5 s", error[-edge:])):
             pct = 100 * np.sqrt(np.mean(part**2, axis=0)) / scale
@@ -164,17 +142,14 @@ def main(argv=None) -> int:
     parser.add_argument("--cutoff", type=float, default=0.1)
     parser.add_argument("--ends", action="store_true")
     parser.add_argument("--levels", type=Path, nargs="+", metavar="DIR")
-    parser.add_argument("--spans", type=Path, nargs="+", metavar="DIR")
     args = parser.parse_args(argv)
     print("command: " + shlex.join([Path(sys.executable).name, *sys.argv]))
-    scenario, _ = swapped_scenario(args.scenario, (), args.swap)
+    scenario = prepare(args.scenario, (), args.swap).scenario
     passes = ScenarioPasses(scenario, args.out or Path(tempfile.mkdtemp()))
     if args.ends:
         ends(passes)
     elif args.levels:
         levels(passes, args.levels)
-    elif args.spans:
-        spans(passes, args.spans)
     else:
         compare(args, passes)
     return 0

@@ -74,15 +74,19 @@ def test_two_passes_write_drives_runs_and_iteration_json(tmp_path, ehst_cli):
     reference = json.loads((out / "drive_2" / "reference.json").read_text())["parameters"]
     assert reference["record_x"] == "x.csv" and reference["scale"] == 1.0
     drive = np.loadtxt(out / "drive_2" / "x.csv", delimiter=",")
-    assert drive.shape == (8001, 2)  # every 0.5 ms over the 4-s run
-    # played without the Reference's fade: the drive is faded already (drive_files)
-    assert reference["fade"] == 0.0
+    assert drive.shape == (8001 + 10000, 2)  # every 0.5 ms over the 4-s run and a 5-s pad
     # the correction is weighted by the Reference's fade window, 0 at both ends of the
-    # record: there the second drive is what the first pass played (to the CSV's 15 digits)
-    played = np.genfromtxt(out / "pass_1" / "results.csv", delimiter=",", names=True)[
-        "referenceacc_ref1"]
-    assert np.abs(drive[[0, -1], 1] - played[[0, -1]]).max() <= 1e-15
-    assert np.abs(drive[1:-1, 1] - played[1:-1]).max() > 1e-6  # corrected in between
+    # record: there, and over the pad, the second drive is the drive base (the record's
+    # unfaded motion, drive_iteration.targets), to the CSV's 17 digits
+    from ehst.drive_iteration.scenario_passes import ScenarioPasses
+    from ehst.drive_iteration.targets import drive_base
+    from ehst.runs.loading import load_any
+
+    scenario = load_any(SPECIMEN, [s for s in short if s != "--set"])
+    base = drive_base(ScenarioPasses(scenario, tmp_path / "unused"), 8001)[:, 0]
+    ends = np.r_[0, 8000:18001]
+    assert np.abs(drive[ends, 1] - base[ends]).max() <= 1e-15
+    assert np.abs(drive[1:8000, 1] - base[1:8000]).max() > 1e-6  # corrected in between
     assert (out / "drive_1" / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2").exists()
     for k in (1, 2):
         assert (out / f"pass_{k}" / "results.csv").exists()

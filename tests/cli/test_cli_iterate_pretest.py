@@ -75,7 +75,7 @@ def test_the_first_drive_is_the_inverse_corrected_target(tmp_path, ehst_cli):
     from ehst.drive_iteration.first_drive import inverse_corrected_target
     from ehst.drive_iteration.pretest_frf import pretest_estimate
     from ehst.drive_iteration.scenario_passes import ScenarioPasses
-    from ehst.drive_iteration.targets import target_of
+    from ehst.drive_iteration.targets import drive_base, target_of
     from ehst.runs.loading import load_any
 
     out = tmp_path / "it"
@@ -95,12 +95,14 @@ def test_the_first_drive_is_the_inverse_corrected_target(tmp_path, ehst_cli):
     achieved = np.column_stack([run[f"mappingacc{c}"] for c in (1, 2, 3)])
     frf = pretest_estimate(played, achieved, passes.dt)
     target = target_of(passes, 8001)
-    expected = inverse_corrected_target(target, frf, 0.1, 0.5, (0.2, 50.0),
-                                        passes.correction_window(8001))
+    corrected = inverse_corrected_target(target, frf, 0.1, 0.5, (0.2, 50.0),
+                                         passes.correction_window(8001))
+    expected = drive_base(passes, 8001)
+    expected[:8001] += corrected - target
     drive = np.loadtxt(out / "drive_1" / "x.csv", delimiter=",")[:, 1]
     # 1e-9 of the peak: results.csv holds the pre-test's signals to 10 significant digits
     tolerance = 1e-9 * np.abs(expected).max()
     assert np.abs(drive - expected[:, 0]).max() <= tolerance
     # and the raw target is far outside it (AISMC's |H| departs from 1 by a few % at
     # 10-40 Hz): a pass 1 that plays the raw target fails the line above
-    assert np.abs(expected[:, 0] - target[:, 0]).max() > 1e4 * tolerance
+    assert np.abs(expected[:8001, 0] - target[:, 0]).max() > 1e4 * tolerance

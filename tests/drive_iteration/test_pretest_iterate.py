@@ -1,5 +1,6 @@
-"""The pass loop started from a pre-test: pass 1 plays the inverse-corrected target and the
-pre-test's estimate is the one the passes add to (pure numpy, an LTI plant)."""
+"""The pass loop started from a pre-test: pass 1 plays the inverse-corrected target, the
+pre-test's estimate is the one the passes add to, and a drive base longer than a pass
+(pure numpy, an LTI plant)."""
 
 from __future__ import annotations
 
@@ -39,7 +40,7 @@ def recording_plant(b, a, seen):
     """run_pass of the LTI plant that keeps every drive it is given (None: the target)."""
     def run(k, drive):
         seen.append(drive)
-        played = target_signal() if drive is None else drive
+        played = target_signal() if drive is None else drive[:N]
         return PassRun(played, lfilter(b, a, played, axis=0))
 
     return run
@@ -68,3 +69,18 @@ def test_pass_1_plays_the_first_drive_and_is_near_the_target():
     assert raw > 15.0 and corrected < 0.25 * raw
     # the passes add their spectra to the pre-test's: two runs in the estimate after pass 1
     assert frf.runs == 2
+
+
+def test_a_drive_base_longer_than_a_pass_takes_the_correction_on_its_first_samples():
+    b, a = plant()
+    settings = IterationSettings(axes=("X",), dt=DT, tolerance_pct=NEVER_PASSES)
+    target = target_signal()
+    tail = np.linspace(1.0, 0.0, 5000)[:, None] * target[-1]
+    base = np.vstack([target, tail])  # the target, and 5 s past its end
+    seen = []
+    iterate(recording_plant(b, a, seen), 2, settings, base=base)
+    assert seen[0] is None  # pass 1 plays the scenario's own
+    second = seen[1]
+    assert second.shape == base.shape
+    assert np.array_equal(second[N:], base[N:])  # the pad is left as it was
+    assert np.abs(second[:N] - base[:N]).max() > 0.05  # corrected where the pass is

@@ -79,11 +79,13 @@ def _progress_line(k: int, measures: dict) -> str:
 
 
 def _start(passes, pretest, settings, out: Path) -> tuple[dict, dict]:
-    """(iterate()'s keyword arguments, iteration.json's extra entries) of a pre-test's
-    start: its target, first drive and estimate, and the "pretest" entry; ({}, {})
-    without one."""
+    """(iterate()'s keyword arguments, iteration.json's extra entries): the drive base
+    (the record's motion padded past its end: drive_iteration.targets), or with a pre-test
+    its target, first drive and estimate and the "pretest" entry."""
+    from ..drive_iteration.targets import drive_base, pass_samples
+
     if pretest is None:
-        return {}, {}
+        return {"base": drive_base(passes, pass_samples(passes))}, {}
     from ..drive_iteration.pretest_run import pretest_start
 
     start = pretest_start(passes, pretest, settings, out, run_progress)

@@ -37,15 +37,10 @@ def write_first_drive(folder: Path, parameters: dict) -> dict:
 def write_drive(folder: Path, drive: np.ndarray, dt: float, axes, parameters: dict) -> dict:
     """Write ``drive`` ((samples, axes) m/s^2 every ``dt`` s from t = 0, columns named by
     ``axes``) as CSV records and reference.json; return the Reference parameters that play
-    them: ``parameters`` with the new records, at scale 1, without a lead-in (the drive
-    starts at t = 0, as the run does) and without a fade: a drive is faded already (the
-    played target plus corrections weighted by the fade window, or a faded pre-test noise),
-    and the Reference's fade on it again would act twice: replaying the played target with
-    its fade is off by 35 / 112 / 17 % of the target's RMS over the last 0.5 s on X / Y / Z
-    of elcentro_specimen.toml, without it by 0.1 / 0.2 / 0.1 %
-    (benchmarks/pseudoinverse_vs_iteration.py --ends)."""
+    them: ``parameters`` with the new records, at scale 1 and without a lead-in (the drive
+    starts at t = 0, as the run does)."""
     folder.mkdir(parents=True, exist_ok=True)
-    played = dict(parameters, scale=1.0, lead_in=0.0, fade=0.0)
+    played = dict(parameters, scale=1.0, lead_in=0.0)
     written = dict(played)
     for key in RECORD_KEYS.values():
         played.pop(key, None)

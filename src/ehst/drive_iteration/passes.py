@@ -99,7 +99,8 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
             target: np.ndarray | None = None,
             window: Callable[[int], np.ndarray] | None = None,
             first_drive: np.ndarray | None = None,
-            frf: FrfEstimate | None = None) -> IterationRecord:
+            frf: FrfEstimate | None = None,
+            base: np.ndarray | None = None) -> IterationRecord:
     """Up to ``iterations`` passes; the target is the first pass's played reference unless
     given. ``on_pass(k, measures, record)`` is called after each pass and once more when the
     loop ends (``measures`` None), with the record so far (progress, iteration.json).
@@ -108,7 +109,11 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
     asked where the test fades in or out, and the inverse's non-causal response cut at the
     record's ends does not pile up there). ``first_drive``: pass 1's drive (None: the
     scenario's own), e.g. the pre-test's inverse-corrected target (give ``target`` with it);
-    ``frf``: an estimate the passes add theirs to (the pre-test's; None: a fresh one)."""
+    ``frf``: an estimate the passes add theirs to (the pre-test's; None: a fresh one);
+    ``base``: without a first drive, what pass 2's correction is added to (None: pass 1's
+    played reference), e.g. the record's unfaded motion padded past the end
+    (drive_iteration.targets). A drive may be longer than a pass: the corrections act on its
+    first samples."""
     record, drive = IterationRecord(), first_drive
     for k in range(1, iterations + 1):
         try:
@@ -119,8 +124,9 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
         played, achieved = np.asarray(run.played, float), np.asarray(run.achieved, float)
         if target is None:
             target = played
-        drive = played if drive is None else drive
-        record.drives.append(drive)
+        record.drives.append(played if drive is None else drive)
+        if drive is None:  # pass 1 played the scenario's own records
+            drive = played if base is None else base
         measures = measure_pass(target, achieved, settings)
         record.passes.append({"iteration": k, "axes": measures})
         if on_pass is not None:
@@ -137,7 +143,8 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
                                       settings.min_coherence)
         step = correction(target - achieved, settings.dt, frf.frequencies, inverse,
                           settings.gain, settings.band_hz)
-        drive = drive + (step if window is None else window(step.shape[0])[:, None] * step)
+        step = step if window is None else window(step.shape[0])[:, None] * step
+        drive = drive + np.pad(step, ((0, drive.shape[0] - step.shape[0]), (0, 0)))
     record.stopped = f"{iterations} iterations done, not every axis passed"
     return _ended(record, on_pass)
 

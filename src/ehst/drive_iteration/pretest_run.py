@@ -29,7 +29,7 @@ from .first_drive import inverse_corrected_target
 from .frf import FrfEstimate
 from .pretest_frf import plot_frf, pretest_estimate, write_frf_csv
 from .pretest_signal import PretestSettings, pretest_drive
-from .targets import pass_samples, target_of
+from .targets import drive_base, pass_samples, target_of
 
 #: the FRF's summary band in iteration.json (Hz): the pre-test's default band
 SUMMARY_BANDS_HZ = ((0.5, 10.0), (10.0, 20.0), (20.0, 40.0))
@@ -118,7 +118,8 @@ class PretestStart(NamedTuple):
 
     pretest: Pretest
     target: np.ndarray  # (samples, axes) m/s^2, the scenario's reference acceleration
-    first_drive: np.ndarray  # (samples, axes) m/s^2, the inverse-corrected target
+    first_drive: np.ndarray  # (samples + pad, axes) m/s^2: the drive base (targets.py)
+    # plus the inverse's correction of the target
 
 
 def pretest_start(passes, settings: PretestSettings, iteration, out: Path,
@@ -128,8 +129,10 @@ def pretest_start(passes, settings: PretestSettings, iteration, out: Path,
     window."""
     pretest = run_pretest(passes, settings, out, progress_for)
     samples = pass_samples(passes)
-    target = target_of(passes, samples)
-    first = inverse_corrected_target(target, pretest.frf, iteration.floor,
-                                     iteration.min_coherence, iteration.band_hz,
-                                     passes.correction_window(samples))
+    target, base = target_of(passes, samples), drive_base(passes, samples)
+    corrected = inverse_corrected_target(target, pretest.frf, iteration.floor,
+                                         iteration.min_coherence, iteration.band_hz,
+                                         passes.correction_window(samples))
+    first = base.copy()
+    first[:samples] += corrected - target  # the correction, on the drive base
     return PretestStart(pretest, target, first)
