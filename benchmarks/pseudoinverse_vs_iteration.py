@@ -144,7 +144,7 @@ def main(argv=None) -> int:
     parser.add_argument("--levels", type=Path, nargs="+", metavar="DIR")
     args = parser.parse_args(argv)
     print("command: " + shlex.join([Path(sys.executable).name, *sys.argv]))
-    scenario = prepare(args.scenario, (), args.swap).scenario
+    scenario = prepare(args.scenario, (), args.swap).system.scenario
     passes = ScenarioPasses(scenario, args.out or Path(tempfile.mkdtemp()))
     if args.ends:
         ends(passes)
