@@ -20,6 +20,9 @@ compared.
 and coherence per band and axis) of its pre-test (``pretest/``, if any) and of its pass 1
 alone (the record at the test's level): the level dependence.
 
+``--spans DIR [DIR ...]`` prints, for each pass of each ``ehst iterate`` folder, its error
+over the first 0.5 s, in between and over the last 0.5 s, % of the target's RMS.
+
 ``--ends`` prints instead how far the Reference's replay of a drive is from the target (no
 co-simulation: the Reference's own signal, offline): the played target itself, and the
 drive base, over the first and last 0.5 s and in between, % of the target's RMS.
@@ -117,6 +120,25 @@ def replayed(passes, drive, samples) -> np.ndarray:
     return np.array([signal.at(k * passes.dt)[2][cols] for k in range(samples)])
 
 
+def span_errors(error, target, edge) -> list[str]:
+    scale = np.sqrt(np.mean(target**2, axis=0))
+    return [" / ".join(f"{p:.1f}" for p in 100 * np.sqrt(np.mean(part**2, axis=0)) / scale)
+            for part in (error[:edge], error[edge:-edge], error[-edge:])]
+
+
+def spans(passes, folders) -> None:
+    samples = pass_samples(passes)
+    target, edge = target_of(passes, samples), int(round(0.5 / passes.dt))
+    print(f"error, % of the target's RMS ({', '.join(passes.axes)}):")
+    print("| run | first 0.5 s | between | last 0.5 s |")
+    print("| --- | --- | --- | --- |")
+    for folder in folders:
+        for path in sorted(folder.glob("pass_*/results.csv")):
+            error = columns(path, passes.achieved_columns) - target
+            print(f"| {folder.name}/{path.parent.name} | "
+                  + " | ".join(span_errors(error, target, edge)) + " |")
+
+
 def ends(passes) -> None:
     samples = pass_samples(passes)
     target = target_of(passes, samples)
@@ -142,6 +164,7 @@ def main(argv=None) -> int:
     parser.add_argument("--cutoff", type=float, default=0.1)
     parser.add_argument("--ends", action="store_true")
     parser.add_argument("--levels", type=Path, nargs="+", metavar="DIR")
+    parser.add_argument("--spans", type=Path, nargs="+", metavar="DIR")
     args = parser.parse_args(argv)
     print("command: " + shlex.join([Path(sys.executable).name, *sys.argv]))
     scenario = prepare(args.scenario, (), args.swap).system.scenario
@@ -150,6 +173,8 @@ def main(argv=None) -> int:
         ends(passes)
     elif args.levels:
         levels(passes, args.levels)
+    elif args.spans:
+        spans(passes, args.spans)
     else:
         compare(args, passes)
     return 0
