@@ -1,7 +1,9 @@
-"""``ehst iterate SCENARIO --iterations N [--gain G] --out DIR``: offline drive iteration.
+"""``ehst iterate SCENARIO --iterations N [--gain G] [--pretest] --out DIR``: offline drive
+iteration.
 
-The first pass plays the scenario's records; each next pass plays the drive corrected through
-the FRF estimated from the passes so far (:mod:`ehst.drive_iteration`). Writes, in DIR,
+The first pass plays the scenario's records (with ``--pretest``: the target corrected by the
+inverse of a pink-noise pre-test's FRF, DIR/pretest/); each next pass plays the drive
+corrected through the FRF estimated so far (:mod:`ehst.drive_iteration`). Writes, in DIR,
 ``drive_k/`` (the drive of pass k as files the Reference plays), ``pass_k/`` (results.csv,
 run.json, metrics.json), ``iteration.json`` and two figures; a line per pass on stdout.
 """
