@@ -70,6 +70,24 @@ def test_a_pretest_drive_beyond_the_interlock_is_refused_with_one_line_nothing_l
     assert not (out / "pass_1").exists() and not (out / "iteration.json").exists()
 
 
+def test_a_pretest_stopped_by_an_interlock_exits_as_ehst_run_does_nothing_lost(tmp_path,
+                                                                              ehst_cli):
+    # a pose-error interlock no drive meets (the record check cannot foresee it): the
+    # pre-test's run trips at once; the exit code is ehst run's for a trip (3)
+    text = (SCENARIOS / "elcentro.toml").read_text().replace(
+        '"records/', f'"{SCENARIOS.as_posix()}/records/')
+    path = tmp_path / "tight.toml"
+    path.write_text(text + "\n[interlocks]\npose_error_max = 1e-9\n")
+    out = tmp_path / "out"
+    printed = ehst_cli("iterate", path, "--iterations", "2", "--pretest", "--out", out)
+    assert printed.code == 3, printed.err
+    errors = [line for line in printed.err.splitlines() if line.startswith("ehst: error:")]
+    assert len(errors) == 1 and errors[0].startswith("ehst: error: the pre-test: "), errors
+    assert "Traceback" not in printed.err
+    assert (out / "pretest" / "run.json").exists()  # the tripped run, as ehst run keeps it
+    assert not (out / "pass_1").exists() and not (out / "iteration.json").exists()
+
+
 @pytest.mark.slow
 def test_the_first_drive_is_the_inverse_corrected_target(tmp_path, ehst_cli):
     from ehst.drive_iteration.first_drive import inverse_corrected_target

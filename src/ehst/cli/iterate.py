@@ -103,7 +103,12 @@ def iterate_command(args) -> int:
     passed); for a pass that did not complete, ``ehst run``'s code for the same cause (1
     failed, 3 interlock, 128 + the signal's number), 2 for a drive the table cannot play.
     iteration.json is written after every pass and when the iteration stops."""
-    from ..drive_iteration.passes import IterationSettings, iterate
+    from ..drive_iteration.passes import (
+        IterationRecord,
+        IterationSettings,
+        IterationStopped,
+        iterate,
+    )
     from ..drive_iteration.plots import convergence_plot, trs_plot
     from ..drive_iteration.scenario_passes import ScenarioPasses
 
@@ -131,7 +136,11 @@ def iterate_command(args) -> int:
             "scenario": scenario.source, "provenance": provenance})
 
     with folder_lock(out):
-        start, summary = _start(passes, pretest, settings, out)
+        try:
+            start, summary = _start(passes, pretest, settings, out)
+        except IterationStopped as stop:  # the pre-test: refused, or did not complete
+            print_error(str(stop))
+            return _exit_code(IterationRecord(stopped=str(stop), failed=True, stop=stop))
         record = iterate(passes, args.iterations, settings, on_pass=after_pass,
                          window=passes.correction_window, **start)
         figures = [] if not record.passes else [

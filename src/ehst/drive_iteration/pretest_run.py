@@ -20,13 +20,13 @@ from typing import NamedTuple
 import numpy as np
 
 from ..cosim.result import Outcome
-from ..errors import EhstError
 from ..runs.preparing import prepare_scenario
 from ..runs.record_check import record_check, refusal
 from ..runs.single import run_into
 from .drive_files import write_drive
 from .first_drive import inverse_corrected_target
 from .frf import FrfEstimate
+from .passes import IterationStopped
 from .pretest_frf import plot_frf, pretest_estimate, write_frf_csv
 from .pretest_signal import PretestSettings, pretest_drive
 from .targets import drive_base, pass_samples, target_of
@@ -35,8 +35,9 @@ from .targets import drive_base, pass_samples, target_of
 SUMMARY_BANDS_HZ = ((0.5, 10.0), (10.0, 20.0), (20.0, 40.0))
 
 
-class PretestError(ValueError, EhstError):
-    """A pre-test that cannot be played or failed (the message says why)."""
+class PretestStopped(IterationStopped):
+    """A pre-test that cannot be played (``outcome`` None) or did not complete: the iteration
+    stops before pass 1, as for a pass (the message says why)."""
 
 
 class Pretest(NamedTuple):
@@ -81,14 +82,15 @@ def run_pretest(passes, settings: PretestSettings, out: Path, progress_for=None)
                               settings.duration)
     line = _refusal_line(record_check(scenario), settings)
     if line is not None:
-        raise PretestError(line)
+        raise PretestStopped(line)
     system = prepare_scenario(scenario).system
     progress = (progress_for("pre-test", settings.duration)
                 if progress_for is not None else None)
     finished = run_into(system, folder, progress=progress)  # results.csv, run.json, metrics
     with finished.result as result:
         if result.outcome is not Outcome.COMPLETED:
-            raise PretestError(f"the pre-test did not complete: {finished.message()}")
+            raise PretestStopped(f"the pre-test: {finished.message()}", result.outcome,
+                                 result.stopped_by)
         played = np.column_stack([result.column(c) for c in passes.played_columns])
         achieved = np.column_stack([result.column(c) for c in passes.achieved_columns])
     frf = pretest_estimate(played, achieved, passes.dt)
