@@ -165,3 +165,23 @@ def test_export_ssp_handler_and_a_bad_scenario(tmp_path, capsys):
     err = capsys.readouterr().err.splitlines()
     assert err[0].startswith(f"ehst: error: {bad}: ")
     assert not (tmp_path / "x.ssp").exists()
+
+
+def test_info_takes_a_builtin_name_as_a_scenario_does(capsys):
+    # `fmu = "Sensor"` in a scenario names the built-in FMU: so does `ehst info Sensor` (and
+    # any case of it, as the scenario's lookup); the answer is the file's own
+    assert run(["info", "--json", str(builtin_fmu("Sensor"))]) == 0
+    by_file = json.loads(capsys.readouterr().out)
+    assert run(["info", "--json", "sensor"]) == 0
+    by_name = json.loads(capsys.readouterr().out)
+    assert by_name == by_file and by_name["model"] == "Sensor"
+    assert {"x_meas", "a_meas"} <= {p["name"] for p in by_name["ports"]}
+
+
+@pytest.mark.subprocess
+def test_an_unknown_builtin_name_is_one_line():
+    done = child("info", "Sensr")
+    assert done.returncode == 2 and done.stdout == ""
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ehst: error: unknown built-in FMU 'Sensr'")
+    assert "Sensor" in lines[0]  # the names it knows

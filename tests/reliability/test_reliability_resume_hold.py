@@ -24,6 +24,8 @@ import zipfile
 import pytest
 from reliability_kit import REPO, run_ehst, signal_after_checkpoint
 
+from ehst.cosim.checkpoint import FORMAT
+
 SCENARIO = REPO / "scenarios" / "faults" / "frozen_channel.toml"
 OPTIONS = ["--set", "interlocks.on_trip=hold", "--set", "simulation.stop_time=2.0"]
 EVERY = ["--checkpoint-every", "0.1"]
@@ -97,4 +99,4 @@ def test_a_checkpoint_of_an_older_format_is_refused_in_one_line(held, tmp_path):
     done = run_ehst("run", "--resume", str(old))
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and done.stderr.startswith("ehst: error: ")
-    assert "checkpoint of format 2" in done.stderr and "reads format 3 only" in done.stderr
+    assert "checkpoint of format 2" in done.stderr and f"reads format {FORMAT} only" in done.stderr
