@@ -14,7 +14,7 @@ from pathlib import Path
 
 from .files import file_sha256
 
-__all__ = ["LIBRARIES", "SCENARIO_TEXT_LIMIT", "run_provenance", "started_now"]
+__all__ = ["LIBRARIES", "SCENARIO_TEXT_LIMIT", "ehst_release", "run_provenance", "started_now"]
 
 #: the distributions whose versions are recorded
 LIBRARIES = ("numpy", "scipy", "fmpy", "pythonfmu", "matplotlib")
@@ -25,6 +25,15 @@ SCENARIO_TEXT_LIMIT = 256 * 1024
 def started_now() -> str:
     """The current time as ISO 8601 UTC to the second (``2026-12-21T18:07:00+00:00``)."""
     return datetime.now(timezone.utc).replace(microsecond=0).isoformat()
+
+
+def ehst_release() -> dict:
+    """``{"ehst_version": ..., "ehst_commit": ...}`` of the running ehst (the commit None
+    where it is not known: installed from a wheel, or no git)."""
+    from . import __version__
+
+    return {"ehst_version": __version__,
+            "ehst_commit": _git_commit(Path(__file__).resolve().parent)}
 
 
 def run_provenance(scenario_source: str, fmu_paths: dict[str, str], started_at: str) -> dict:
@@ -39,11 +48,8 @@ def run_provenance(scenario_source: str, fmu_paths: dict[str, str], started_at: 
     started_at : str
         ISO 8601 start time of the run (:func:`started_now`).
     """
-    from . import __version__
-
     return {
-        "ehst_version": __version__,
-        "ehst_commit": _git_commit(Path(__file__).resolve().parent),
+        **ehst_release(),
         "python": platform.python_version(),
         "platform": platform.platform(),
         "libraries": {name: _version(name) for name in LIBRARIES},
@@ -63,10 +69,13 @@ def _version(name: str) -> str | None:
 
 def _git_commit(folder: Path) -> str | None:
     """HEAD of the git checkout ehst is imported from (``+dirty`` with local changes), or
-    None where ehst is installed from a wheel or git is missing."""
+    None where ehst is installed from a wheel (also into a venv inside some other checkout:
+    its files are not tracked there) or git is missing."""
     if not any((parent / ".git").exists() for parent in (folder, *folder.parents)):
         return None
     try:
+        subprocess.run(["git", "-C", str(folder), "ls-files", "--error-unmatch", "--",
+                        Path(__file__).name], capture_output=True, timeout=10, check=True)
         head = subprocess.run(["git", "-C", str(folder), "rev-parse", "HEAD"],
                               capture_output=True, text=True, timeout=10, check=True)
         status = subprocess.run(["git", "-C", str(folder), "status", "--porcelain",

@@ -27,8 +27,9 @@ import threading
 from ..errors import EhstError
 from ..process import print_error, report_input_error
 from ..runs.single import RunInterrupted
-from . import compare, interop, iterate, report, run, sweep
+from . import compare, interop, iterate, report, run, scenarios, sweep
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, EXIT_USAGE, UsageError
+from .version import VersionAction
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERLOCK", "EXIT_OK", "EXIT_USAGE", "UsageError",
            "build_parser", "entry_point", "main"]
@@ -46,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     every subcommand sets ``args.handler(args) -> exit code``."""
     parser = _Parser(prog="ehst", description="FMI 2.0 co-simulation of a 6-DOF "
                      "electro-hydraulic shaking table")
+    parser.add_argument("--version", action=VersionAction)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     interop.register_build(sub)
     run.register(sub)
@@ -54,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.register(sub)
     iterate.register(sub)
     report.register(sub)
+    scenarios.register(sub)
     return parser
 
 

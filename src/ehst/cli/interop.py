@@ -14,6 +14,7 @@ from pathlib import Path
 from ..errors import EhstError
 from ..process import print_error, report_input_error
 from ..runs.loading import load_any
+from ..scenario.shipped import scenario_file
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 
 
@@ -42,14 +43,16 @@ def register(subparsers) -> None:
     from ..fmi.fmu_info import CONTRACTS
 
     export = subparsers.add_parser("export-ssp", help="write a scenario as an SSP 1.0 archive")
-    export.add_argument("scenario", type=Path, help="scenario TOML file (or .ssp/.ssd)")
+    export.add_argument("scenario", type=scenario_file,
+                        help="scenario TOML file (or .ssp/.ssd, or a shipped scenario's name)")
     export.add_argument("-o", "--output", type=Path, default=None,
                         help="archive to write (default <scenario name>.ssp)")
     add_export_overrides(export)
     export.set_defaults(handler=export_ssp_command)
     container = subparsers.add_parser("export-fmu", help="write a scenario as one FMU "
                                       "(an FMU container of its FMUs)")
-    container.add_argument("scenario", type=Path, help="scenario TOML file (or .ssp/.ssd)")
+    container.add_argument("scenario", type=scenario_file,
+                           help="scenario TOML file (or .ssp/.ssd, or a shipped scenario's name)")
     container.add_argument("-o", "--output", type=Path, default=None,
                            help="FMU to write (default <scenario name>.fmu)")
     container.add_argument("--expose", default="", metavar="COMP.PARAM,...",

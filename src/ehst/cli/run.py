@@ -16,6 +16,7 @@ from ..process import print_error
 from ..runs.preparing import PreparedRun
 from ..runs.preparing import prepare as prepare_run
 from ..runs.single import FinishedRun, run_into
+from ..scenario.shipped import scenario_file
 from .errors import EXIT_OK, UsageError, exit_code
 from .progress import run_progress
 from .report import add_report_option, report_after_run
@@ -25,7 +26,7 @@ CHECKPOINTS = "checkpoints"  # folder of --out holding the checkpoints and the r
 
 def add_scenario_options(parser: argparse.ArgumentParser, optional: bool = False) -> None:
     """SCENARIO, --out and --set (of ``run`` and ``compare``)."""
-    parser.add_argument("scenario", type=Path, nargs="?" if optional else None,
+    parser.add_argument("scenario", type=scenario_file, nargs="?" if optional else None,
                         help="scenario TOML file, or an SSP archive (.ssp) or system "
                         "description (.ssd)")
     parser.add_argument("--out", default=None, type=Path,

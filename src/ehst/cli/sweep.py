@@ -12,6 +12,7 @@ from pathlib import Path
 from ..errors import EhstError
 from ..folder_lock import folder_lock
 from ..process import print_error, report_input_error
+from ..scenario.shipped import scenario_file
 from ..sweep import sweep
 from .errors import EXIT_FAILED, EXIT_OK
 from .progress import ProgressBar, SweepProgress
@@ -24,7 +25,7 @@ def register(subparsers) -> argparse.ArgumentParser:
         description="Each run is a co-simulation in a Dask worker process. Writes "
                     "DIR/sweep.csv, DIR/sweep.json and DIR/runs/<key>/; re-running with the "
                     "same --out skips completed runs.")
-    parser.add_argument("scenario", type=Path, help="scenario TOML file")
+    parser.add_argument("scenario", type=scenario_file, help="scenario TOML file")
     parser.add_argument("--param", action="append", default=[], metavar="NAME.PARAM=V1,V2,...",
                         help="values of a parameter; the full grid of all --param is run")
     parser.add_argument("--swap", action="append", default=[], metavar="COMPONENT=FMU1,FMU2",

@@ -41,11 +41,11 @@ from pathlib import Path
 
 from ..errors import EhstError
 from ..files import write_reproducible_zip
+from ..shipped import MissingShippedFiles, reinstall_hint, shipped_folder
 from . import native
 from .exit_patch import SYMBOL, ExitPatchError, is_patched, patch_exit_reset
 
 SOURCE_ROOT = Path(__file__).resolve().parents[1]  # src/ehst
-FMU_SCRIPTS_DIR = SOURCE_ROOT.parents[1] / "fmus"
 VENDORED = ("errors.py", "physics", "control", "fmi/__init__.py", "fmi/slave.py", "fmi/ports.py",
             "fmi/description.py", "fmi/feedthrough.py", "fmi/units.py",
             "fmi/controller_slave.py")
@@ -86,12 +86,18 @@ def source_hash(script: Path | None = None) -> str:
 
 
 def fmu_scripts() -> dict[str, Path]:
-    """Model name (the EhstSlave subclass in the script) -> script path, for fmus/*.py."""
+    """Model name (the EhstSlave subclass in the script) -> script path, for the ``*.py`` of
+    ``fmus/`` (:func:`ehst.shipped.shipped_folder`: the installed package's copy or the
+    clone's); never empty: MissingShippedFiles saying where it looked and what to do."""
+    folder = shipped_folder("fmus", "FMU scripts")
     scripts = {}
-    for path in sorted(FMU_SCRIPTS_DIR.glob("*.py")):
+    for path in sorted(folder.glob("*.py")):
         match = _CLASS.search(path.read_text())
         if match:
             scripts[match.group(1)] = path
+    if not scripts:
+        raise MissingShippedFiles(f"no FMU scripts (a *.py with an EhstSlave subclass) in "
+                                  f"'{folder}': {reinstall_hint()}")
     return scripts
 
 
@@ -266,12 +272,8 @@ def _bytecode(entries: dict[str, bytes]) -> dict[str, bytes]:
 
 
 def build_all(out_dir: Path) -> list[Path]:
-    """Build every FMU under ``fmus/`` into ``out_dir``; return their paths."""
-    scripts = fmu_scripts()
-    if not scripts:
-        raise BuildError(f"no FMU scripts found in '{FMU_SCRIPTS_DIR}' (is ehst installed from "
-                         "its source tree with 'pip install -e .'?)")
-    return [build_fmu(path, out_dir) for path in scripts.values()]
+    """Build every FMU of :func:`fmu_scripts` into ``out_dir``; return their paths."""
+    return [build_fmu(path, out_dir) for path in fmu_scripts().values()]
 
 
 def cache_dir() -> Path:

@@ -5,7 +5,10 @@ A value names a file when it holds a path separator (``/`` or ``\\``), or, for a
 ``"random"``, ``"X,Y,Z"``), whatever files exist. A relative file name is relative to the
 folder of the scenario file (in the file and in ``--set`` values alike); ``--swap`` FMU
 paths, typed at a prompt, are relative to the current folder. Whether the file exists is
-checked by what reads it (the loader for an FMU, the FMU for its own data files).
+checked by what reads it (the loader for an FMU, the FMU for its own data files). A
+command's scenario argument is a file where one exists, else the name of a scenario ehst
+ships (:func:`ehst.scenario.shipped.scenario_file`), whose own file names resolve against
+where it is shipped.
 """
 
 from __future__ import annotations
