@@ -23,7 +23,8 @@ def shipped_files():
     for folder, patterns in SHIPPED.items():
         for pattern in patterns:
             for source in sorted((HERE / folder).glob(pattern)):
-                if source.is_file() and "__pycache__" not in source.parts:
+                if source.is_file() and not any(part.startswith((".", "__pycache__"))
+                                                for part in source.relative_to(HERE).parts):
                     yield source, source.relative_to(HERE)
 
 
