@@ -12,8 +12,9 @@ from setuptools import setup
 from setuptools.command.build_py import build_py
 
 HERE = Path(__file__).resolve().parent
-#: repository folder -> the files of it the package carries (globs, relative to the folder)
-SHIPPED = {"fmus": ("*.py",), "scenarios": ("*.toml", "faults/*.toml", "records/**/*")}
+#: repository folder -> the files of it the package carries (globs, relative to the folder;
+#: dotfiles and __pycache__ left out): the folders as they are
+SHIPPED = {"fmus": ("**/*",), "scenarios": ("**/*",)}
 #: where in the package they go (ehst.shipped.DATA_FOLDER)
 TARGET = Path("ehst", "data")
 
