@@ -1,6 +1,7 @@
 """What a run was made with, recorded in its ``run.json`` (``"provenance"``): the ehst
-version and git commit where known, each FMU's SHA-256, the versions of Python and of the
-libraries a run goes through, the command line, the start time and the scenario's text.
+version and git commit where known (a clone's, or the one a wheel was built from), each FMU's
+SHA-256, the versions of Python and of the libraries a run goes through, the command line, the
+start time and the scenario's text.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from importlib import metadata
 from pathlib import Path
 
 from .files import file_sha256
+from .shipped import built_from_commit
 
 __all__ = ["LIBRARIES", "SCENARIO_TEXT_LIMIT", "ehst_release", "run_provenance", "started_now"]
 
@@ -28,12 +30,12 @@ def started_now() -> str:
 
 
 def ehst_release() -> dict:
-    """``{"ehst_version": ..., "ehst_commit": ...}`` of the running ehst (the commit None
-    where it is not known: installed from a wheel, or no git)."""
+    """``{"ehst_version": ..., "ehst_commit": ...}`` of the running ehst: the commit of the git
+    checkout it runs from, else the one an installed package was built from, else None."""
     from . import __version__
 
-    return {"ehst_version": __version__,
-            "ehst_commit": _git_commit(Path(__file__).resolve().parent)}
+    commit = _git_commit(Path(__file__).resolve().parent) or built_from_commit()
+    return {"ehst_version": __version__, "ehst_commit": commit}
 
 
 def run_provenance(scenario_source: str, fmu_paths: dict[str, str], started_at: str) -> dict:

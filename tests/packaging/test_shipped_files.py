@@ -68,6 +68,15 @@ def test_missing_folders_are_one_line_naming_both_places_and_the_fix(installed_l
     assert "pip install" in message
 
 
+def test_a_built_package_tells_its_commit(installed_layout):
+    assert shipped.built_from_commit() is None  # a clone: git tells
+    (installed_layout / "data").mkdir()
+    (installed_layout / "data" / "COMMIT").write_text("\n")  # a build that knew none
+    assert shipped.built_from_commit() is None
+    (installed_layout / "data" / "COMMIT").write_text("9f6c1f8+dirty\n")
+    assert shipped.built_from_commit() == "9f6c1f8+dirty"
+
+
 def test_a_folder_without_scripts_is_no_empty_list(installed_layout):
     (installed_layout / "data" / "fmus").mkdir(parents=True)
     (installed_layout / "data" / "fmus" / "helper.py").write_text("x = 1\n")

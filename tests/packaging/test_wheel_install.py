@@ -26,10 +26,11 @@ import pytest
 from cli_kit import REPO, run_ehst
 
 import ehst
+from ehst.provenance import ehst_release
 
 pytestmark = [pytest.mark.slow, pytest.mark.subprocess]
 
-#: the wheel's size limit (issue 32): bytes
+#: the largest wheel we accept (bytes): it carries code, scripts, scenarios and records only
 WHEEL_LIMIT = 15 * 1024 * 1024
 SHIPPED_FILES = sorted(
     path.relative_to(REPO) for folder in ("fmus", "scenarios")
@@ -113,7 +114,8 @@ def test_the_wheel_holds_the_fmu_scripts_scenarios_and_records_byte_for_byte(dis
             member = f"ehst/data/{relative.as_posix()}"
             assert member in names, member
             assert wheel.read(member) == (REPO / relative).read_bytes(), member
-    shipped = {n for n in names if n.startswith("ehst/data/")}
+        assert wheel.read("ehst/data/COMMIT").decode().strip() == ehst_release()["ehst_commit"]
+    shipped = {n for n in names if n.startswith("ehst/data/")} - {"ehst/data/COMMIT"}
     assert len(shipped) == len(SHIPPED_FILES)  # nothing else (no dotfiles, no caches)
     assert {n.split("/")[0] for n in names} == {"ehst", f"ehst-{ehst.__version__}.dist-info"}
 
@@ -122,8 +124,10 @@ def test_the_sdist_holds_the_top_level_folders(dist):
     with tarfile.open(dist["sdist"]) as sdist:
         top = sdist.getnames()[0].split("/")[0]
         names = set(sdist.getnames())
+        commit = sdist.extractfile(f"{top}/COMMIT").read().decode().strip()
     for relative in SHIPPED_FILES:
         assert f"{top}/{relative.as_posix()}" in names, relative
+    assert commit == ehst_release()["ehst_commit"]
 
 
 def test_the_version_and_nothing_of_the_source_tree(user):
@@ -131,8 +135,10 @@ def test_the_version_and_nothing_of_the_source_tree(user):
     assert done.returncode == 0, done.stderr
     package = python_as_user(user, "import ehst, os; print(os.path.dirname(ehst.__file__))")
     assert Path(package.strip()).is_relative_to(user["venv"])
-    # the venv lies in another git checkout, which does not track ehst: no commit is claimed
-    assert done.stdout.startswith(f"ehst {ehst.__version__} from {package.strip()} (Python ")
+    # the commit the wheel was built from, not the one of the checkout the venv lies in
+    commit = ehst_release()["ehst_commit"]
+    assert commit and done.stdout.startswith(
+        f"ehst {ehst.__version__} (commit {commit}) from {package.strip()} (Python ")
     path = python_as_user(user, "import sys; print('\\n'.join(sys.path))").split()
     assert not [entry for entry in path if Path(entry).is_relative_to(REPO)]
 
