@@ -130,6 +130,8 @@ def test_a_name_means_a_file_first_then_a_shipped_scenario(tmp_path, monkeypatch
     assert scenario_file("paper_random") == REPO / "scenarios/paper_random.toml"
     assert scenario_file("paper_random.toml") == REPO / "scenarios/paper_random.toml"
     assert scenario_file("faults/stuck_valve") == REPO / "scenarios/faults/stuck_valve.toml"
+    Path("paper_random").mkdir()  # a run's output folder (--out paper_random) is no scenario
+    assert scenario_file("paper_random") == REPO / "scenarios/paper_random.toml"
     Path("paper_random.toml").write_text("# mine\n")
     assert scenario_file("paper_random.toml") == Path("paper_random.toml")  # the file wins
     assert scenario_file("missing.toml") == Path("missing.toml")  # the loader reports it

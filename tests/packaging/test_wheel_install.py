@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -60,7 +61,7 @@ def dist(tmp_path_factory) -> dict:
 
 
 @pytest.fixture(scope="module")
-def user(dist, tmp_path_factory) -> dict:
+def user(dist, tmp_path_factory):
     """The fresh venv with the wheel installed: its ``ehst``, ``python``, an environment with
     an empty FMU cache, an empty working folder."""
     root = tmp_path_factory.mktemp("user")
@@ -88,8 +89,9 @@ def user(dist, tmp_path_factory) -> dict:
     work = root / "work"
     work.mkdir()
     print("\n" + "\n".join(f"{name}: {seconds:.1f} s" for name, seconds in figures.items()))
-    return {"ehst": str(venv / "bin" / "ehst"), "python": str(venv / "bin" / "python"),
-            "env": env, "work": work, "cache": root / "fmu-cache", "venv": venv}
+    yield {"ehst": str(venv / "bin" / "ehst"), "python": str(venv / "bin" / "python"),
+           "env": env, "work": work, "cache": root / "fmu-cache", "venv": venv}
+    shutil.rmtree(venv)  # 0.6 GB of dependencies: not kept with pytest's last temporary folders
 
 
 def ehst_as_user(user, *args, timeout=600) -> subprocess.CompletedProcess:

@@ -53,10 +53,11 @@ def find_shipped(name: str) -> Path | None:
 def scenario_file(text: str) -> Path:
     """What a command's scenario argument ``text`` means (an argparse ``type``): the file
     ``text`` where one exists, else the shipped scenario of that name (``paper_random``,
-    ``faults/stuck_valve.toml``), else ``Path(text)`` for the loader to report; a bare name
-    (no folder, no suffix) that is neither is refused here, pointing at ``ehst scenarios``."""
+    ``faults/stuck_valve.toml``; also where a folder of that name exists, as ``--out
+    paper_random`` makes), else ``Path(text)`` for the loader to report; a bare name (no
+    folder, no suffix) that is neither is refused here, pointing at ``ehst scenarios``."""
     path = Path(text)
-    if path.exists():
+    if path.is_file():
         return path
     try:
         shipped = find_shipped(text)
