@@ -167,6 +167,8 @@ def paper_runs(user, tmp_path_factory) -> dict:
 def test_the_paper_run_equals_the_clones_to_the_bit(paper_runs, user):
     wheel = (paper_runs["wheel"] / "metrics.json").read_bytes()
     assert wheel == (paper_runs["clone"] / "metrics.json").read_bytes()
+    assert (paper_runs["wheel"] / "results.csv").read_bytes() == (
+        paper_runs["clone"] / "results.csv").read_bytes()
     assert json.loads(wheel)["pose_error"]["Z"]["rms"] > 0  # a run that tracked something
     scenario = json.loads((paper_runs["wheel"] / "run.json").read_text())["provenance"][
         "scenario"]
