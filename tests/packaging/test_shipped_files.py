@@ -188,6 +188,8 @@ def test_the_scenarios_command_lists_and_copies(ehst_cli, tmp_path):
     assert copied.code == 0 and copied.out.split() == [str(tmp_path / "faults/stuck_valve.toml")]
     refused = ehst_cli("scenarios", "copy", "nope", tmp_path)
     assert refused.code == 2 and len(refused.lines) == 1
+    nameless = ehst_cli("scenarios", "copy")
+    assert nameless.code == 2 and "(see 'ehst scenarios copy --help')" in nameless.err
 
 
 def test_version_line(monkeypatch):

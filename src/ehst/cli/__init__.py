@@ -37,7 +37,7 @@ __all__ = ["EXIT_FAILED", "EXIT_INTERLOCK", "EXIT_OK", "EXIT_USAGE", "UsageError
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit code 2, no usage dump
-        raise UsageError(f"{message} (see 'ehst {self.prog.split()[-1]} --help')"
+        raise UsageError(f"{message} (see 'ehst {self.prog.split(' ', 1)[-1]} --help')"
                          if " " in self.prog else f"{message} (see 'ehst --help')")
 
 
