@@ -85,6 +85,7 @@ def test_a_folder_without_scripts_is_no_empty_list(installed_layout):
 
 
 @pytest.mark.parametrize("command", [["build", "--out", "{tmp}/fm"], ["validate"],
+                                     ["info", "Sensor"],
                                      ["run", str(REPO / "scenarios/paper_random.toml"),
                                       "--out", "{tmp}/run"]])
 def test_commands_without_fmu_scripts_say_why_in_one_line(command, installed_layout, tmp_path,
