@@ -197,7 +197,7 @@ class _Run:
                                  resume=None if resume is None else (resume.rows,
                                                                      resume.csv_bytes))
         parts = self.participants(stop, progress)
-        stateful = [p for p in [self.recorder, self.hold] if isinstance(p, Stateful)]
+        stateful = [p for p in dict.fromkeys([*parts, self.hold]) if isinstance(p, Stateful)]
         try:
             initialize(self.system, self.instances, self.plan, sim.start_time, sim.stop_time,
                        self.messages)
