@@ -27,7 +27,7 @@ import threading
 from ..errors import EhstError
 from ..process import print_error, report_input_error
 from ..runs.single import RunInterrupted
-from . import compare, interop, iterate, report, run, scenarios, sweep
+from . import compare, identify, interop, iterate, report, run, scenarios, sweep
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, EXIT_USAGE, UsageError
 from .version import VersionAction
 
@@ -57,6 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     iterate.register(sub)
     report.register(sub)
     scenarios.register(sub)
+    identify.register(sub)
     return parser
 
 
