@@ -183,7 +183,7 @@ def layer_violations(src: Path = SRC, text: str | None = None) -> list[str]:
 def test_every_import_is_one_the_layer_table_allows():
     table = layer_table()
     assert list(table) == ["base", "physics", "control", "fmi", "scenario", "analysis", "cosim",
-                           "orchestration", "report", "cli"]
+                           "orchestration", "identify", "report", "cli"]
     assert layer_violations() == []
 
 
