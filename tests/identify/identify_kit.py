@@ -50,9 +50,11 @@ def _reading(true, name, rng):
 
 
 def recorded_test(params: PlantParameters, duration: float = 4.0, seed: int = 1,
-                  rms: float = 0.8e-3, gain: float = 0.1) -> dict[str, np.ndarray]:
+                  rms: float = 0.8e-3, gain: float = 0.02) -> dict[str, np.ndarray]:
     """{'time': (n,), 'i_valve', 'x_act', 'a_act', 'p_load', 'f_act': (n, 8)} readings of
-    the closed loop on the plant ``params``."""
+    the closed loop on the plant ``params``; ``gain`` (A/m) of the stroke loop: 0.02
+    closes it at about 13 rad/s for the nominal valve (a stiffer, faster plant rings at it
+    and needs less)."""
     model = PlantModel(params)
     n = int(round(duration / STEP)) + 1
     demand = stroke_demand(n, STEP, rms, seed)
