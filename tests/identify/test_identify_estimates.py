@@ -90,10 +90,10 @@ def test_identification_refines_within_tolerance_and_covers_nothing_false(plant_
     errors = _relative_errors(estimates, truth)
     assert {n: e for n, e in errors.items() if abs(e) > TOLERANCE[n]} == {}
     assert all(e["identified"] for e in result["parameters"].values())
-    # the fit reproduces the strokes to a few per cent of their motion (the median actuator:
-    # the soft plant's horizontal actuators move only a few um, inside the dead band, and
-    # their normalised error is of the order of 1 whatever the parameters)
-    assert np.median(result["fit_error"]["x_act"]) < 0.05
+    # the fit reproduces the vertical strokes to a few per cent of their motion (the soft
+    # plant's horizontal actuators move only a few um, mostly inside its 1.2 % dead band,
+    # and their normalised error is 0.3-0.9 whatever the parameters)
+    assert max(result["fit_error"]["x_act"][4:]) < 0.05
     for entry in result["parameters"].values():
         low, high = entry["interval95"]
         assert low < entry["estimate"] < high
