@@ -70,7 +70,7 @@ def test_closed_form_start_finds_each_plant(plant_record):
     # the start's Stribeck excess has only the slow passages of the velocity (|v| < v_s)
     # to show in and is the refinement's to find: 30 % for the start (measured: 4-22 %)
     tolerance = {**TOLERANCE, "stribeck_friction": 0.30}
-    assert {n: e for n, e in errors.items() if abs(e) > tolerance[n]} == {}
+    assert {n: e for n, e in errors.items() if not abs(e) <= tolerance[n]} == {}
 
 
 def test_closed_form_with_load_cells_finds_the_mass(plant_record):
@@ -88,7 +88,7 @@ def test_identification_refines_within_tolerance_and_covers_nothing_false(plant_
     result = identify(test, PlantParameters(), DEFAULT_PARAMETERS)
     estimates = {n: e["estimate"] for n, e in result["parameters"].items()}
     errors = _relative_errors(estimates, truth)
-    assert {n: e for n, e in errors.items() if abs(e) > TOLERANCE[n]} == {}
+    assert {n: e for n, e in errors.items() if not abs(e) <= TOLERANCE[n]} == {}
     assert all(e["identified"] for e in result["parameters"].values())
     # the fit reproduces the vertical strokes to a few per cent of their motion (the soft
     # plant's horizontal actuators move only a few um, mostly inside its 1.2 % dead band,
