@@ -1,11 +1,14 @@
 """Estimates from recorded tests of plants with known, non-default parameters.
 
-Tolerances (relative): bulk modulus (as V/beta) and flow gain 5 %, payload mass 3 %,
-friction 15 %, leakage and dead band 10 %: the issue's aims. They are loose against what the
-method reaches on these records (measured: 0.2 % on V/beta, flow gain, leakage, dead band
-and mass; friction within 5 %), because the record is 4 s and the friction has only the
-zero crossings of the velocity to show in; a wrong sign, a dropped term or a unit slip
-in the fit moves an estimate by far more (the mutations in docs/identification.md).
+Tolerances (relative). The closed-form start: bulk modulus (as V/beta) and flow gain 5 %,
+payload mass 3 %, friction 15 % (Stribeck 30 %), leakage and dead band 10 %: the issue's
+aims (measured on these records: 0.5 % on V/beta and mass, 2 % on the flow gain, 5 % on the
+dead band, friction 1-14 %, Stribeck 4-22 %). The refined estimates: 1 % on the hydraulic
+parameters and the mass, 10 % on friction, about three times the worst error measured on
+the three plants (0.26 % and 4 %): tight enough that a record whose current is one sample
+out of step with the readings fails (measured: V/beta -1.7 %, Coulomb +5 %). A wrong sign,
+a dropped term or a unit slip in the fit moves an estimate by far more (the mutations in
+docs/identification.md).
 """
 
 from __future__ import annotations
@@ -40,6 +43,9 @@ GAINS = {"lab": 0.02, "stiff": 0.01, "soft": 0.02}
 TOLERANCE = {"bulk_modulus": 0.05, "rated_flow": 0.05, "payload_mass": 0.03,
              "viscous_damping": 0.15, "coulomb_friction": 0.15, "stribeck_friction": 0.15,
              "leakage_coefficient": 0.10, "dead_zone": 0.10}
+#: the refined estimates' tolerances (the module docstring gives the reasons)
+REFINED = {name: (0.10 if "friction" in name or name == "viscous_damping" else 0.01)
+           for name in TOLERANCE}
 STEP = 5e-4
 
 
@@ -81,22 +87,25 @@ def test_closed_form_with_load_cells_finds_the_mass(plant_record):
     assert motion["payload_mass"] == pytest.approx(truth.payload_mass, rel=0.03)
 
 
-def test_identification_refines_within_tolerance_and_covers_nothing_false(plant_record):
+def test_identification_refines_the_start_within_tolerance(plant_record):
     truth, record = plant_record
     test = RecordedTest("lab", record["time"], {k: record[k] for k in
                                                 ("i_valve", "x_act", "a_act", "p_load")})
     result = identify(test, PlantParameters(), DEFAULT_PARAMETERS)
     estimates = {n: e["estimate"] for n, e in result["parameters"].items()}
     errors = _relative_errors(estimates, truth)
-    assert {n: e for n, e in errors.items() if not abs(e) <= TOLERANCE[n]} == {}
+    assert {n: e for n, e in errors.items() if not abs(e) <= REFINED[n]} == {}
     assert all(e["identified"] for e in result["parameters"].values())
     # the fit reproduces the vertical strokes to a few per cent of their motion (the soft
     # plant's horizontal actuators move only a few um, mostly inside its 1.2 % dead band,
     # and their normalised error is 0.3-0.9 whatever the parameters)
     assert max(result["fit_error"]["x_act"][4:]) < 0.05
+    # every interval is finite and narrower than +-25 % (measured: at most +-14 %, the stiff
+    # plant's Stribeck excess); they do not always cover the truth (the stiff plant's
+    # viscous damping: -4 % against +-1.8 %): docs/identification.md
     for entry in result["parameters"].values():
         low, high = entry["interval95"]
-        assert low < entry["estimate"] < high
+        assert 0.0 < high - low < 0.5 * entry["estimate"]
 
 
 def test_strokes_and_currents_only_leave_the_force_parameters_unidentified():
