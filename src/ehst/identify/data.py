@@ -5,7 +5,8 @@ Columns: ``time`` (s) and per actuator k = 1..8 ``i_valve[k]`` (A, required), op
 ``f_act[k]`` (N). A column may carry a component prefix (``plant.x_act[1]``), so an
 ``ehst run`` results.csv that records those ports is a recorded test; a column map
 (``x_act=sensor.x_meas``) names a lab's own columns: ``SIGNAL=NAME`` reads ``NAME[k]`` (or
-``NAME`` with ``{k}`` replaced by k) for SIGNAL's actuator k.
+``NAME`` with ``{k}`` replaced by k) for SIGNAL's actuator k, and a record without those
+columns is read by the standard names (so one map serves a test and its validation record).
 """
 
 from __future__ import annotations
@@ -106,6 +107,8 @@ def _signal_columns(where: dict, signal: str, mapped: str | None, path: Path):
     """Column indices (8,) of ``signal`` or None if absent; DataError if only partly there."""
     names = [_column_name(signal, mapped, k) for k in range(1, ACTUATOR_COUNT + 1)]
     found = [_find(where, name, exact=mapped is not None) for name in names]
+    if mapped is not None and all(i is None for i in found):  # the standard names, then
+        return _signal_columns(where, signal, None, path)
     if all(i is None for i in found):
         if signal in REQUIRED:
             raise DataError(f"{path}: no column {names[0]} (expected {signal}[1..8] in "

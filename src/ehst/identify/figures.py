@@ -39,7 +39,7 @@ def fit_figure(path: Path, test: RecordedTest, identified: PlantParameters,
             for w, start in enumerate(shown):
                 span = slice(start, start + windows.length)
                 t, rec = test.time[span], test.signals[name][span, k]
-                ax.plot(t, rec * factor, color="0.3", lw=1.0,
+                ax.plot(t, rec * factor, color="0.75", lw=3.0,
                         label="recorded" if w == 0 else None)
                 for label, style in (("identified", "C0"), ("initial", "C3--")):
                     sim = rec + models[label][w, :, j, k] * windows.scales[name]

@@ -124,6 +124,9 @@ def fit_errors(test: RecordedTest, residuals: np.ndarray, signals) -> dict[str, 
 def prediction_errors(test: RecordedTest, params: PlantParameters) -> dict[str, float]:
     """Per signal, the normalised error (as :func:`fit_errors`, mean over the actuators)
     of ``params``' model predicting the windows of ``test``."""
+    if not test.has("x_act"):
+        raise DataError(f"{test.source}: no stroke columns x_act[1..8]: a validation record "
+                        "needs the strokes (to start each window from)")
     windows = window_data(test, params)
     residuals = window_residuals(params, test, windows)
     return {name: float(np.mean(errors))
