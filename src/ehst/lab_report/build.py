@@ -1,5 +1,5 @@
 """From an output folder to a :class:`~.model.LabReport`: the checks, the tables and the
-figures of a run, a comparison, a sweep or an iteration."""
+figures of a run, a comparison, a sweep, an iteration or an identification."""
 
 from __future__ import annotations
 
@@ -9,13 +9,20 @@ from pathlib import Path
 from .analysis import paper_tables
 from .checks import iteration_checks, run_checks, sweep_checks
 from .figures import folder_figures, spectrum_svgs
+from .identification_tables import (
+    fit_error_table,
+    identification_checks,
+    identification_notes,
+    parameter_table,
+    validation_table,
+)
 from .model import HtmlTable, LabReport, NotAnOutputFolder, ScenarioText
 from .reading import OutputFolder, RunFiles, read_folder
 from .run_sections import run_events, run_provenance, scenario_text
 from .study_tables import iteration_table, sweep_provenance, sweep_table
 
 TITLES = {"run": "Run", "comparison": "Controller comparison", "sweep": "Parameter sweep",
-          "iteration": "Drive iteration"}
+          "iteration": "Drive iteration", "identification": "Identification"}
 
 
 def build_report(path: Path) -> LabReport:
@@ -44,6 +51,11 @@ def _build(folder: OutputFolder) -> LabReport:
     if folder.kind == "iteration":
         checks += iteration_checks(folder.record)
         tables.insert(0, iteration_table(folder.record))
+    if folder.kind == "identification":
+        checks += identification_checks(folder.record)
+        tables += [parameter_table(folder.record), fit_error_table(folder.record)]
+        tables += [t for t in [validation_table(folder.record)] if t is not None]
+        notes += identification_notes(folder.record)
     spectra = _spectra(scored)
     figures = folder_figures(folder.path, skip_spectra=bool(spectra))
     if not figures and runs:
@@ -57,8 +69,8 @@ def _build(folder: OutputFolder) -> LabReport:
                                                      None)))
     events = [event for run in runs for event in run_events(run)]
     return LabReport(folder.kind, f"{TITLES[folder.kind]}: {_scenario_name(folder)}",
-                     str(folder.path), checks, _scenarios(runs), tables, spectra, figures,
-                     events, provenance, notes)
+                     str(folder.path), checks, _scenarios(runs) + _identified(folder), tables,
+                     spectra, figures, events, provenance, notes)
 
 
 def _scored_metrics(folder: OutputFolder) -> dict[str, dict]:
@@ -79,6 +91,15 @@ def _spectra(scored: dict[str, dict]) -> list:
     settings = next(m for m in scored.values()
                     if m.get("response_spectrum"))["settings"]["response_spectrum"]
     return spectrum_svgs(with_spectra, settings["band_pct"], settings["damping"])
+
+
+def _identified(folder: OutputFolder) -> list[ScenarioText]:
+    """An identification's scenario.toml (the input with the estimates), if there is one."""
+    path = folder.path / "scenario.toml"
+    if folder.kind != "identification" or not path.is_file():
+        return []
+    return [ScenarioText(str(path), path.read_text(encoding="utf-8"),
+                         "the identified scenario written by ehst identify", [], [])]
 
 
 def _scenarios(runs) -> list[ScenarioText]:

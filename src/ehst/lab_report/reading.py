@@ -1,5 +1,6 @@
-"""Reading an output folder of ``ehst run``, ``compare``, ``sweep`` or ``iterate``: which
-kind it is and its JSON files, checked enough that the report can rely on them."""
+"""Reading an output folder of ``ehst run``, ``compare``, ``sweep``, ``iterate`` or
+``identify``: which kind it is and its JSON files, checked enough that the report can rely
+on them."""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ from pathlib import Path
 from .model import NotAnOutputFolder
 
 #: the file that marks each kind of output folder, most specific first
-MARKERS = (("iteration", "iteration.json"), ("sweep", "sweep.json"),
-           ("comparison", "comparison.json"), ("run", "run.json"))
+MARKERS = (("identification", "identification.json"), ("iteration", "iteration.json"),
+           ("sweep", "sweep.json"), ("comparison", "comparison.json"), ("run", "run.json"))
 
 
 _JSON_NAMES = {dict: "object", list: "array", str: "string", int: "number", float: "number",
@@ -49,7 +50,8 @@ def read_folder(path: Path) -> OutputFolder:
     kind = next((kind for kind, name in MARKERS if (path / name).is_file()), None)
     if kind is None:
         raise NotAnOutputFolder(f"{path}: not an ehst output folder (no run.json, "
-                                "comparison.json, sweep.json or iteration.json in it)")
+                                "comparison.json, sweep.json, iteration.json or "
+                                "identification.json in it)")
     record = None if kind == "run" else read_json(path / dict(MARKERS)[kind], dict)
     if kind == "comparison":
         runs = _comparison_runs(path, record)
