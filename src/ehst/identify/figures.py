@@ -23,9 +23,12 @@ def fit_figure(path: Path, test: RecordedTest, identified: PlantParameters,
                initial: PlantParameters) -> Path:
     """Write ``path``: per fitted signal and shown actuator, recorded vs the two models."""
     windows = window_data(test, identified)
-    shown = windows.starts[:SHOWN_WINDOWS]
-    windows = type(windows)(shown, windows.length, windows.pose, windows.pose_rate,
-                            windows.pressure, windows.scales)
+    first = slice(0, SHOWN_WINDOWS)
+    shown = windows.starts[first]
+    windows = type(windows)(shown, windows.length, windows.pose[first],
+                            windows.pose_rate[first],
+                            None if windows.pressure is None else windows.pressure[first],
+                            windows.scales)
     models = {"identified": window_residuals(identified, test, windows),
               "initial": window_residuals(initial, test, windows)}
     names = list(windows.scales)

@@ -14,6 +14,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..physics.geometry import (
+    KinematicsError,
+    actuator_geometry,
+    forward_kinematics,
+    stroke_jacobian,
+)
 from ..physics.parameters import ParameterError, PlantParameters
 from ..physics.plant import PlantModel
 from ..physics.trajectory import simulate_outputs
@@ -38,9 +44,9 @@ class WindowData:
 
     starts: np.ndarray  # sample index of each window's start
     length: int  # samples a window compares (its steps + 1)
-    pose: np.ndarray  # (n, 6) from the strokes
-    pose_rate: np.ndarray  # (n, 6)
-    pressure: np.ndarray | None  # (n, 8) smoothed readings (None: not recorded)
+    pose: np.ndarray  # (windows, 6) at each start, exact forward kinematics of the strokes
+    pose_rate: np.ndarray  # (windows, 6) at each start
+    pressure: np.ndarray | None  # (windows, 8) smoothed readings (None: not recorded)
     scales: dict  # signal -> RMS of its variation (the residuals' unit)
 
 
@@ -55,14 +61,29 @@ def window_data(test: RecordedTest, params: PlantParameters) -> WindowData:
     else:
         count = min(MAX_WINDOWS, (last - first) // (length - 1) + 1)
         starts = np.linspace(first, last, count).round().astype(int)
-    strokes = smoothed(test.signals["x_act"])
-    lever = params.rotation_scale
-    pressure = smoothed(test.signals["p_load"]) if test.has("p_load") else None
+    pose, pose_rate = start_poses(test, params, starts)
+    pressure = smoothed(test.signals["p_load"])[starts] if test.has("p_load") else None
     scales = {name: float(np.std(test.signals[name] - test.signals[name].mean(axis=0)))
               for name in FITTED if test.has(name)}
-    return WindowData(starts, length, pose_from_strokes(strokes, lever),
-                      pose_from_strokes(derivative(test.signals["x_act"], step), lever),
-                      pressure, scales)
+    return WindowData(starts, length, pose, pose_rate, pressure, scales)
+
+
+def start_poses(test: RecordedTest, params: PlantParameters, starts):
+    """(pose, pose rate) (len(starts), 6) at the samples ``starts``: the exact forward
+    kinematics of the smoothed strokes (a 45 mm stroke moves the others by about 1 mm from
+    what the small-angle map says) and the exact Jacobian's least squares of their rates."""
+    geometry = actuator_geometry(params)
+    strokes = smoothed(test.signals["x_act"])[starts]
+    rates = derivative(test.signals["x_act"], test.step)[starts]
+    poses, pose_rates = np.empty((len(starts), 6)), np.empty((len(starts), 6))
+    for w, (stroke, rate) in enumerate(zip(strokes, rates, strict=True)):
+        try:
+            poses[w] = forward_kinematics(stroke, geometry)
+        except KinematicsError:  # strokes no pose explains (a broken channel): least squares
+            poses[w] = pose_from_strokes(stroke[None], params.rotation_scale)[0]
+        pose_rates[w] = np.linalg.lstsq(stroke_jacobian(poses[w], geometry), rate,
+                                        rcond=None)[0]
+    return poses, pose_rates
 
 
 def window_residuals(params: PlantParameters, test: RecordedTest, windows: WindowData):
@@ -77,8 +98,8 @@ def window_residuals(params: PlantParameters, test: RecordedTest, windows: Windo
     for w, start in enumerate(windows.starts):
         stop = start + windows.length
         x0 = np.concatenate([spool[start], spool_rate[start],
-                             windows.pressure[start] if windows.pressure is not None
-                             else static, windows.pose[start], windows.pose_rate[start]])
+                             windows.pressure[w] if windows.pressure is not None
+                             else static, windows.pose[w], windows.pose_rate[w]])
         sim = simulate_outputs(model, x0, current[start:stop - 1], test.step)
         for j, name in enumerate(names):
             out[w, :, j] = ((getattr(sim, name) - test.signals[name][start:stop])
