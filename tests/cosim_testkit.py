@@ -7,13 +7,12 @@ own override code before the file is written.
 
 from __future__ import annotations
 
-import json
-import re
 import sys
 import textwrap
 from pathlib import Path
 
 from ehst.fmi.build import build_fmu
+from ehst.scenario.toml_text import toml_text
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -70,53 +69,6 @@ def scenario_text(template: str, fmus: dict[str, Path], overrides=(), swaps=()) 
     if problems:
         raise ValueError(f"{template}: {problems}")
     return toml_text(raw)
-
-
-_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
-
-
-def _key(name: str) -> str:
-    return name if _BARE_KEY.match(name) else json.dumps(name)
-
-
-def _value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        if value != value:
-            return "nan"
-        if value in (float("inf"), float("-inf")):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, (int, str)):
-        return json.dumps(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + " }"
-    raise TypeError(f"no TOML for {value!r}")
-
-
-def _is_table_array(value) -> bool:
-    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
-
-
-def toml_text(raw: dict, prefix: str = "") -> str:
-    """``raw`` (as from ``tomllib``) as TOML: keys first, then tables, then arrays of tables;
-    a component's ``parameters`` stay one inline table."""
-    lines = []
-    for key, value in raw.items():
-        if not (isinstance(value, dict) and key != "parameters") and not _is_table_array(value):
-            lines.append(f"{_key(key)} = {_value(value)}")
-    text = "\n".join(lines) + ("\n" if lines else "")
-    for key, value in raw.items():
-        name = f"{prefix}{_key(key)}"
-        if isinstance(value, dict) and key != "parameters":
-            text += f"[{name}]\n" + toml_text(value, name + ".")
-        elif _is_table_array(value):
-            for item in value:
-                text += f"[[{name}]]\n" + toml_text(item, name + ".")
-    return text
 
 
 #: a counter feeding a gain, recording the gain's output: the smallest valid scenario (the
