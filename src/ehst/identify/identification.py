@@ -85,6 +85,11 @@ def identify(test: RecordedTest, initial: PlantParameters, names) -> dict:
             if wide:
                 entry["note"] = ("not identified: the data leave it undetermined (95 % "
                                  f"interval {low:.4g} .. {high:.4g} {unit_of(name)})")
+        if spread is not None and name in fitted:
+            partners = [b if a == name else a for a, b, _ in spread.correlated_pairs()
+                        if name in (a, b)]
+            if partners:
+                entry["not_separated_from"] = partners
         parameters[name] = entry
     return {"record": test.source, "samples": int(test.time.size), "step": test.step,
             "signals": sorted(test.signals), "parameters": parameters,
