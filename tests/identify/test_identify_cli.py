@@ -65,6 +65,16 @@ def test_bad_data_one_line_exit_2_folder_left_empty(case, record, tmp_path, ehst
     assert out.is_dir() and list(out.iterdir()) == []
 
 
+def test_two_components_recording_a_signal_is_ambiguous(record, tmp_path, ehst_cli):
+    data = {"time": record["time"], "plant.i_valve": record["i_valve"],
+            "plant.x_act": record["x_act"], "truth.x_act": record["x_act"]}
+    path = write_csv(tmp_path / "two.csv", data,
+                     signals=("plant.i_valve", "plant.x_act", "truth.x_act"))
+    done = ehst_cli("identify", path, "--scenario", REPO_SCENARIO, "--out", tmp_path / "o")
+    assert done.code == 2
+    assert "2 columns could be x_act[1] (plant.x_act[1], truth.x_act[1])" in done.lines[0]
+
+
 def test_unknown_parameter_and_bad_column_map(record, tmp_path, ehst_cli):
     path = write_csv(tmp_path / "r.csv", record)
     done = ehst_cli("identify", path, "--scenario", REPO_SCENARIO, "--out", tmp_path / "o",

@@ -106,7 +106,7 @@ def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
 def _signal_columns(where: dict, signal: str, mapped: str | None, path: Path):
     """Column indices (8,) of ``signal`` or None if absent; DataError if only partly there."""
     names = [_column_name(signal, mapped, k) for k in range(1, ACTUATOR_COUNT + 1)]
-    found = [_find(where, name, exact=mapped is not None) for name in names]
+    found = [_find(where, name, exact=mapped is not None, path=path) for name in names]
     if mapped is not None and all(i is None for i in found):  # the standard names, then
         return _signal_columns(where, signal, None, path)
     if all(i is None for i in found):
@@ -128,13 +128,17 @@ def _column_name(signal: str, mapped: str | None, k: int) -> str:
     return mapped.replace("{k}", str(k)) if "{k}" in mapped else f"{mapped}[{k}]"
 
 
-def _find(where: dict, name: str, exact: bool):
+def _find(where: dict, name: str, exact: bool, path: Path):
     if name in where:
         return where[name]
     if exact:
         return None
-    hits = [i for column, i in where.items() if column.endswith("." + name)]
-    return hits[0] if len(hits) == 1 else None
+    hits = [column for column in where if column.endswith("." + name)]
+    if len(hits) > 1:
+        raise DataError(f"{path}: {len(hits)} columns could be {name} ({', '.join(hits)}): "
+                        f"expected one; name it with --columns {name.split('[')[0]}=COMPONENT."
+                        f"{name.split('[')[0]}")
+    return where[hits[0]] if hits else None
 
 
 def check_recorded(path, time: np.ndarray, signals: dict) -> None:
