@@ -2,11 +2,12 @@
 
 Tolerances (relative). The closed-form start: bulk modulus (as V/beta) and flow gain 5 %,
 payload mass 3 %, friction 15 % (Stribeck 30 %), leakage and dead band 10 %: the issue's
-aims (measured on these records: 0.5 % on V/beta and mass, 2 % on the flow gain, 5 % on the
-dead band, friction 1-14 %, Stribeck 4-22 %). The refined estimates: 1 % on the hydraulic
-parameters and the mass, 10 % on friction, about three times the worst error measured on
-the three plants (0.26 % and 4 %): tight enough that a record whose current is one sample
-out of step with the readings fails (measured: V/beta -1.7 %, Coulomb +5 %). A wrong sign,
+aims (measured on these records: 0.2 % on V/beta and mass, 1.8 % on the flow gain, 2.4 %
+on the dead band, friction 0.1-12 %, Stribeck 3-22 %). The refined estimates: 1 % on the hydraulic
+parameters and the mass, 10 % on friction, against worst errors measured on the three
+plants of 0.09 % and 2.7 % (benchmarks/identify_accuracy.py), the friction's margin for the
+seeds' scatter: tight enough that a record whose current is one sample out of step with the
+readings fails (measured: V/beta -1.7 %, Coulomb +5 %). A wrong sign,
 a dropped term or a unit slip in the fit moves an estimate by far more (the mutations in
 docs/identification.md).
 """
@@ -74,7 +75,7 @@ def test_closed_form_start_finds_each_plant(plant_record):
     truth, record = plant_record
     errors = _relative_errors(_closed_form(record), truth)
     # the start's Stribeck excess has only the slow passages of the velocity (|v| < v_s)
-    # to show in and is the refinement's to find: 30 % for the start (measured: 4-22 %)
+    # to show in and is the refinement's to find: 30 % for the start (measured: 3-22 %)
     tolerance = {**TOLERANCE, "stribeck_friction": 0.30}
     assert {n: e for n, e in errors.items() if not abs(e) <= tolerance[n]} == {}
 
@@ -102,7 +103,7 @@ def test_identification_refines_the_start_within_tolerance(plant_record):
     assert max(result["fit_error"]["x_act"][4:]) < 0.05
     # every interval is finite and narrower than +-25 % (measured: at most +-14 %, the stiff
     # plant's Stribeck excess); they do not always cover the truth (the stiff plant's
-    # viscous damping: -4 % against +-1.8 %): docs/identification.md
+    # viscous damping: -2.7 % against +-2.0 %): docs/identification.md
     for entry in result["parameters"].values():
         low, high = entry["interval95"]
         assert 0.0 < high - low < 0.5 * entry["estimate"]
