@@ -1,7 +1,8 @@
 """The workflow end to end through the CLI: ``ehst run`` of a lab's random test on an
 off-nominal table (scenarios/lab_identify.toml: the Sensor's noise and quantisation, AISMC
-with latency), ``ehst identify`` from the paper's table, ``--validate`` on a held-out El
-Centro run of the same table."""
+with latency), ``ehst identify`` from the paper's table (scenarios/elcentro.toml's plant),
+``--validate`` on a held-out El Centro run of the same table, ``ehst iterate`` of El Centro
+on the identified scenario."""
 
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ def test_record_identify_validate(tmp_path, ehst_cli):
                     subprocess=True, timeout=600)
     assert done.code == 0, done.err
     done = ehst_cli("identify", lab / "results.csv", "--scenario",
-                    "scenarios/paper_random.toml", "--columns",
+                    "scenarios/elcentro.toml", "--columns",
                     "x_act=sensor.x_meas,a_act=sensor.a_meas", "--validate",
                     held_out / "results.csv", "--out", out)
     assert done.code == 0, done.err
@@ -46,7 +47,9 @@ def test_record_identify_validate(tmp_path, ehst_cli):
     validation = result["validation"]
     for signal in ("x_act", "p_load", "a_act"):
         assert validation["identified"][signal] <= validation["initial"][signal] / 3.0
-    # the identified scenario runs
-    done = ehst_cli("run", out / "scenario.toml", "--out", tmp_path / "rerun",
-                    "--set", "simulation.stop_time=0.2", subprocess=True, timeout=600)
+    # the identified scenario is El Centro's on the identified table: iterate rehearses it
+    done = ehst_cli("iterate", out / "scenario.toml", "--iterations", "1", "--out",
+                    tmp_path / "rehearsal", "--set", "simulation.stop_time=2.0",
+                    "--set", "reference.duration=2.0", subprocess=True, timeout=600)
     assert done.code == 0, done.err
+    assert json.loads((tmp_path / "rehearsal" / "iteration.json").read_text())["iterations"]
