@@ -121,9 +121,28 @@ def test_strokes_and_currents_only_leave_the_force_parameters_unidentified():
     for name in unidentified:
         entry = result["parameters"][name]
         assert entry["estimate"] is None and "p_load" in entry["note"]
-    # the flow gain shows in the strokes alone (biased by the unidentified rest: 15 %)
+    # the flow gain shows in the strokes alone, the windows started from the pressures the
+    # motion needs with the initial (unidentified) mass: 5 %, the aim (measured: 0.7-1 %)
     assert result["parameters"]["rated_flow"]["estimate"] == pytest.approx(
-        truth.rated_flow, rel=0.15)
+        truth.rated_flow, rel=0.05)
+
+
+def test_load_cells_without_pressure_give_the_mass_from_the_force_balance():
+    truth = PlantParameters(**PLANTS["soft"])
+    record = recorded_test(truth, duration=2.0, seed=5)
+    test = RecordedTest("cells", record["time"], {k: record[k] for k in
+                                                  ("i_valve", "x_act", "a_act", "f_act")})
+    result = identify(test, PlantParameters(), DEFAULT_PARAMETERS)
+    mass = result["parameters"]["payload_mass"]
+    # 3 %, the aim (measured: 0.01 %); its interval is the closed form's own
+    assert mass["identified"] and mass["estimate"] == pytest.approx(truth.payload_mass,
+                                                                    rel=0.03)
+    low, high = mass["interval95"]
+    assert 0.0 < high - low < 0.02 * mass["estimate"]
+    assert "load cells" in mass["note"]
+    assert not result["parameters"]["bulk_modulus"]["identified"]
+    assert result["parameters"]["rated_flow"]["estimate"] == pytest.approx(
+        truth.rated_flow, rel=0.05)
 
 
 def test_velocity_derivative_is_exact_on_a_cubic():

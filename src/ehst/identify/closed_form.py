@@ -25,9 +25,12 @@ from ..physics.orifice import signed_sqrt_laminar
 from ..physics.parameters import PlantParameters
 from ..physics.rigid_body import mass_matrix, static_gravity_force
 from .signals import smoothed, spool_response
+from .uncertainty import uncertainty
 
 #: samples dropped at each end (the derivative filters' edges, the valve filter's start)
 EDGE = 40
+#: samples per cluster of the load-cell mass fit's interval (0.1 s at 0.5 ms, as the windows)
+CLUSTER_SAMPLES = 200
 #: dead bands tried by the flow fit, fraction of rated current (Brent refines the best)
 DEAD_ZONE_GRID = np.linspace(0.0, 0.04, 17)
 
@@ -103,11 +106,7 @@ def motion_fit(pose_acc, velocity, pressure, force, params: PlantParameters) -> 
     acc, vel = pose_acc[cut], velocity[cut]
     friction = _friction_columns(vel, params)
     if force is not None:
-        driving = force[cut] @ jac  # J0^T f: friction excluded
-        mass_target = (driving - acc @ m0.T + qg0).ravel()
-        mass_reg = (acc @ mu.T - gu).ravel()[:, None]
-        mass = float(np.linalg.lstsq(mass_reg, mass_target, rcond=None)[0][0])
-        estimates = {"payload_mass": mass}
+        estimates = {"payload_mass": load_cell_mass(pose_acc, force, params)[0]}
         if pressure is not None:
             reg = np.stack([c.ravel() for c in friction], axis=1)
             target = (params.area * pressure[cut] - force[cut]).ravel()
@@ -118,6 +117,25 @@ def motion_fit(pose_acc, velocity, pressure, force, params: PlantParameters) -> 
     reg = np.stack([(acc @ mu.T - gu).ravel()] + [(c @ jac).ravel() for c in friction], axis=1)
     theta = np.linalg.lstsq(reg, target, rcond=None)[0]
     return {"payload_mass": float(theta[0]), **_friction_dict(theta[1:])}
+
+
+def load_cell_mass(pose_acc, force, params: PlantParameters) -> tuple[float, float, float]:
+    """(payload mass, low, high) kg, the 95 % interval from the cluster-robust covariance
+    with blocks of CLUSTER_SAMPLES samples as clusters: J0^T f_act = M q'' - Q_g with the
+    load cells' forces (friction excluded), pose_acc (n, 6), force (n, 8)."""
+    jac = decomposition_matrix(params.rotation_scale)
+    m0, mu, qg0, gu = _mass_terms(params)
+    cut = slice(EDGE, -EDGE)
+    acc = pose_acc[cut]
+    blocks = acc.shape[0] // CLUSTER_SAMPLES
+    keep = slice(0, blocks * CLUSTER_SAMPLES)
+    target = (force[cut] @ jac - acc @ m0.T + qg0)[keep].ravel()
+    reg = (acc @ mu.T - gu)[keep].ravel()[:, None]
+    mass = float(np.linalg.lstsq(reg, target, rcond=None)[0][0])
+    residuals = (reg[:, 0] * mass - target).reshape(max(blocks, 1), -1)
+    spread = uncertainty(["payload_mass"], reg, residuals)
+    low, high = spread.interval95("payload_mass", mass)
+    return mass, low, high
 
 
 def _friction_dict(theta) -> dict[str, float]:

@@ -57,14 +57,29 @@ def closed_form_start(test: RecordedTest, params: PlantParameters) -> dict[str, 
     return {k: v for k, v in start.items() if math.isfinite(v)}
 
 
+def closed_form_only(test: RecordedTest, params: PlantParameters, names) -> dict:
+    """{name: (estimate, low, high)} of the parameters the closed form gives better than the
+    output-error fit can: the payload's mass from load cells without load pressures (the
+    windows' force balance would rest on the unidentified oil column and friction)."""
+    if "payload_mass" not in names or test.has("p_load") or not test.has("f_act"):
+        return {}
+    acc = (test.signals["a_act"] if test.has("a_act")
+           else derivative(test.signals["x_act"], test.step, order=2))
+    pose_acc = pose_from_strokes(acc, params.rotation_scale)
+    return {"payload_mass": closed_form.load_cell_mass(pose_acc, test.signals["f_act"],
+                                                       params)}
+
+
 def identify(test: RecordedTest, initial: PlantParameters, names) -> dict:
     """identification.json's content for ``test`` from the scenario's ``initial``."""
     names = checked_names(names, test)
     lacking = {n: missing_signals(n, test.signals) for n in names}
-    fitted = [n for n in names if lacking[n] is None]
     start_values = closed_form_start(test, initial)
+    closed = closed_form_only(test, initial, names)
+    fitted = [n for n in names if lacking[n] is None and n not in closed]
     start = replace(initial, **{n: max(v, 0.0) for n, v in start_values.items()
-                                if n in fitted})
+                                if n in fitted},
+                    **{n: value[0] for n, value in closed.items()})
     fit = refine(test, start, fitted) if fitted else None
     spread = uncertainty(fitted, fit.jacobian, fit.residuals) if fit else None
     parameters = {}
@@ -76,6 +91,11 @@ def identify(test: RecordedTest, initial: PlantParameters, names) -> dict:
             entry["combination"] = COMBINATIONS[name]
         if lacking[name] is not None:
             entry["note"] = f"not identified: the record has no {lacking[name]}"
+        elif name in closed:
+            estimate, low, high = closed[name]
+            entry.update(estimate=estimate, interval95=[low, high], identified=True,
+                         note="from the load cells' force balance alone (closed form): "
+                         "without load pressures the simulation's forces are not known")
         else:
             estimate = fit.estimates[name]
             low, high = spread.interval95(name, estimate)

@@ -14,14 +14,17 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..physics.actuator import friction_force
 from ..physics.geometry import (
     KinematicsError,
     actuator_geometry,
     forward_kinematics,
     stroke_jacobian,
 )
+from ..physics.kinematics import decomposition_matrix
 from ..physics.parameters import ParameterError, PlantParameters
 from ..physics.plant import PlantModel
+from ..physics.rigid_body import mass_matrix, static_gravity_force
 from ..physics.trajectory import simulate_outputs
 from .data import RecordedTest
 from .signals import derivative, pose_from_strokes, smoothed, spool_response
@@ -46,7 +49,7 @@ class WindowData:
     length: int  # samples a window compares (its steps + 1)
     pose: np.ndarray  # (windows, 6) at each start, exact forward kinematics of the strokes
     pose_rate: np.ndarray  # (windows, 6) at each start
-    pressure: np.ndarray | None  # (windows, 8) smoothed readings (None: not recorded)
+    pressure: np.ndarray | None  # (windows, 8) at each start (None: the static ones)
     scales: dict  # signal -> RMS of its variation (the residuals' unit)
 
 
@@ -62,10 +65,41 @@ def window_data(test: RecordedTest, params: PlantParameters) -> WindowData:
         count = min(MAX_WINDOWS, (last - first) // (length - 1) + 1)
         starts = np.linspace(first, last, count).round().astype(int)
     pose, pose_rate = start_poses(test, params, starts)
-    pressure = smoothed(test.signals["p_load"])[starts] if test.has("p_load") else None
+    pressure = start_pressures(test, params, starts)
     scales = {name: float(np.std(test.signals[name] - test.signals[name].mean(axis=0)))
-              for name in FITTED if test.has(name)}
+              for name in fitted_signals(test)}
     return WindowData(starts, length, pose, pose_rate, pressure, scales)
+
+
+def fitted_signals(test: RecordedTest) -> tuple[str, ...]:
+    """The recorded signals the fit compares: all of FITTED the record has, but only the
+    strokes without load pressures (the accelerations then rest on the unidentified oil
+    column and friction: measured, they biased the flow gain by -18 %)."""
+    if not test.has("p_load"):
+        return ("x_act",)
+    return tuple(name for name in FITTED if test.has(name))
+
+
+def start_pressures(test: RecordedTest, params: PlantParameters, starts):
+    """Load pressures (len(starts), 8) Pa at the window starts: the smoothed readings; else
+    (f + friction(v)) / A with ``params``' friction and f the load cells' forces or, without
+    them, the least-norm actuator forces the recorded motion needs (M q'' - Q_g)."""
+    if test.has("p_load"):
+        return smoothed(test.signals["p_load"])[starts]
+    velocity = derivative(test.signals["x_act"], test.step)[starts]
+    friction = friction_force(velocity, params.viscous_damping, params.coulomb_friction,
+                              params.stribeck_friction, params.stribeck_velocity,
+                              params.friction_velocity)
+    if test.has("f_act"):
+        force = smoothed(test.signals["f_act"])[starts]
+    else:  # the forces the motion needs: M q'' - Q_g, spread at least norm (no internal)
+        acc = (smoothed(test.signals["a_act"]) if test.has("a_act")
+               else derivative(test.signals["x_act"], test.step, order=2))[starts]
+        jac = decomposition_matrix(params.rotation_scale)
+        pose_acc = pose_from_strokes(acc, params.rotation_scale)
+        wrench = pose_acc @ mass_matrix(params).T - static_gravity_force(params)
+        force = wrench @ np.linalg.pinv(jac)
+    return (force + friction) / params.area
 
 
 def start_poses(test: RecordedTest, params: PlantParameters, starts):
