@@ -122,7 +122,8 @@ def test_strokes_and_currents_only_leave_the_force_parameters_unidentified():
         entry = result["parameters"][name]
         assert entry["estimate"] is None and "p_load" in entry["note"]
     # the flow gain shows in the strokes alone, the windows started from the pressures the
-    # motion needs with the initial (unidentified) mass: 5 %, the aim (measured: 0.7-1 %)
+    # motion needs with the initial (unidentified) mass: 5 %, the aim (measured: -4.1 % here,
+    # 0.4-4.3 % on four records without pressure: close to what strokes alone give)
     assert result["parameters"]["rated_flow"]["estimate"] == pytest.approx(
         truth.rated_flow, rel=0.05)
 
@@ -134,7 +135,8 @@ def test_load_cells_without_pressure_give_the_mass_from_the_force_balance():
                                                   ("i_valve", "x_act", "a_act", "f_act")})
     result = identify(test, PlantParameters(), DEFAULT_PARAMETERS)
     mass = result["parameters"]["payload_mass"]
-    # 3 %, the aim (measured: 0.01 %); its interval is the closed form's own
+    # 3 %, the aim (measured: 0.01 %); its interval is the closed form's own; the flow gain
+    # from the strokes to the aim's 5 % (measured: -4.3 %)
     assert mass["identified"] and mass["estimate"] == pytest.approx(truth.payload_mass,
                                                                     rel=0.03)
     low, high = mass["interval95"]
