@@ -198,6 +198,29 @@ def evaluation_summary(log: Path) -> dict:
     }
 
 
+def replay_errors(python: Path, job: Path, sets: dict[str, dict], out: Path) -> dict:
+    """Open-loop replay (as ModestPy simulates) of each parameter set: errors per label."""
+    replay = {key: value for key, value in json.loads(job.read_text()).items()
+              if key in ("fmu", "data", "inputs", "workdir")}
+    replay["replay"] = sets
+    path = out / "replay_job.json"
+    path.write_text(json.dumps(replay, indent=2) + "\n")
+    _run([str(python), str(DRIVER), str(path)], out / "replay.log")
+    return json.loads((Path(replay["workdir"]) / "replay.json").read_text())
+
+
+def print_replay(errors: dict) -> None:
+    print("\nopen-loop replay of the recorded currents (ModestPy's simulation) against the "
+          "readings:\n| parameters | stroke error RMS | largest stroke error at the end | "
+          "load-pressure error RMS |\n| --- | ---: | ---: | ---: |")
+    for label, e in errors.items():
+        print(f"| {label} | {1e3 * e['stroke_error_rms_m']:.3f} mm | "
+              f"{1e3 * e['stroke_error_end_max_m']:.3f} mm | "
+              f"{e['pressure_error_rms_pa'] / 1e6:.3f} MPa |")
+    reading = next(iter(errors.values()))["stroke_reading_rms_m"]
+    print(f"(the stroke readings' own RMS: {1e3 * reading:.3f} mm)")
+
+
 def error_percent(estimate, truth: float):
     """100 (estimate - truth) / truth, or None for no estimate."""
     return None if estimate is None else 100.0 * (estimate - truth) / truth
@@ -259,7 +282,23 @@ def _arguments() -> argparse.Namespace:
     parser.add_argument("--generations", type=int, default=50, help="ModestPy's default")
     parser.add_argument("--pop-size", type=int, default=30, help="ModestPy's default")
     parser.add_argument("--ps-maxiter", type=int, default=500, help="ModestPy's default")
+    parser.add_argument("--replay-only", action="store_true", help="only the open-loop "
+                        "replay of OUT/benchmark.json's estimates, and the report again")
     return parser.parse_args()
+
+
+def measure(args, out: Path, command: str) -> dict:
+    """Record the test, build the FMU, run both tools; benchmark.json's content."""
+    data = record_test(args.ehst, out, args.duration)
+    _run([args.ehst, "build", "--out", str(out / "fmus")], out / "build.log")
+    initial = initial_values(SCENARIO)
+    ehst = run_ehst(args.ehst_identify or args.ehst, data, out)
+    job = modestpy_job(out / "fmus" / "EhstPlant.fmu", data, out, initial, args)
+    modestpy = run_modestpy(args.modestpy_python, job, out, args.budget_s)
+    budget = {k: str(v) if isinstance(v, Path) else v for k, v in vars(args).items()}
+    return {"command": command, "budget": budget, "truth": TRUTH, "initial": initial,
+            "rows": table(initial, ehst, modestpy), "ehst": ehst, "modestpy": modestpy,
+            "pressure_noise_rms": PRESSURE_NOISE_RMS, "duration": args.duration}
 
 
 def main() -> int:
@@ -267,20 +306,20 @@ def main() -> int:
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
     command = shlex.join([sys.executable, *sys.argv])
-    data = record_test(args.ehst, out, args.duration)
-    _run([args.ehst, "build", "--out", str(out / "fmus")], out / "build.log")
-    initial = initial_values(SCENARIO)
-    ehst = run_ehst(args.ehst_identify or args.ehst, data, out)
-    job = modestpy_job(out / "fmus" / "EhstPlant.fmu", data, out, initial, args)
-    modestpy = run_modestpy(args.modestpy_python, job, out, args.budget_s)
-    rows = table(initial, ehst, modestpy)
-    print_report(rows, ehst, modestpy, command)
-    budget = {k: v for k, v in vars(args).items() if k not in ("out",)}
-    (out / "benchmark.json").write_text(json.dumps(
-        {"command": command, "budget": {**budget, "modestpy_python": str(args.modestpy_python)},
-         "truth": TRUTH, "rows": rows, "ehst": ehst, "modestpy": modestpy,
-         "pressure_noise_rms": PRESSURE_NOISE_RMS, "duration": args.duration},
-        indent=2) + "\n")
+    if args.replay_only:
+        result = json.loads((out / "benchmark.json").read_text())
+        result["replay_command"] = command
+    else:
+        result = measure(args, out, command)
+    initial = result.get("initial") or {r["parameter"]: r["initial"] for r in result["rows"]}
+    ehst, modestpy = result["ehst"], result["modestpy"]
+    ehst_table = {n: initial[n] if v is None else v for n, v in ehst["estimates"].items()}
+    result["replay"] = replay_errors(args.modestpy_python, out / "modestpy_job.json", {
+        "initial": initial, "truth": TRUTH, "ehst identify": ehst_table,
+        "ModestPy": modestpy["estimates"]}, out)
+    print_report(result["rows"], ehst, modestpy, result["command"])
+    print_replay(result["replay"])
+    (out / "benchmark.json").write_text(json.dumps(result, indent=2) + "\n")
     return 0
 
 

@@ -16,6 +16,13 @@ time, the parameters and, once computed, the cost; a ``{"phase": "PS"}`` line wh
 pattern search starts), and ``modestpy_result.json`` with the
 final estimates, the estimates at the end of the GA, the wall time and the simulation count.
 The evaluation log is what the benchmark reads when it stops ModestPy at its wall budget.
+
+    python modestpy_driver.py REPLAY.json
+
+REPLAY.json holds ``fmu``, ``data``, ``inputs``, ``workdir`` and ``replay`` ({label:
+{parameter: value}}): each set is simulated open loop on the recorded inputs, as ModestPy
+does, and ``replay.json`` gets, per label, the stroke and load-pressure error against the
+recorded readings (RMS over the record and all actuators, and the largest at its end).
 """
 
 from __future__ import annotations
@@ -105,8 +112,37 @@ def _ga_estimates(workdir: Path, names: list[str]) -> dict | None:
             "cost": float(last["_error_"])}
 
 
+def replay(job: dict) -> dict:
+    """Open-loop error of each parameter set of ``job["replay"]`` against the readings."""
+    model = Model(job["fmu"])
+    readings = pd.read_csv(job["data"]).set_index("time")
+    model.inputs_from_df(readings[job["inputs"]])
+    strokes = [f"x_act[{k}]" for k in range(1, 9)]
+    pressures = [f"p_load[{k}]" for k in range(1, 9)]
+    model.specify_outputs(strokes + pressures)
+    errors = {}
+    for label, parameters in job["replay"].items():
+        model.parameters = {}
+        model.parameters_from_df(pd.DataFrame({n: [v] for n, v in parameters.items()}))
+        result = model.simulate()
+        stroke = result[strokes].to_numpy() - readings[strokes].to_numpy()
+        pressure = result[pressures].to_numpy() - readings[pressures].to_numpy()
+        errors[label] = {
+            "stroke_error_rms_m": float((stroke**2).mean() ** 0.5),
+            "stroke_error_end_max_m": float(abs(stroke[-1]).max()),
+            "pressure_error_rms_pa": float((pressure**2).mean() ** 0.5),
+            "stroke_reading_rms_m": float((readings[strokes].to_numpy() ** 2).mean() ** 0.5),
+        }
+    return errors
+
+
 def main(job_file: str) -> int:
     job = json.loads(Path(job_file).read_text())
+    if "replay" in job:
+        errors = replay(job)
+        Path(job["workdir"], "replay.json").write_text(json.dumps(errors, indent=2) + "\n")
+        print(json.dumps(errors))
+        return 0
     workdir = Path(job["workdir"]).resolve()
     workdir.mkdir(parents=True, exist_ok=True)
     os.environ["EHST_MODESTPY_LOG"] = str(workdir / "evaluations.jsonl")
