@@ -65,6 +65,11 @@ TRUTH = {
 #: the lab's readings (recorded column of the lab scenario -> the signal's name in data.csv)
 READINGS = {"i_valve": "plant.i_valve", "i_offset": "plant.i_offset",
             "x_act": "sensor.x_meas", "a_act": "sensor.a_meas", "p_load": "plant.p_load"}
+#: a table that differs from the model in what is not identified: the truth, but one valve
+#: (z1's) with 2 % less flow gain than the other seven (replayed only: what such a
+#: difference does to the open-loop simulation)
+MISMATCH = {"weak_valve": 5, "weak_flow_factor": 0.98}
+MISMATCH_LABEL = "truth, z1's valve 2 % weaker"
 PRESSURE_NOISE_RMS = 20e3        # Pa: a 35-MPa differential transducer's 0.06 % of range
 PRESSURE_FULL_SCALE = 35e6       # Pa; the 16-bit ADC's step is 2 x 35 MPa / 2^16 = 1068 Pa
 PRESSURE_SEED = 31
@@ -201,7 +206,7 @@ def evaluation_summary(log: Path) -> dict:
 def replay_errors(python: Path, job: Path, sets: dict[str, dict], out: Path) -> dict:
     """Open-loop replay (as ModestPy simulates) of each parameter set: errors per label."""
     replay = {key: value for key, value in json.loads(job.read_text()).items()
-              if key in ("fmu", "data", "inputs", "workdir")}
+              if key in ("fmu", "data", "inputs", "outputs", "ftype", "workdir")}
     replay["replay"] = sets
     path = out / "replay_job.json"
     path.write_text(json.dumps(replay, indent=2) + "\n")
@@ -212,11 +217,11 @@ def replay_errors(python: Path, job: Path, sets: dict[str, dict], out: Path) -> 
 def print_replay(errors: dict) -> None:
     print("\nopen-loop replay of the recorded currents (ModestPy's simulation) against the "
           "readings:\n| parameters | stroke error RMS | largest stroke error at the end | "
-          "load-pressure error RMS |\n| --- | ---: | ---: | ---: |")
+          "load-pressure error RMS | ModestPy's cost |\n| --- | ---: | ---: | ---: | ---: |")
     for label, e in errors.items():
         print(f"| {label} | {1e3 * e['stroke_error_rms_m']:.3f} mm | "
               f"{1e3 * e['stroke_error_end_max_m']:.3f} mm | "
-              f"{e['pressure_error_rms_pa'] / 1e6:.3f} MPa |")
+              f"{e['pressure_error_rms_pa'] / 1e6:.3f} MPa | {e['cost']:.4g} |")
     reading = next(iter(errors.values()))["stroke_reading_rms_m"]
     print(f"(the stroke readings' own RMS: {1e3 * reading:.3f} mm)")
 
@@ -316,7 +321,7 @@ def main() -> int:
     ehst_table = {n: initial[n] if v is None else v for n, v in ehst["estimates"].items()}
     result["replay"] = replay_errors(args.modestpy_python, out / "modestpy_job.json", {
         "initial": initial, "truth": TRUTH, "ehst identify": ehst_table,
-        "ModestPy": modestpy["estimates"]}, out)
+        "ModestPy": modestpy["estimates"], MISMATCH_LABEL: {**TRUTH, **MISMATCH}}, out)
     print_report(result["rows"], ehst, modestpy, result["command"])
     print_replay(result["replay"])
     (out / "benchmark.json").write_text(json.dumps(result, indent=2) + "\n")

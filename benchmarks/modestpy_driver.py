@@ -20,9 +20,10 @@ The evaluation log is what the benchmark reads when it stops ModestPy at its wal
     python modestpy_driver.py REPLAY.json
 
 REPLAY.json holds ``fmu``, ``data``, ``inputs``, ``workdir`` and ``replay`` ({label:
-{parameter: value}}): each set is simulated open loop on the recorded inputs, as ModestPy
-does, and ``replay.json`` gets, per label, the stroke and load-pressure error against the
-recorded readings (RMS over the record and all actuators, and the largest at its end).
+{parameter: value}}), optionally ``outputs`` and ``ftype``: each set is simulated open loop
+on the recorded inputs, as ModestPy does, and ``replay.json`` gets, per label, the stroke
+and load-pressure error against the recorded readings (RMS over the record and all
+actuators, and the largest at its end) and, given ``outputs``, ModestPy's cost.
 """
 
 from __future__ import annotations
@@ -39,6 +40,7 @@ import modestpy.estim.ga_parallel.ga_parallel as ga_parallel  # noqa: E402
 import modestpy.estim.ps.ps as pattern_search  # noqa: E402
 import pandas as pd  # noqa: E402  (after the backend is chosen)
 from modestpy import Estimation  # noqa: E402
+from modestpy.estim.error import calc_err  # noqa: E402
 from modestpy.fmi.model import Model  # noqa: E402
 
 #: the parameters of the simulation in progress in this process (set by the simulate hook)
@@ -119,7 +121,8 @@ def replay(job: dict) -> dict:
     model.inputs_from_df(readings[job["inputs"]])
     strokes = [f"x_act[{k}]" for k in range(1, 9)]
     pressures = [f"p_load[{k}]" for k in range(1, 9)]
-    model.specify_outputs(strokes + pressures)
+    fitted = job.get("outputs", [])
+    model.specify_outputs(strokes + pressures + fitted)
     errors = {}
     for label, parameters in job["replay"].items():
         model.parameters = {}
@@ -133,6 +136,9 @@ def replay(job: dict) -> dict:
             "pressure_error_rms_pa": float((pressure**2).mean() ** 0.5),
             "stroke_reading_rms_m": float((readings[strokes].to_numpy() ** 2).mean() ** 0.5),
         }
+        if fitted:  # ModestPy's own cost of this parameter set
+            errors[label]["cost"] = float(calc_err(result[fitted], readings[fitted],
+                                                   ftype=job["ftype"])["tot"])
     return errors
 
 
