@@ -199,8 +199,15 @@ def evaluation_summary(log: Path) -> dict:
         "ps_simulations": len(ps),
         # the PS evaluates its start point, then each parameter +- one step per iteration
         "ps_iterations_begun": -(-max(len(ps) - 1, 0) // (2 * len(names))),
-        "simulation_s_median": statistics.median(e["end"] - e["start"] for e in evaluations),
+        "simulation_s_median": _median_duration(evaluations),
+        "ga_simulation_s_median": _median_duration(ga),
+        "ps_simulation_s_median": _median_duration(ps),
     }
+
+
+def _median_duration(evaluations: list[dict]):
+    """Median wall time (s) of one simulation in ``evaluations``, None if there are none."""
+    return statistics.median(e["end"] - e["start"] for e in evaluations) if evaluations else None
 
 
 def replay_errors(python: Path, job: Path, sets: dict[str, dict], out: Path) -> dict:
@@ -262,8 +269,10 @@ def print_report(rows: list[dict], ehst: dict, modestpy: dict, command: str) -> 
           f"{modestpy['wall_time_s']:.1f} s ({state}; {ratio:.1f} x ehst's)")
     print(f"ModestPy: {modestpy['simulations']} simulations ({modestpy['ga_simulations']} GA, "
           f"{modestpy['ps_simulations']} PS in {modestpy['ps_iterations_begun']} iterations "
-          f"begun), {modestpy['simulation_s_median']:.2f} s per simulation (median), best "
-          f"NRMSE cost {modestpy['best_cost']:.4g}")
+          f"begun); one simulation {modestpy['simulation_s_median']:.2f} s (median; GA, "
+          f"{_number(modestpy['ga_simulation_s_median'], '.2f')} s in each worker; PS, "
+          f"{_number(modestpy['ps_simulation_s_median'], '.2f')} s); best NRMSE cost "
+          f"{modestpy['best_cost']:.4g}")
     closer = sum(r["ehst_closer"] for r in rows)
     print(f"ehst closer to the truth on {closer} of {len(rows)} parameters; ehst's wall time "
           f"{1.0 / ratio:.3f} of ModestPy's")
@@ -314,6 +323,8 @@ def main() -> int:
     if args.replay_only:
         result = json.loads((out / "benchmark.json").read_text())
         result["replay_command"] = command
+        result["modestpy"].update({key: value for key, value in evaluation_summary(
+            out / "modestpy" / "evaluations.jsonl").items() if key.endswith("_median")})
     else:
         result = measure(args, out, command)
     initial = result.get("initial") or {r["parameter"]: r["initial"] for r in result["rows"]}
