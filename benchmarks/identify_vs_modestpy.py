@@ -25,9 +25,13 @@ i_offset[k], x_act[k], a_act[k], p_load[k]) and start from the same nominal tabl
     python benchmarks/identify_vs_modestpy.py --out out/identify_vs_modestpy
     python benchmarks/identify_vs_modestpy.py --generations 1 --pop-size 8 --ps-maxiter 1 \\
         --out /tmp/ivm-smoke                                     # pipeline check only
+    python benchmarks/identify_vs_modestpy.py --out out/identify_vs_modestpy --replay-only
 
-Prints the table (truth, each tool's estimate and error, wall times) and writes it to
-OUT/benchmark.json. Run nothing else heavy beside it: the wall times are the figures.
+Prints the table (truth, each tool's estimate and error, wall times) and the open-loop
+replay of the initial, true and identified parameter sets as ModestPy simulates them (their
+stroke and pressure errors and ModestPy's cost of each; ``--replay-only`` redoes that for
+a finished OUT), and writes it all to OUT/benchmark.json. Run nothing else heavy beside
+it: the wall times are the figures. Results measured: docs/identification-modestpy.md.
 """
 
 from __future__ import annotations
