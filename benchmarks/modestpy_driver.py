@@ -144,16 +144,16 @@ def replay(job: dict) -> dict:
 
 def main(job_file: str) -> int:
     job = json.loads(Path(job_file).read_text())
-    if "replay" in job:
-        errors = replay(job)
-        Path(job["workdir"], "replay.json").write_text(json.dumps(errors, indent=2) + "\n")
-        print(json.dumps(errors))
-        return 0
     workdir = Path(job["workdir"]).resolve()
     workdir.mkdir(parents=True, exist_ok=True)
+    os.chdir(workdir)  # ModestPy's Model writes tmp_dirs.txt into the working directory
+    if "replay" in job:
+        errors = replay(job)
+        (workdir / "replay.json").write_text(json.dumps(errors, indent=2) + "\n")
+        print(json.dumps(errors))
+        return 0
     os.environ["EHST_MODESTPY_LOG"] = str(workdir / "evaluations.jsonl")
     _log_path().write_text("")
-    os.chdir(workdir)  # ModestPy writes tmp_dirs.txt into the working directory
     _install_hooks()
     inp, ideal = _frames(job)
     est = {name: tuple(bounds) for name, bounds in job["est"].items()}
