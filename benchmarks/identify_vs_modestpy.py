@@ -31,7 +31,7 @@ Prints the table (truth, each tool's estimate and error, wall times) and the ope
 replay of the initial, true and identified parameter sets as ModestPy simulates them (their
 stroke and pressure errors and ModestPy's cost of each; ``--replay-only`` redoes that for
 a finished OUT), and writes it all to OUT/benchmark.json. Run nothing else heavy beside
-it: the wall times are the figures. Results measured: docs/identification-modestpy.md.
+it: the wall times are the figures. Results measured: docs/identification.md, "Beside ModestPy".
 """
 
 from __future__ import annotations
