@@ -16,6 +16,7 @@ from pathlib import Path
 
 from ..files import write_json
 from ..folder_lock import folder_lock
+from ..scenario.shipped import scenario_file
 from .errors import EXIT_OK, UsageError
 
 
@@ -27,8 +28,9 @@ def register(subparsers) -> None:
                                 "recorded test")
     cmd.add_argument("data", type=Path, metavar="DATA", help="recorded test (CSV: time, "
                      "i_valve[1..8] and x_act, a_act, p_load, f_act where recorded)")
-    cmd.add_argument("--scenario", type=Path, required=True, help="scenario whose plant "
-                     "component gives the initial values")
+    cmd.add_argument("--scenario", type=scenario_file, required=True, help="scenario file "
+                     "(or a shipped scenario's name) whose plant component gives the initial "
+                     "values")
     cmd.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     cmd.add_argument("--parameters", default=",".join(DEFAULT_PARAMETERS), metavar="NAME,...",
                      help="plant parameters to identify (default: "
