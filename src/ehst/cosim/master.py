@@ -170,8 +170,7 @@ class _Run:
         self.workdir = tempfile.mkdtemp(prefix="ehst_cosim_")
 
     def load(self) -> None:
-        """Unpack and load every FMU (not instantiated yet) and bind the plan to them, with
-        every manipulator's override after the reads of its component."""
+        """Unpack and load every FMU (not instantiated yet)."""
         unzipped: dict[Path, str] = {}
         for index, comp in enumerate(self.system.components):
             path = comp.interface.path
@@ -179,7 +178,6 @@ class _Run:
                 unzipped[path] = unpacked_fmu(path, f"{self.workdir}/{index}")
             self.instances.append(FmuInstance(index, comp.name, comp.interface, unzipped[path],
                                               self.messages))
-        self.plan.bind(self.instances, overrides_by_component([self.hold]))
 
     def participants(self, stop, progress) -> list:
         """The run's participants in the order the loops call the observers: the recorder,
@@ -198,6 +196,9 @@ class _Run:
                                                                      resume.csv_bytes))
         parts = self.participants(stop, progress)
         stateful = [p for p in dict.fromkeys([*parts, self.hold]) if isinstance(p, Stateful)]
+        # the plan's calls on the FMUs, every manipulator's override after the reads of its
+        # component
+        self.plan.bind(self.instances, overrides_by_component(parts))
         try:
             initialize(self.system, self.instances, self.plan, sim.start_time, sim.stop_time,
                        self.messages)
