@@ -46,8 +46,11 @@ def exit_without_teardown(code: int) -> None:
     first.
     """
     run_exit_cleanups()
-    sys.stdout.flush()
-    sys.stderr.flush()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:  # a reader that stopped early (| head): nothing to tell it
+            pass
     os._exit(int(code))
 
 

@@ -233,3 +233,25 @@ def test_build_says_when_its_fmus_load_in_python_hosts_only(monkeypatch, tmp_pat
     assert main(["build", "--out", str(tmp_path)]) == 0
     note = capsys.readouterr().err
     assert ("these FMUs load in Python hosts only" in note) is not loader
+
+
+@pytest.mark.subprocess
+def test_a_reader_that_stops_early_gets_no_error_line():
+    # `ehst info --json EhstPlant | head -1`: stdout's pipe closes under the command (here it
+    # is closed before it writes; the 19 kB of JSON overflow the 8 kB buffer), which is no
+    # input error to report: no line, the shell's usual 128 + SIGPIPE (was "ehst: error:
+    # Broken pipe", exit 2)
+    import os
+    import signal
+    import subprocess
+
+    from cli_kit import child_env, ehst_command
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        done = subprocess.run(ehst_command("info", "--json", "EhstPlant"), stdout=write_end,
+                              stderr=subprocess.PIPE, text=True, timeout=120, env=child_env())
+    finally:
+        os.close(write_end)
+    assert (done.returncode, done.stderr) == (128 + signal.SIGPIPE, "")

@@ -95,5 +95,7 @@ def _main(argv) -> int:
     except RunInterrupted as stopped:
         print_error(f"stopped by {stopped.name}{stopped.detail}")
         return stopped.exit_code
+    except BrokenPipeError:  # stdout's reader stopped early (ehst scenarios | head): quietly
+        return 128 + signal.SIGPIPE
     except (EhstError, OSError) as error:  # every ehst error: its lines, exit code 2
         return report_input_error(error)
