@@ -27,8 +27,9 @@ import threading
 from ..errors import EhstError
 from ..process import print_error, report_input_error
 from ..runs.single import RunInterrupted
-from . import compare, interop, iterate, report, run, sweep
+from . import compare, identify, interop, iterate, report, run, scenarios, sweep
 from .errors import EXIT_FAILED, EXIT_INTERLOCK, EXIT_OK, EXIT_USAGE, UsageError
+from .version import VersionAction
 
 __all__ = ["EXIT_FAILED", "EXIT_INTERLOCK", "EXIT_OK", "EXIT_USAGE", "UsageError",
            "build_parser", "entry_point", "main"]
@@ -36,7 +37,7 @@ __all__ = ["EXIT_FAILED", "EXIT_INTERLOCK", "EXIT_OK", "EXIT_USAGE", "UsageError
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit code 2, no usage dump
-        raise UsageError(f"{message} (see 'ehst {self.prog.split()[-1]} --help')"
+        raise UsageError(f"{message} (see 'ehst {self.prog.split(' ', 1)[-1]} --help')"
                          if " " in self.prog else f"{message} (see 'ehst --help')")
 
 
@@ -46,6 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     every subcommand sets ``args.handler(args) -> exit code``."""
     parser = _Parser(prog="ehst", description="FMI 2.0 co-simulation of a 6-DOF "
                      "electro-hydraulic shaking table")
+    parser.add_argument("--version", action=VersionAction)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     interop.register_build(sub)
     run.register(sub)
@@ -54,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.register(sub)
     iterate.register(sub)
     report.register(sub)
+    scenarios.register(sub)
+    identify.register(sub)
     return parser
 
 
@@ -91,5 +95,7 @@ def _main(argv) -> int:
     except RunInterrupted as stopped:
         print_error(f"stopped by {stopped.name}{stopped.detail}")
         return stopped.exit_code
+    except BrokenPipeError:  # stdout's reader stopped early (ehst scenarios | head): quietly
+        return 128 + signal.SIGPIPE
     except (EhstError, OSError) as error:  # every ehst error: its lines, exit code 2
         return report_input_error(error)
