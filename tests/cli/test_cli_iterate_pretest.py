@@ -103,6 +103,12 @@ def test_the_first_drive_is_the_inverse_corrected_target(tmp_path, ehst_cli):
     assert printed.out.startswith("pre-test: X |H| ")
     for name in ("results.csv", "metrics.json", "frf.csv", "frf.png", "drive/x.csv"):
         assert (out / "pretest" / name).exists(), name
+    # the pre-test's run is also a test ehst identify reads: currents, strokes and the rest
+    from ehst.identify.data import read_recorded_test
+
+    recorded = read_recorded_test(out / "pretest" / "results.csv")
+    assert all(recorded.has(name) for name in ("i_valve", "x_act", "a_act", "p_load", "f_act"))
+    assert recorded.duration == pytest.approx(8.0)
     data = json.loads((out / "iteration.json").read_text())
     assert data["pretest"]["level_m"] == 3e-3 and data["pretest"]["duration_s"] == 8.0
     # the pass-1 drive, recomputed here from the pre-test's own recorded run

@@ -23,6 +23,7 @@ from ..cosim.result import Outcome
 from ..runs.preparing import prepare_scenario
 from ..runs.record_check import record_check, refusal
 from ..runs.single import run_into
+from ..scenario.model import VariableRef
 from .drive_files import write_drive
 from .first_drive import inverse_corrected_target
 from .frf import FrfEstimate
@@ -45,6 +46,24 @@ class Pretest(NamedTuple):
 
     frf: FrfEstimate
     summary: dict
+
+
+#: the plant's signals ``ehst identify`` reads from a recorded test (ehst.identify.data)
+IDENTIFY_SIGNALS = ("i_valve", "i_offset", "x_act", "a_act", "p_load", "f_act")
+
+
+def with_identification_record(scenario):
+    """``scenario`` recording, beside its own ``[record]``, what ``ehst identify`` reads of
+    its built-in EhstPlant (valve currents, strokes, accelerations, pressures, forces), so
+    that the pre-test's results.csv is also an identification test; unchanged without one."""
+    plant = next((c for c in scenario.components if c.builtin == "EhstPlant"), None)
+    if plant is None:
+        return scenario
+    recorded = {str(v) for v in scenario.record.variables}
+    extra = tuple(VariableRef(plant.name, name) for name in IDENTIFY_SIGNALS
+                  if f"{plant.name}.{name}" not in recorded and f"{plant.name}.*" not in recorded)
+    record = dataclasses.replace(scenario.record, variables=scenario.record.variables + extra)
+    return dataclasses.replace(scenario, record=record)
 
 
 def with_reference(scenario, name: str, parameters: dict, stop_time: float | None = None):
@@ -78,8 +97,8 @@ def run_pretest(passes, settings: PretestSettings, out: Path, progress_for=None)
     drive = pretest_drive(settings, passes.dt, len(passes.axes))
     base = dict(passes.reference.parameters, duration=settings.duration)
     played_parameters = write_drive(folder / "drive", drive, passes.dt, passes.axes, base)
-    scenario = with_reference(passes.scenario, passes.reference.name, played_parameters,
-                              settings.duration)
+    scenario = with_identification_record(with_reference(
+        passes.scenario, passes.reference.name, played_parameters, settings.duration))
     line = _refusal_line(record_check(scenario), settings)
     if line is not None:
         raise PretestStopped(line)
