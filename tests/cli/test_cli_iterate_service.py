@@ -32,30 +32,37 @@ def test_a_jacobi_pass_scores_as_ehst_run(tmp_path, ehst_cli):
     assert one["acc_error"] == run["acc_error"]
 
 
-def _limited(tmp_path: Path, acc_max: float) -> Path:
-    """elcentro.toml with an interlock on the reference's X acceleration at ``acc_max``."""
+def _limited(tmp_path: Path, variable: str, acc_max: float) -> Path:
+    """elcentro.toml with an interlock on ``variable`` at ``acc_max``."""
     records = (ROOT / "scenarios" / "records").as_posix()
     text = ELCENTRO.read_text().replace('"records/', f'"{records}/')
     path = tmp_path / "limited.toml"
-    path.write_text(text + f'\n[[interlocks.limit]]\nvariable = "reference.acc_ref[1]"\n'
+    path.write_text(text + f'\n[[interlocks.limit]]\nvariable = "{variable}"\n'
                     f"max_abs = {acc_max!r}\n")
     return path
+
+
+def _peaks(folder: Path) -> np.ndarray:
+    """The peak |reference acceleration| on X, Y, Z of the run in ``folder`` (m/s^2)."""
+    rows = np.genfromtxt(folder / "results.csv", delimiter=",", names=True)
+    return np.array([np.abs(rows[f"referenceacc_ref{k}"]).max() for k in (1, 2, 3)])
 
 
 @pytest.mark.slow
 def test_an_interlock_trip_at_pass_2_keeps_the_passes_before_it(tmp_path, ehst_cli):
     swap = ["--swap", "controller=ThreeState", "--set", "simulation.stop_time=5",
             "--set", "reference.duration=5"]  # the FRF estimate needs passes of 4 s or more
-    first = ehst_cli("iterate", ELCENTRO, *swap, "--iterations", "1", "--out", tmp_path / "a")
-    assert first.code == 0, first.err
-    played = np.genfromtxt(tmp_path / "a" / "pass_1" / "results.csv", delimiter=",",
-                           names=True)["referenceacc_ref1"]
-    # pass 1 plays the record itself (its peak 0.1 % under the limit), pass 2 the corrected
-    # drive, which ThreeState's 30 % error raises by more than that at its peak
-    limit = 1.001 * float(np.abs(played).max())
+    free = ehst_cli("iterate", ELCENTRO, *swap, "--iterations", "2", "--out", tmp_path / "a")
+    assert free.code == 0, free.err
+    # an interlock on the axis whose corrected drive (pass 2) peaks highest above the record
+    # itself (pass 1), half-way between the two peaks: pass 1 stays inside, pass 2 trips
+    first, second = _peaks(tmp_path / "a" / "pass_1"), _peaks(tmp_path / "a" / "pass_2")
+    axis = int(np.argmax(second / first))
+    assert second[axis] > 1.001 * first[axis]  # the correction raised that peak
+    limit = float(first[axis] + second[axis]) / 2
     out = tmp_path / "b"
-    tripped = ehst_cli("iterate", _limited(tmp_path, limit), *swap, "--iterations", "3",
-                       "--out", out)
+    tripped = ehst_cli("iterate", _limited(tmp_path, f"reference.acc_ref[{axis + 1}]", limit),
+                       *swap, "--iterations", "3", "--out", out)
     assert tripped.code == 3, tripped.err
     errors = [line for line in tripped.err.splitlines() if line.startswith("ehst: error:")]
     assert len(errors) == 1 and "iteration 2: interlock interlocks.limit[0] tripped" in errors[0]
