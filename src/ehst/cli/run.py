@@ -60,8 +60,8 @@ def out_dir(args) -> Path:
 
 def prepare(path: Path, overrides, swaps, record_check: bool = False):
     """The checked system of a run (:func:`ehst.runs.preparing.prepare`; nothing is written
-    yet), its record checked first if ``record_check``; the warnings of the swaps and the
-    resolution go to stderr."""
+    yet), then its record against the table if ``record_check``; the warnings of the swaps
+    and the resolution go to stderr."""
     prepared = prepare_run(path, overrides, swaps)
     if record_check:
         check_record(prepared.system.scenario)

@@ -32,10 +32,10 @@ class Recorder(Observer, Stateful):
     """Rows of ``time`` + ``columns``, streamed to ``spool_dir`` and optionally a CSV.
 
     An observer (:mod:`ehst.cosim.participants`) once :meth:`bind` has given it the run's value
-    buffer: it takes a row at every ``every``-th point and at the last one. It is stateful: its
-    checkpoint state is its position (:meth:`state`), which a resumed run's recorder gets as
-    ``resume`` when it is made (it cuts the CSV and the spool back to it before anything is
-    written).
+    buffer: it takes a row at every ``every``-th point (the last one too, where it is one of
+    them). It is stateful: its checkpoint state is its position (:meth:`state`), which a
+    resumed run's recorder gets as ``resume`` when it is made (it cuts the CSV and the spool
+    back to it before anything is written).
 
     Parameters
     ----------
