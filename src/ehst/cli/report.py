@@ -14,7 +14,8 @@ def register(subparsers) -> None:
     """Add ``report`` to an argparse subparsers object."""
     report = subparsers.add_parser(
         "report", help="write the lab report (one self-contained HTML page) of an output "
-        "folder", description="Reads the output folder of ehst run, compare, sweep or iterate "
+        "folder", description="Reads the output folder of ehst run, compare, sweep, iterate or "
+        "identify "
         "and writes one HTML file holding everything it shows (verdict, scenario, tables, "
         "response spectra, figures, events, provenance): no external resource.")
     report.add_argument("folder", type=Path, metavar="DIR", help="an ehst output folder")

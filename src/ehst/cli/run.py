@@ -27,8 +27,8 @@ CHECKPOINTS = "checkpoints"  # folder of --out holding the checkpoints and the r
 def add_scenario_options(parser: argparse.ArgumentParser, optional: bool = False) -> None:
     """SCENARIO, --out and --set (of ``run`` and ``compare``)."""
     parser.add_argument("scenario", type=scenario_file, nargs="?" if optional else None,
-                        help="scenario TOML file, or an SSP archive (.ssp) or system "
-                        "description (.ssd)")
+                        help="scenario TOML file, an SSP archive (.ssp) or system "
+                        "description (.ssd), or a shipped scenario's name ('ehst scenarios')")
     parser.add_argument("--out", default=None, type=Path,
                         help="output folder (default out/<scenario name>)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME.KEY=VALUE",

@@ -25,7 +25,8 @@ def register(subparsers) -> argparse.ArgumentParser:
         description="Each run is a co-simulation in a Dask worker process. Writes "
                     "DIR/sweep.csv, DIR/sweep.json and DIR/runs/<key>/; re-running with the "
                     "same --out skips completed runs.")
-    parser.add_argument("scenario", type=scenario_file, help="scenario TOML file")
+    parser.add_argument("scenario", type=scenario_file, help="scenario TOML file, or a shipped "
+                        "scenario's name")
     parser.add_argument("--param", action="append", default=[], metavar="NAME.PARAM=V1,V2,...",
                         help="values of a parameter; the full grid of all --param is run")
     parser.add_argument("--swap", action="append", default=[], metavar="COMPONENT=FMU1,FMU2",

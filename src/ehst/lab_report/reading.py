@@ -46,7 +46,7 @@ def read_folder(path: Path) -> OutputFolder:
     path = Path(path)
     if not path.is_dir():
         raise NotAnOutputFolder(f"{path}: no such folder (expected the --out folder of an "
-                                "ehst run, compare, sweep or iterate)")
+                                "ehst run, compare, sweep, iterate or identify)")
     kind = next((kind for kind, name in MARKERS if (path / name).is_file()), None)
     if kind is None:
         raise NotAnOutputFolder(f"{path}: not an ehst output folder (no run.json, "
