@@ -24,7 +24,7 @@ i_offset[k], x_act[k], a_act[k], p_load[k]) and start from the same nominal tabl
     bash benchmarks/modestpy_env.sh
     python benchmarks/identify_vs_modestpy.py --out out/identify_vs_modestpy
     python benchmarks/identify_vs_modestpy.py --generations 1 --pop-size 8 --ps-maxiter 1 \\
-        --out /tmp/ivm-smoke                                     # pipeline check only
+        --out out/ivm-smoke                                      # pipeline check only
     python benchmarks/identify_vs_modestpy.py --out out/identify_vs_modestpy --replay-only
 
 Prints the table (truth, each tool's estimate and error, wall times) and the open-loop

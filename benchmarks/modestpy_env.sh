@@ -2,7 +2,7 @@
 # Make the Python environment ModestPy runs in (for benchmarks/identify_vs_modestpy.py).
 #
 #   bash benchmarks/modestpy_env.sh            # makes $EHST_MODESTPY_VENV, prints its python
-#   EHST_MODESTPY_VENV=/tmp/mp-venv bash benchmarks/modestpy_env.sh
+#   EHST_MODESTPY_VENV=DIR bash benchmarks/modestpy_env.sh    # the venv in DIR instead
 #
 # ModestPy (0.1.1, the last release) cannot share ehst's environment: it needs pandas < 2,
 # hence numpy < 2, and ehst's fmpy wants numpy >= 2. So it gets its own venv, outside the

@@ -4,7 +4,9 @@ the same run without it.
     python benchmarks/specimen_cost.py                       # both parts
     python benchmarks/specimen_cost.py --part step --rounds 3 --steps 2000
     python benchmarks/specimen_cost.py --part run --pairs 4 --seconds 6
-    PYTHONPATH=/tmp/old/src python benchmarks/specimen_cost.py --part step --fmus /tmp/old/fmus
+    PYTHONPATH=OLD/src python benchmarks/specimen_cost.py --part step --fmus OLD/fmus
+
+(OLD: a worktree of the commit to compare with, e.g. ``git worktree add OLD 9f6c1f8``.)
 
 (a) ``step``: the Specimen and EhstPlant FMUs, built from ``--fmus`` (default: the repo's
 fmus/) with the ehst the interpreter imports, each alone under fmpy: per step one fmi2DoStep
