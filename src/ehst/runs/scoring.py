@@ -16,7 +16,13 @@ from ..cosim.loop_delay import output_age
 from ..cosim.result import Outcome
 from ..files import write_json
 
-__all__ = ["metrics_alignment", "scored_metrics", "write_metrics"]
+__all__ = ["metrics_alignment", "scored_metrics", "stopped_at", "write_metrics"]
+
+
+def stopped_at(system, result) -> float:
+    """The time (s) of the communication point where the run of ``system`` ended."""
+    sim = system.scenario.simulation
+    return sim.start_time + result.steps * sim.step_size
 
 
 def metrics_alignment(system) -> dict | None:
@@ -56,8 +62,7 @@ def write_metrics(system, result, out: Path) -> dict | None:
 
 
 def _incomplete_marks(system, result) -> dict:
-    sim = system.scenario.simulation
-    return {"complete": False, "stopped_at": sim.start_time + result.steps * sim.step_size,
+    return {"complete": False, "stopped_at": stopped_at(system, result),
             "stopped_by": result.stopped_by, "rows": result.row_count,
             "interlock": result.trip_json()}
 

@@ -21,7 +21,7 @@ from ..cosim.result import Outcome, RunResult
 from ..cosim.stopping import SignalStop
 from ..files import write_json
 from ..provenance import run_provenance, started_now
-from .scoring import write_metrics
+from .scoring import stopped_at, write_metrics
 
 __all__ = ["FinishedRun", "Outcome", "RunInterrupted", "outcome_json", "run_into",
            "signal_exit_code"]
@@ -133,7 +133,7 @@ def outcome_json(system, result: RunResult) -> dict:
         "status": result.outcome.value,
         "stopped_by": result.stopped_by,
         "interlock": result.trip_json(),
-        "stopped_at": sim.start_time + simulated,
+        "stopped_at": stopped_at(system, result),
         "scenario": system.scenario.source,
         "algorithm": sim.algorithm,
         "loop_delay_steps": loop_delay_record(system),
