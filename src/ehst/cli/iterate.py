@@ -140,7 +140,7 @@ def iterate_command(args) -> int:
             start, summary = _start(passes, pretest, settings, out)
         except IterationStopped as stop:  # the pre-test: refused, or did not complete
             print_error(str(stop))
-            return _exit_code(IterationRecord(stopped=str(stop), failed=True, stop=stop))
+            return _exit_code(IterationRecord(stopped=str(stop), stop=stop))
         record = iterate(passes, args.iterations, settings, on_pass=after_pass,
                          window=passes.correction_window, **start)
         figures = [] if not record.passes else [

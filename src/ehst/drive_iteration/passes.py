@@ -65,8 +65,12 @@ class IterationRecord:
     passes: list[dict] = field(default_factory=list)  # {"iteration", "axes": {axis: {...}}}
     drives: list[np.ndarray] = field(default_factory=list)  # the drive each pass played
     stopped: str = ""  # why the loop ended
-    failed: bool = False  # a pass could not be run or did not complete (IterationStopped)
     stop: IterationStopped | None = None  # what stopped it, if a pass did
+
+    @property
+    def failed(self) -> bool:
+        """A pass could not be run or did not complete (:attr:`stop` says why)."""
+        return self.stop is not None
 
     def iteration_json(self) -> dict:
         """``{"iterations": [{"iteration": k, "axes": {axis: measures}}], "stopped": ...}``
@@ -119,7 +123,7 @@ def iterate(run_pass: Callable[[int, np.ndarray | None], PassRun], iterations: i
         try:
             run = run_pass(k, drive)
         except IterationStopped as stop:
-            record.stopped, record.failed, record.stop = str(stop), True, stop
+            record.stopped, record.stop = str(stop), stop
             return _ended(record, on_pass)
         played, achieved = np.asarray(run.played, float), np.asarray(run.achieved, float)
         if target is None:
